@@ -9,6 +9,7 @@ mod render;
 mod reproduce;
 mod run;
 mod sweep;
+mod workers;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;

@@ -13,7 +13,6 @@ use anyhow::{Context, Result};
 use axonjam_io::config::resolved_toml;
 use axonjam_io::run_dir::Summary;
 use axonjam_viz::render::{render_run, snapshot_path_in_view, RenderOptions, View};
-use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
 /// One run of the movie set: a name and its config overrides (on the embedded default).
@@ -144,14 +143,9 @@ pub fn reproduce_movies(out: &Path, jobs: Option<usize>, t_max_s: Option<f64>) -
     let panels_dir = out.join("movies").join("panels");
     std::fs::create_dir_all(&panels_dir)
         .with_context(|| format!("cannot create {}", panels_dir.display()))?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.unwrap_or(0))
-        .build()
-        .context("cannot start the thread pool")?;
-    let results: Vec<Result<()>> = pool.install(|| {
-        RUNS.par_iter()
-            .map(|r| ensure_run(&runs_dir.join(r.name), r.overrides, t_max_s))
-            .collect()
+    // Plain worker threads, not a rayon pool: see crates/cli/src/workers.rs.
+    let results: Vec<Result<()>> = crate::workers::map_bounded(&RUNS, jobs, |r: &MovieRun| {
+        ensure_run(&runs_dir.join(r.name), r.overrides, t_max_s)
     });
     for (r, res) in RUNS.iter().zip(results) {
         res.with_context(|| format!("run {}", r.name))?;
@@ -160,17 +154,12 @@ pub fn reproduce_movies(out: &Path, jobs: Option<usize>, t_max_s: Option<f64>) -
         .iter()
         .filter(|r| r.name.starts_with("movie"))
         .collect();
-    let rendered: Vec<Result<PathBuf>> = pool.install(|| {
-        movies
-            .par_iter()
-            .map(|r| {
-                let gif = out.join("movies").join(format!("{}.gif", r.name));
-                let mut opts = RenderOptions::new(runs_dir.join(r.name));
-                opts.movie = Some(gif.clone());
-                render_run(&opts).with_context(|| format!("rendering {}", r.name))?;
-                Ok(gif)
-            })
-            .collect()
+    let rendered: Vec<Result<PathBuf>> = crate::workers::map_bounded(&movies, jobs, |r| {
+        let gif = out.join("movies").join(format!("{}.gif", r.name));
+        let mut opts = RenderOptions::new(runs_dir.join(r.name));
+        opts.movie = Some(gif.clone());
+        render_run(&opts).with_context(|| format!("rendering {}", r.name))?;
+        Ok(gif)
     });
     for res in rendered {
         println!("{}", res?.display());

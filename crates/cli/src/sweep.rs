@@ -16,7 +16,6 @@ use axonjam_io::sweep::{
     RunStatus, SweepSpec, PLAN_FILE,
 };
 use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
@@ -160,10 +159,6 @@ fn run_all(
     jobs: Option<usize>,
     trajectory: bool,
 ) -> Result<usize> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.unwrap_or(0))
-        .build()
-        .context("cannot start the thread pool")?;
     let bar = ProgressBar::new(total as u64);
     bar.set_style(
         ProgressStyle::with_template(
@@ -173,31 +168,30 @@ fn run_all(
     );
     bar.set_position(done_before as u64);
     let failures = AtomicUsize::new(0);
-    pool.install(|| {
-        pending.par_iter().with_max_len(1).for_each(|run| {
-            let dir = out.join(&run.dir);
-            let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                run_one(run, &dir, trajectory)
-            }))
-            .unwrap_or_else(|panic| {
-                let what = panic
-                    .downcast_ref::<&str>()
-                    .map(|s| s.to_string())
-                    .or_else(|| panic.downcast_ref::<String>().cloned())
-                    .unwrap_or_else(|| "unknown panic".into());
-                Err(anyhow!("panicked: {what}"))
-            });
-            if let Err(e) = result {
-                let message = format!("{e:#}");
-                let n = failures.fetch_add(1, Ordering::Relaxed) + 1;
-                bar.set_message(format!("{n} failed"));
-                bar.suspend(|| eprintln!("{}: failed: {message}", dir.display()));
-                if let Err(w) = record_failure(&dir, &message) {
-                    bar.suspend(|| eprintln!("{}: cannot write FAILED: {w}", dir.display()));
-                }
-            }
-            bar.inc(1);
+    // Plain worker threads, not a rayon pool: see crates/cli/src/workers.rs.
+    crate::workers::map_bounded(pending, jobs, |run| {
+        let dir = out.join(&run.dir);
+        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            run_one(run, &dir, trajectory)
+        }))
+        .unwrap_or_else(|panic| {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            Err(anyhow!("panicked: {what}"))
         });
+        if let Err(e) = result {
+            let message = format!("{e:#}");
+            let n = failures.fetch_add(1, Ordering::Relaxed) + 1;
+            bar.set_message(format!("{n} failed"));
+            bar.suspend(|| eprintln!("{}: failed: {message}", dir.display()));
+            if let Err(w) = record_failure(&dir, &message) {
+                bar.suspend(|| eprintln!("{}: cannot write FAILED: {w}", dir.display()));
+            }
+        }
+        bar.inc(1);
     });
     bar.finish_and_clear();
     Ok(failures.into_inner())

@@ -309,22 +309,43 @@ impl Simulation {
         ) {
             self.counters.list_builds += 1;
         }
-        let node_wca = self.membrane.as_deref_mut().map(|m| {
-            m.wca.iter_mut().for_each(|f| *f = DVec3::ZERO);
-            &mut m.wca[..]
-        });
-        self.energies = bead_forces(
-            &self.model,
-            &self.mito,
-            &self.mesh.nodes,
-            &self.lists,
-            &mut self.forces,
-            node_wca,
+        let Some(membrane) = self.membrane.as_deref_mut() else {
+            self.energies = bead_forces(
+                &self.model,
+                &self.mito,
+                &self.mesh.nodes,
+                &self.lists,
+                &mut self.forces,
+                None,
+            );
+            return;
+        };
+        // The bead terms (serial) and the membrane terms (parallel over node blocks) read the same
+        // positions and write disjoint arrays, so they run side by side: one thread starts on the
+        // beads while the other takes membrane blocks, and both share the remaining blocks. Each
+        // side's result does not depend on the scheduling.
+        let MembraneState {
+            evaluator,
+            forces,
+            wca,
+        } = membrane;
+        let (model, mito, mesh, lists) = (&self.model, &self.mito, &self.mesh, &self.lists);
+        let bead_out = &mut self.forces;
+        let (energies, ()) = rayon::join(
+            || {
+                wca.iter_mut().for_each(|f| *f = DVec3::ZERO);
+                bead_forces(
+                    model,
+                    mito,
+                    &mesh.nodes,
+                    lists,
+                    bead_out,
+                    Some(&mut wca[..]),
+                )
+            },
+            || evaluator.evaluate(mesh, &model.force, forces),
         );
-        if let Some(m) = self.membrane.as_deref_mut() {
-            m.evaluator
-                .evaluate(&self.mesh, &self.model.force, &mut m.forces);
-        }
+        self.energies = energies;
     }
 
     /// Advances by one step.

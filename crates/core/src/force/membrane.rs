@@ -8,17 +8,19 @@
 //! - spectrin: E = Σ_{(i,j) ∈ spectrin} k_S/2 · (|r_ij| − ℓ0_ij)²;
 //! - actin: E = Σ_{(i,j) ∈ actin} k_A/2 · (|r_ij| − ℓ0_ij)² (the Hookean bond of [`bond`]).
 //!
-//! [`MembraneEvaluator`] computes them in two passes so that the result is bit-for-bit the same
-//! whatever the number of threads. (1) Every hinge, triangle and bond computes its contributions
-//! independently (in parallel, in chunks of fixed size) and writes them into its own contiguous
-//! block of an element-major array (4 per hinge, 3 per triangle, 2 per bond): plain writes into
-//! disjoint chunks, no atomics; energies and the total area are summed per chunk and the chunk sums
-//! added in chunk order. (2) Every node sums its contributions left to right in a fixed order
-//! (ascending element, then position in the element), through an index built once per topology
-//! ([`Layout`] gives each node's range, `inv` the element-major entry of each position), so each
-//! per-node sum is done by one thread in one fixed order. The serial path runs the same chunks in
-//! order and gives the same bits. Memory: 3 × (4 H + 3 T + 2 B) doubles (≈ 5.5 MB for the paper
-//! mesh) plus one u32 per entry.
+//! [`MembraneEvaluator`] computes them in one parallel pass that gives the same bits whatever the
+//! number of threads. The nodes are cut into fixed blocks of [`NODE_BLOCK`] consecutive indices;
+//! each block is handled by one thread, which evaluates every hinge, triangle and bond touching
+//! one of its nodes and adds the contributions to its own nodes only, in ascending element order
+//! and then position within the element. So every node's sum has one fixed order (the order of
+//! the serial scatter loop, independent of the blocking), no thread writes another's nodes, and
+//! nothing is stored per element; the price is that elements straddling two blocks are evaluated
+//! twice (≈ 5 % of them on the paper mesh, numbered column by column). Energies and the total
+//! area are summed per block over the elements whose lowest node the block holds, then over the
+//! blocks in order. The area forces need the total area, so the block pass sums Σ_{f∋q} ∇_q A_f
+//! and one serial sweep scales it. One parallel region per evaluation (earlier versions used five
+//! passes through an element-major array of 5.5 MB; the thread wake-ups and the memory traffic
+//! cost more than the arithmetic).
 //!
 //! Clamped nodes get their forces like any other; the integrator decides to ignore them.
 
@@ -27,11 +29,6 @@ use crate::mesh::{Mesh, MeshBond};
 use crate::model::ForceParams;
 use glam::DVec3;
 use rayon::prelude::*;
-
-/// Elements (hinges, triangles, bonds) per chunk of the first pass; energies are summed per chunk.
-const ELEMENT_CHUNK: usize = 1024;
-/// Nodes per chunk of the gather pass.
-const NODE_CHUNK: usize = 512;
 
 /// Energies of the membrane terms (reduced units).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -119,74 +116,15 @@ impl MembraneForces {
     }
 }
 
-/// Where each node's contributions to one term live: node n owns the contiguous slots
-/// `start[n]..start[n + 1]`, holding its contributions in ascending element order (hinge, then
-/// position q within the hinge; likewise for triangles and bonds). Built once per topology.
-#[derive(Clone, Debug, Default)]
-struct Layout {
-    start: Vec<u32>,
-}
-
-impl Layout {
-    /// From the node of every entry (entries in ascending element order); returns the layout and
-    /// the slot of every entry.
-    fn build(n_nodes: usize, node_of_entry: &[u32]) -> (Self, Vec<u32>) {
-        let mut start = vec![0u32; n_nodes + 1];
-        for &n in node_of_entry {
-            start[n as usize + 1] += 1;
-        }
-        for n in 0..n_nodes {
-            start[n + 1] += start[n];
-        }
-        let mut fill = start.clone();
-        let dest = node_of_entry
-            .iter()
-            .map(|&n| {
-                let d = fill[n as usize];
-                fill[n as usize] += 1;
-                d
-            })
-            .collect();
-        (Self { start }, dest)
-    }
-
-    #[inline]
-    fn range(&self, n: usize) -> std::ops::Range<usize> {
-        self.start[n] as usize..self.start[n + 1] as usize
-    }
-}
-
-/// Element-major contributions of one term: element e with m entries owns `values[m e..m e + m]`.
-/// `inv[p]` is the entry that node-major position p (see [`Layout`]) reads.
-#[derive(Clone, Debug, Default)]
-struct Slots {
-    values: Vec<DVec3>,
-    inv: Vec<u32>,
-}
-
-impl Slots {
-    /// From the node-major position `dest[s]` of every element-major entry s.
-    fn new(dest: &[u32]) -> Self {
-        let mut inv = vec![0u32; dest.len()];
-        for (s, &p) in dest.iter().enumerate() {
-            inv[p as usize] = s as u32;
-        }
-        Self {
-            values: vec![DVec3::ZERO; dest.len()],
-            inv,
-        }
-    }
-
-    /// Left-to-right sum of the positions in `r`, starting from zero.
-    #[inline]
-    fn sum(&self, r: std::ops::Range<usize>) -> DVec3 {
-        let mut f = DVec3::ZERO;
-        for &e in &self.inv[r] {
-            f += self.values[e as usize];
-        }
-        f
-    }
-}
+/// Nodes per block: every block is handled by one thread, which sums the forces on its own nodes.
+/// A fixed constant (not derived from the thread count), so the energies, which are summed per
+/// block and then over blocks in order, are the same bits whatever the number of threads. 1,024
+/// nodes are 21 columns of the paper mesh: ten blocks for two cores, and only the elements that
+/// straddle a block boundary (≈ 5 %) are evaluated twice.
+const NODE_BLOCK: usize = 1024;
+/// Flag in a block's element list: the element's lowest node lies in this block, so the block
+/// counts its energy (an element touching two blocks is evaluated by both, counted by one).
+const OWNED: u32 = 1 << 31;
 
 /// A hinge with its trigonometry precomputed.
 #[derive(Clone, Copy, Debug)]
@@ -197,43 +135,48 @@ struct HingeTerm {
     sin_phi0: f64,
 }
 
-/// A triangle (its 3 area gradients are its entries).
-#[derive(Clone, Copy, Debug)]
-struct TriangleTerm {
-    nodes: [u32; 3],
-}
-
-/// A bond (F_i and F_j = −F_i are its entries).
+/// A bond between nodes `nodes[0]` and `nodes[1]` with its rest length.
 #[derive(Clone, Copy, Debug)]
 struct BondTerm {
-    i: u32,
-    j: u32,
+    nodes: [u32; 2],
     rest: f64,
 }
 
-/// One term's elements, their slots and the node layout of the slots.
+/// The elements of each term that touch one block of nodes, ascending, tagged with [`OWNED`].
 #[derive(Clone, Debug, Default)]
-struct Term<T> {
-    elements: Vec<T>,
-    layout: Layout,
-    slots: Slots,
+struct Block {
+    hinges: Vec<u32>,
+    triangles: Vec<u32>,
+    spectrin: Vec<u32>,
+    actin: Vec<u32>,
 }
 
-fn bond_term(n_nodes: usize, bonds: &[MeshBond]) -> Term<BondTerm> {
-    let nodes: Vec<u32> = bonds.iter().flat_map(|b| [b.i, b.j]).collect();
-    let (layout, dest) = Layout::build(n_nodes, &nodes);
-    Term {
-        elements: bonds
-            .iter()
-            .map(|b| BondTerm {
-                i: b.i,
-                j: b.j,
-                rest: b.rest,
-            })
-            .collect(),
-        slots: Slots::new(&dest),
-        layout,
+/// Per-block sums: the four energies and the area of the owned elements.
+#[derive(Clone, Copy, Debug, Default)]
+struct BlockSums {
+    bending: f64,
+    area: f64,
+    spectrin: f64,
+    actin: f64,
+}
+
+/// For `n_blocks` blocks and the node lists of a term's elements (in element order), the tagged
+/// element list of every block.
+fn block_lists<const M: usize>(n_blocks: usize, elements: &[[u32; M]]) -> Vec<Vec<u32>> {
+    let mut lists = vec![Vec::new(); n_blocks];
+    for (e, nodes) in elements.iter().enumerate() {
+        let owner = *nodes.iter().min().expect("element with no node") as usize / NODE_BLOCK;
+        let mut seen = [usize::MAX; M];
+        for (q, &n) in nodes.iter().enumerate() {
+            let b = n as usize / NODE_BLOCK;
+            if seen[..q].contains(&b) {
+                continue;
+            }
+            seen[q] = b;
+            lists[b].push(e as u32 | if b == owner { OWNED } else { 0 });
+        }
     }
+    lists
 }
 
 /// Evaluates all membrane terms for one mesh topology, thread-count independent (see the module
@@ -243,64 +186,81 @@ fn bond_term(n_nodes: usize, bonds: &[MeshBond]) -> Term<BondTerm> {
 #[derive(Clone, Debug)]
 pub struct MembraneEvaluator {
     n_nodes: usize,
-    hinges: Term<HingeTerm>,
-    triangles: Term<TriangleTerm>,
-    spectrin: Term<BondTerm>,
-    actin: Term<BondTerm>,
+    hinges: Vec<HingeTerm>,
+    triangles: Vec<[u32; 3]>,
+    spectrin: Vec<BondTerm>,
+    actin: Vec<BondTerm>,
+    blocks: Vec<Block>,
     area0: f64,
-    partials: Vec<f64>,
+    sums: Vec<BlockSums>,
     parallel: bool,
 }
 
 impl MembraneEvaluator {
-    /// Precomputes the slot layout of `mesh`. Runs in parallel (rayon) by default.
+    /// Precomputes the block lists of `mesh`. Runs in parallel (rayon) by default.
     pub fn new(mesh: &Mesh) -> Self {
         let n = mesh.nodes.len();
+        let counts = [
+            mesh.hinges.len(),
+            mesh.triangles.len(),
+            mesh.spectrin.len(),
+            mesh.actin.len(),
+        ];
         assert!(
-            4 * mesh.hinges.len() < u32::MAX as usize
-                && 3 * mesh.triangles.len() < u32::MAX as usize
-                && 2 * mesh.spectrin.len().max(mesh.actin.len()) < u32::MAX as usize,
-            "mesh too large for 32-bit slots"
+            counts.iter().all(|&c| c < OWNED as usize),
+            "mesh too large for 31-bit element indices"
         );
-        let hinge_nodes: Vec<u32> = mesh
+        let hinges: Vec<HingeTerm> = mesh
             .hinges
             .iter()
-            .flat_map(|h| [h.i, h.j, h.k, h.l])
+            .map(|h| HingeTerm {
+                nodes: [h.i, h.j, h.k, h.l],
+                weight: h.weight,
+                cos_phi0: h.phi0.cos(),
+                sin_phi0: h.phi0.sin(),
+            })
             .collect();
-        let (layout, dest) = Layout::build(n, &hinge_nodes);
-        let hinges = Term {
-            elements: mesh
-                .hinges
+        let bonds = |bonds: &[MeshBond]| -> Vec<BondTerm> {
+            bonds
                 .iter()
-                .map(|h| HingeTerm {
-                    nodes: [h.i, h.j, h.k, h.l],
-                    weight: h.weight,
-                    cos_phi0: h.phi0.cos(),
-                    sin_phi0: h.phi0.sin(),
+                .map(|b| BondTerm {
+                    nodes: [b.i, b.j],
+                    rest: b.rest,
                 })
-                .collect(),
-            slots: Slots::new(&dest),
-            layout,
+                .collect()
         };
-        let tri_nodes: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
-        let (layout, dest) = Layout::build(n, &tri_nodes);
-        let triangles = Term {
-            elements: mesh
-                .triangles
-                .iter()
-                .map(|&t| TriangleTerm { nodes: t })
-                .collect(),
-            slots: Slots::new(&dest),
-            layout,
-        };
+        let spectrin = bonds(&mesh.spectrin);
+        let actin = bonds(&mesh.actin);
+        let n_blocks = n.div_ceil(NODE_BLOCK);
+        let nodes_of = |b: &[BondTerm]| b.iter().map(|b| b.nodes).collect::<Vec<_>>();
+        let h = block_lists(
+            n_blocks,
+            &hinges.iter().map(|h| h.nodes).collect::<Vec<_>>(),
+        );
+        let t = block_lists(n_blocks, &mesh.triangles);
+        let s = block_lists(n_blocks, &nodes_of(&spectrin));
+        let a = block_lists(n_blocks, &nodes_of(&actin));
+        let blocks = h
+            .into_iter()
+            .zip(t)
+            .zip(s)
+            .zip(a)
+            .map(|(((hinges, triangles), spectrin), actin)| Block {
+                hinges,
+                triangles,
+                spectrin,
+                actin,
+            })
+            .collect();
         Self {
             n_nodes: n,
             hinges,
-            triangles,
-            spectrin: bond_term(n, &mesh.spectrin),
-            actin: bond_term(n, &mesh.actin),
+            triangles: mesh.triangles.clone(),
+            spectrin,
+            actin,
+            blocks,
             area0: mesh.area0,
-            partials: Vec::new(),
+            sums: Vec::new(),
             parallel: true,
         }
     }
@@ -326,10 +286,10 @@ impl MembraneEvaluator {
     /// one, the evaluator was built from) into `out`.
     pub fn evaluate(&mut self, mesh: &Mesh, params: &ForceParams, out: &mut MembraneForces) {
         assert!(
-            mesh.hinges.len() == self.hinges.elements.len()
-                && mesh.triangles.len() == self.triangles.elements.len()
-                && mesh.spectrin.len() == self.spectrin.elements.len()
-                && mesh.actin.len() == self.actin.elements.len(),
+            mesh.hinges.len() == self.hinges.len()
+                && mesh.triangles.len() == self.triangles.len()
+                && mesh.spectrin.len() == self.spectrin.len()
+                && mesh.actin.len() == self.actin.len(),
             "mesh topology differs from the one the evaluator was built for"
         );
         self.evaluate_positions(&mesh.nodes, params, out);
@@ -346,92 +306,8 @@ impl MembraneEvaluator {
         if out.len() != self.n_nodes {
             out.resize(self.n_nodes);
         }
-        out.energy.bending = self.bending_pass(pos, params.k_b);
-        let total_area = self.area_pass(pos);
-        out.total_area = total_area;
-        out.energy.area = area::energy_of_area(params.k_ae, self.area0, total_area);
-        let area_factor = area::force_factor(params.k_ae, self.area0, total_area);
-        (out.energy.spectrin, out.energy.actin) = self.bond_passes(pos, params.k_s, params.k_a);
-        self.gather_pass(area_factor, out);
-    }
-
-    /// Pass 1, bending: the 4 forces of every hinge into their slots; returns the energy.
-    fn bending_pass(&mut self, pos: &[DVec3], k_b: f64) -> f64 {
-        chunked(
-            self.parallel,
-            &self.hinges.elements,
-            &mut self.hinges.slots.values,
-            4,
-            &mut self.partials,
-            |hinges, out| {
-                let mut e = 0.0;
-                for (h, o) in hinges.iter().zip(out.chunks_exact_mut(4)) {
-                    let [i, j, k, l] = h.nodes.map(|n| pos[n as usize]);
-                    let (f, eh) = membrane_bending::hinge_forces_energy(
-                        k_b * h.weight,
-                        h.cos_phi0,
-                        h.sin_phi0,
-                        i,
-                        j,
-                        k,
-                        l,
-                    );
-                    o.copy_from_slice(&f);
-                    e += eh;
-                }
-                e
-            },
-        );
-        ordered_sum(&self.partials)
-    }
-
-    /// Pass 1, area: ∇A_f of every triangle into its 3 slots; returns the total area A.
-    fn area_pass(&mut self, pos: &[DVec3]) -> f64 {
-        chunked(
-            self.parallel,
-            &self.triangles.elements,
-            &mut self.triangles.slots.values,
-            3,
-            &mut self.partials,
-            |triangles, out| {
-                let mut a = 0.0;
-                for (t, o) in triangles.iter().zip(out.chunks_exact_mut(3)) {
-                    let [i, j, k] = t.nodes.map(|n| pos[n as usize]);
-                    let (g, af) = area::triangle_area_gradient(i, j, k);
-                    o.copy_from_slice(&g);
-                    a += af;
-                }
-                a
-            },
-        );
-        ordered_sum(&self.partials)
-    }
-
-    /// Pass 1, spectrin and actin: F_i and F_j = −F_i of every bond; returns both energies.
-    fn bond_passes(&mut self, pos: &[DVec3], k_s: f64, k_a: f64) -> (f64, f64) {
-        let p = self.parallel;
-        let es = bond_pass(p, &mut self.spectrin, k_s, pos, &mut self.partials);
-        let ea = bond_pass(p, &mut self.actin, k_a, pos, &mut self.partials);
-        (es, ea)
-    }
-
-    /// Pass 2: every node sums its contiguous slots, in their fixed order.
-    fn gather_pass(&self, area_factor: f64, out: &mut MembraneForces) {
-        let (h, t, s, a) = (&self.hinges, &self.triangles, &self.spectrin, &self.actin);
-        let gather = |c: usize,
-                      bending: &mut [DVec3],
-                      area: &mut [DVec3],
-                      spectrin: &mut [DVec3],
-                      actin: &mut [DVec3]| {
-            let base = c * NODE_CHUNK;
-            for m in 0..bending.len() {
-                let n = base + m;
-                bending[m] = h.slots.sum(h.layout.range(n));
-                area[m] = t.slots.sum(t.layout.range(n)) * area_factor;
-                spectrin[m] = s.slots.sum(s.layout.range(n));
-                actin[m] = a.slots.sum(a.layout.range(n));
-            }
-        };
+        let mut sums = std::mem::take(&mut self.sums);
+        let block_pass = |b: usize, f: BlockForces<'_>| self.block(b, pos, params, f);
         let MembraneForces {
             bending,
             area,
@@ -441,21 +317,137 @@ impl MembraneEvaluator {
         } = out;
         if self.parallel {
             bending
-                .par_chunks_mut(NODE_CHUNK)
-                .zip(area.par_chunks_mut(NODE_CHUNK))
-                .zip(spectrin.par_chunks_mut(NODE_CHUNK))
-                .zip(actin.par_chunks_mut(NODE_CHUNK))
+                .par_chunks_mut(NODE_BLOCK)
+                .zip(area.par_chunks_mut(NODE_BLOCK))
+                .zip(spectrin.par_chunks_mut(NODE_BLOCK))
+                .zip(actin.par_chunks_mut(NODE_BLOCK))
                 .enumerate()
-                .for_each(|(c, (((b, a), s), ac))| gather(c, b, a, s, ac));
+                .map(|(b, (((bending, area), spectrin), actin))| {
+                    block_pass(
+                        b,
+                        BlockForces {
+                            bending,
+                            area,
+                            spectrin,
+                            actin,
+                        },
+                    )
+                })
+                .collect_into_vec(&mut sums);
         } else {
-            bending
-                .chunks_mut(NODE_CHUNK)
-                .zip(area.chunks_mut(NODE_CHUNK))
-                .zip(spectrin.chunks_mut(NODE_CHUNK))
-                .zip(actin.chunks_mut(NODE_CHUNK))
-                .enumerate()
-                .for_each(|(c, (((b, a), s), ac))| gather(c, b, a, s, ac));
+            sums.clear();
+            sums.extend(
+                bending
+                    .chunks_mut(NODE_BLOCK)
+                    .zip(area.chunks_mut(NODE_BLOCK))
+                    .zip(spectrin.chunks_mut(NODE_BLOCK))
+                    .zip(actin.chunks_mut(NODE_BLOCK))
+                    .enumerate()
+                    .map(|(b, (((bending, area), spectrin), actin))| {
+                        block_pass(
+                            b,
+                            BlockForces {
+                                bending,
+                                area,
+                                spectrin,
+                                actin,
+                            },
+                        )
+                    }),
+            );
         }
+        // Left to right over blocks: a fixed order.
+        let total = sums.iter().fold(BlockSums::default(), |a, s| BlockSums {
+            bending: a.bending + s.bending,
+            area: a.area + s.area,
+            spectrin: a.spectrin + s.spectrin,
+            actin: a.actin + s.actin,
+        });
+        self.sums = sums;
+        out.total_area = total.area;
+        out.energy = MembraneEnergies {
+            bending: total.bending,
+            area: area::energy_of_area(params.k_ae, self.area0, total.area),
+            spectrin: total.spectrin,
+            actin: total.actin,
+        };
+        let c = area::force_factor(params.k_ae, self.area0, total.area);
+        out.area.iter_mut().for_each(|g| *g *= c);
+    }
+
+    /// One block: the forces on its nodes from every element touching them, each node's sum in
+    /// ascending element order, then position within the element (so a node's force does not
+    /// depend on the blocking either); `f.area` receives Σ ∇A_f, not yet scaled. Returns the sums
+    /// over the elements the block owns.
+    fn block(
+        &self,
+        b: usize,
+        pos: &[DVec3],
+        params: &ForceParams,
+        f: BlockForces<'_>,
+    ) -> BlockSums {
+        let base = b * NODE_BLOCK;
+        let block = &self.blocks[b];
+        let mut sums = BlockSums::default();
+        let BlockForces {
+            bending,
+            area,
+            spectrin,
+            actin,
+        } = f;
+        for o in [&mut *bending, &mut *area, &mut *spectrin, &mut *actin] {
+            o.iter_mut().for_each(|x| *x = DVec3::ZERO);
+        }
+        // Adds `forces[q]` to the block's node `nodes[q]` when that node is in the block.
+        fn scatter<const M: usize>(
+            out: &mut [DVec3],
+            base: usize,
+            nodes: &[u32; M],
+            forces: &[DVec3; M],
+        ) {
+            for (&n, &fq) in nodes.iter().zip(forces) {
+                if let Some(o) = out.get_mut((n as usize).wrapping_sub(base)) {
+                    *o += fq;
+                }
+            }
+        }
+        let k_b = params.k_b;
+        for &tag in &block.hinges {
+            let h = &self.hinges[(tag & !OWNED) as usize];
+            let [i, j, k, l] = h.nodes.map(|n| pos[n as usize]);
+            let (fh, e) = membrane_bending::hinge_forces_energy(
+                k_b * h.weight,
+                h.cos_phi0,
+                h.sin_phi0,
+                i,
+                j,
+                k,
+                l,
+            );
+            scatter(bending, base, &h.nodes, &fh);
+            if tag & OWNED != 0 {
+                sums.bending += e;
+            }
+        }
+        for &tag in &block.triangles {
+            let t = &self.triangles[(tag & !OWNED) as usize];
+            let [i, j, k] = t.map(|n| pos[n as usize]);
+            let (g, a) = area::triangle_area_gradient(i, j, k);
+            scatter(area, base, t, &g);
+            if tag & OWNED != 0 {
+                sums.area += a;
+            }
+        }
+        sums.spectrin = bonds_block(
+            &self.spectrin,
+            &block.spectrin,
+            params.k_s,
+            pos,
+            base,
+            spectrin,
+        );
+        sums.actin = bonds_block(&self.actin, &block.actin, params.k_a, pos, base, actin);
+        sums
     }
 
     /// Convenience: a fresh [`MembraneForces`] for `mesh.nodes`.
@@ -466,83 +458,54 @@ impl MembraneEvaluator {
     }
 }
 
+/// One block's slices of the four per-term force arrays.
+struct BlockForces<'a> {
+    bending: &'a mut [DVec3],
+    area: &'a mut [DVec3],
+    spectrin: &'a mut [DVec3],
+    actin: &'a mut [DVec3],
+}
+
 /// All membrane forces and energies of `mesh` (builds a [`MembraneEvaluator`]; keep one instead
 /// when evaluating repeatedly).
 pub fn membrane_forces(mesh: &Mesh, params: &ForceParams) -> MembraneForces {
     MembraneEvaluator::new(mesh).compute(mesh, params)
 }
 
-/// Runs `f(elements, out)` over [`ELEMENT_CHUNK`]-sized pieces of `elements`, each with its own
-/// piece of `values` (`per` entries per element), serially or with rayon, and leaves the returned
-/// per-chunk values in `partials`, in chunk order.
-fn chunked<T: Sync, F>(
-    parallel: bool,
-    elements: &[T],
-    values: &mut [DVec3],
-    per: usize,
-    partials: &mut Vec<f64>,
-    f: F,
-) where
-    F: Fn(&[T], &mut [DVec3]) -> f64 + Sync + Send,
-{
-    debug_assert_eq!(values.len(), per * elements.len());
-    if parallel {
-        elements
-            .par_chunks(ELEMENT_CHUNK)
-            .zip(values.par_chunks_mut(per * ELEMENT_CHUNK))
-            .map(|(e, v)| f(e, v))
-            .collect_into_vec(partials);
-    } else {
-        partials.clear();
-        partials.extend(
-            elements
-                .chunks(ELEMENT_CHUNK)
-                .zip(values.chunks_mut(per * ELEMENT_CHUNK))
-                .map(|(e, v)| f(e, v)),
-        );
-    }
-}
-
-/// Left-to-right sum (a fixed order).
-fn ordered_sum(values: &[f64]) -> f64 {
-    values.iter().fold(0.0, |a, &b| a + b)
-}
-
-/// F_i (and F_j = −F_i) of every bond into their slots; returns the energy. Same formulas (and
-/// bits) as [`bond::force_on_i`] and [`bond::energy`], with one square root per bond.
-fn bond_pass(
-    parallel: bool,
-    term: &mut Term<BondTerm>,
+/// The bonds of one block: F_i = −k (|r_ij| − ℓ0) r̂_ij on i and −F_i on j, added to the block's
+/// nodes; returns the energy of the owned bonds. Same formulas (and bits) as [`bond::force_on_i`]
+/// and [`bond::energy`], with one square root per bond.
+fn bonds_block(
+    bonds: &[BondTerm],
+    list: &[u32],
     k: f64,
     pos: &[DVec3],
-    partials: &mut Vec<f64>,
+    base: usize,
+    out: &mut [DVec3],
 ) -> f64 {
-    let values = &mut term.slots.values;
-    chunked(
-        parallel,
-        &term.elements,
-        values,
-        2,
-        partials,
-        |bonds, out| {
-            let mut e = 0.0;
-            for (b, o) in bonds.iter().zip(out.chunks_exact_mut(2)) {
-                let rij = pos[b.i as usize] - pos[b.j as usize];
-                let r = rij.length();
-                let d = r - b.rest;
-                let f = if r == 0.0 {
-                    DVec3::ZERO
-                } else {
-                    rij * (-k * d / r)
-                };
-                o[0] = f;
-                o[1] = -f;
-                e += 0.5 * k * d * d;
-            }
-            e
-        },
-    );
-    ordered_sum(partials)
+    let mut e = 0.0;
+    for &tag in list {
+        let b = &bonds[(tag & !OWNED) as usize];
+        let [i, j] = b.nodes.map(|n| n as usize);
+        let rij = pos[i] - pos[j];
+        let r = rij.length();
+        let d = r - b.rest;
+        let f = if r == 0.0 {
+            DVec3::ZERO
+        } else {
+            rij * (-k * d / r)
+        };
+        if let Some(o) = out.get_mut(i.wrapping_sub(base)) {
+            *o += f;
+        }
+        if let Some(o) = out.get_mut(j.wrapping_sub(base)) {
+            *o -= f;
+        }
+        if tag & OWNED != 0 {
+            e += 0.5 * k * d * d;
+        }
+    }
+    e
 }
 
 /// Energy Σ k/2 (|r_ij| − ℓ0)² of a list of bonds (reference definition, through [`bond::energy`]).
@@ -726,19 +689,52 @@ mod tests {
         }
         assert!((f.energy.bending - eb).abs() <= 1e-13 * eb);
         assert!((f.energy.area - ea).abs() <= 1e-13 * ea);
-        // Bond slots are bit-identical to bond::force_on_i.
-        let mut ev = MembraneEvaluator::new(&m);
-        ev.evaluate(&m, &p, &mut MembraneForces::default());
-        for (k, b) in ev.spectrin.elements.iter().enumerate() {
-            let (ri, rj) = (m.nodes[b.i as usize], m.nodes[b.j as usize]);
-            let fi = bond::force_on_i(p.k_s, b.rest, ri, rj);
-            assert_eq!(fi, ev.spectrin.slots.values[2 * k]);
-            assert_eq!(-fi, ev.spectrin.slots.values[2 * k + 1]);
+        // Each node sums in the scatter loop's order (ascending element, then position), so the
+        // bending and bond forces are the same bits as the serial scatter loops.
+        assert!(
+            f.bending == bend,
+            "bending differs bitwise from the scatter loop"
+        );
+        assert!(
+            f.spectrin == sp,
+            "spectrin differs bitwise from the scatter loop"
+        );
+    }
+
+    #[test]
+    fn blocking_does_not_change_the_bits_of_a_node_force() {
+        // Number the paper mesh backwards so that elements straddle blocks differently: every
+        // node's force must be the same bits as the serial scatter loop's, over many blocks.
+        let mut m = perturbed_paper_mesh(true);
+        let n = m.len() as u32;
+        let flip = |i: u32| n - 1 - i;
+        m.nodes.reverse();
+        for t in &mut m.triangles {
+            *t = t.map(flip);
         }
+        for h in &mut m.hinges {
+            (h.i, h.j, h.k, h.l) = (flip(h.i), flip(h.j), flip(h.k), flip(h.l));
+        }
+        for b in m.spectrin.iter_mut().chain(m.actin.iter_mut()) {
+            (b.i, b.j) = (flip(b.i), flip(b.j));
+        }
+        let p = ForceParams::paper();
+        let f = eval(&m, &p);
+        let mut bend = vec![DVec3::ZERO; m.len()];
+        let eb = membrane_bending::add_forces(p.k_b, &m.hinges, &m.nodes, &mut bend);
+        assert!(f.bending == bend);
+        assert!((f.energy.bending - eb).abs() <= 1e-12 * eb.abs().max(1e-300));
+        let mut ac = vec![DVec3::ZERO; m.len()];
+        for b in &m.actin {
+            let fi = bond::force_on_i(p.k_a, b.rest, m.nodes[b.i as usize], m.nodes[b.j as usize]);
+            ac[b.i as usize] += fi;
+            ac[b.j as usize] -= fi;
+        }
+        assert!(f.actin == ac);
     }
 
     /// A paper-size mesh (9,648 nodes) with every node moved randomly by ~5 % of an edge.
-    fn perturbed_paper_mesh(rest_dihedral: bool) -> Mesh {
+    pub(super) fn perturbed_paper_mesh(rest_dihedral: bool) -> Mesh {
         let mut m = Mesh::cylinder(&AxonSpec {
             rest_dihedral,
             ..AxonSpec::paper()
@@ -984,21 +980,6 @@ mod tests {
         let p = ForceParams::paper();
         let mut f = MembraneForces::zeros(m.len());
         let mut ev = MembraneEvaluator::new(&m).with_parallel(false);
-        let tb = best_time_us(|| {
-            std::hint::black_box(ev.bending_pass(&m.nodes, p.k_b));
-        });
-        let ta = best_time_us(|| {
-            std::hint::black_box(ev.area_pass(&m.nodes));
-        });
-        let ts = best_time_us(|| {
-            std::hint::black_box(ev.bond_passes(&m.nodes, p.k_s, p.k_a));
-        });
-        let tg = best_time_us(|| ev.gather_pass(0.5, &mut f));
-        println!(
-            "serial passes: bending {tb:.1} µs ({:.1} ns/hinge), area {ta:.1} µs, bonds {ts:.1} µs, \
-             gather {tg:.1} µs",
-            tb * 1e3 / m.hinges.len() as f64
-        );
         let serial = best_time_us(|| ev.evaluate(&m, &p, &mut f));
         println!("membrane evaluation, 9,648 nodes, serial: {serial:.1} µs");
         for threads in [1, 2] {
@@ -1016,5 +997,23 @@ mod tests {
             "evaluator construction: {:.1} ms",
             t.elapsed().as_secs_f64() * 1e3
         );
+    }
+}
+#[cfg(test)]
+mod instr_count {
+    use super::*;
+    /// For `valgrind --tool=callgrind --toggle-collect='*evaluate_positions*'`: 10 serial
+    /// evaluations of the perturbed paper mesh.
+    #[test]
+    #[ignore]
+    fn ten_serial_evaluations() {
+        let m = tests::perturbed_paper_mesh(false);
+        let p = ForceParams::paper();
+        let mut f = MembraneForces::zeros(m.len());
+        let mut ev = MembraneEvaluator::new(&m).with_parallel(false);
+        for _ in 0..10 {
+            ev.evaluate(&m, &p, &mut f);
+        }
+        std::hint::black_box(&f);
     }
 }
