@@ -8,6 +8,7 @@
 //! τ_c = f·τ̄_relieved + (1 − f)·t_max, i.e. an unrelieved replicate counts as t_max (a lower
 //! bound of its relief time), so a condition that rarely relieves is not ranked as fast.
 
+use crate::fit::{fit_sigmoid, Sigmoid};
 use crate::sweep::{aggregate_file_name, Plan};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -30,9 +31,12 @@ pub const PRESETS: [&str; 8] = [
 /// Name of the report file.
 pub const REPORT_FILE: &str = "REPRODUCTION.md";
 
-/// Minimum nematic order above which a condition "keeps" its order (Fig 3C, 4B).
+/// Minimum nematic order above which a condition "keeps" its order (Fig 3C, 4B). The order
+/// rows (Fig 3C, 3D, 4B, 4C, 5C, 5E, 5F) use the minimum over the *loaded window* (samples with
+/// n_beads ≥ N/2, `min_nematic_order_loaded` of the sweep) and print the whole-run minimum next
+/// to it.
 pub const ORDER_KEPT: f64 = 0.9;
-/// |Kendall τ| at least this: a monotonic trend (Fig 5 C, F, G, H).
+/// |Kendall τ| at least this: a monotonic trend (Fig 5C, F; printed for 5G, H).
 pub const TREND_TAU: f64 = 0.6;
 /// Fig 4D: the ratio τ(N = 1)/τ(N = 5) counts as "3–4×" inside this range.
 pub const RATIO_RANGE: (f64, f64) = (2.5, 4.5);
@@ -49,6 +53,198 @@ pub const DILATION_N5: (f64, f64) = (0.2, 0.4);
 pub const DILATION_N1: (f64, f64) = (0.4, 0.8);
 /// t_max when a sweep directory does not say (the presets' 30 s).
 pub const DEFAULT_T_MAX_S: f64 = 30.0;
+/// Fig 5G, H: the sigmoid fit of τ_c(log10 k) must explain at least this fraction of the variance
+/// of the condition means (R²).
+pub const SIGMOID_R2: f64 = 0.8;
+/// Fig 5G, H: the fitted curve's change over the swept range must be at least this many pooled
+/// standard errors of the condition means (≈ 2 standard errors of a difference of two means),
+/// else the "sigmoid" is fitted noise.
+pub const SIGMOID_STEP_SE: f64 = 3.0;
+
+/// The sigmoid check of Fig 5G, H on the condition means τ_c at rates k > 0.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SigmoidCheck {
+    /// The fitted curve τ(x), x = log10 k (None: fewer than 4 rates k > 0, or no fit).
+    pub fit: Option<Sigmoid>,
+    /// R² of the curve on the condition means (None: no fit, or the means are all equal).
+    pub r2: Option<f64>,
+    /// |τ(x_max) − τ(x_min)|: the fitted change over the swept range [s].
+    pub step_s: Option<f64>,
+    /// Pooled standard error of the condition means, √(mean SE²) [s] (None: no replicate spread).
+    pub se_s: Option<f64>,
+    /// The positive rates fitted [1/s], ascending.
+    pub rates: Vec<f64>,
+    /// The conditions of the rule that failed (empty with a fit: holds).
+    pub failed: Vec<String>,
+    pub verdict: Verdict,
+}
+
+/// Fits the sigmoid to the condition means `means` (τ_c) at `rates` with standard errors `ses`,
+/// and applies the rule of Fig 5G (`sign` = +1: relief time rises with the rate) or 5H (−1).
+/// Rates ≤ 0 cannot go on the log axis: they are left out (the plots draw rate 0 as a reference
+/// line; the report prints its τ_c). Holds iff: a fit exists (≥ 4 positive rates), R² ≥
+/// [`SIGMOID_R2`], the midpoint 10^x0 lies inside [min k, max k], the fitted change over that
+/// range is ≥ [`SIGMOID_STEP_SE`] pooled standard errors (not tested when no error is known),
+/// the width w is below its upper bound (the x range: otherwise the data show no plateau, the
+/// curve is a straight line), and sign·(τ_hi − τ_lo) > 0. Flat means give "no sigmoid", never
+/// a NaN.
+pub fn sigmoid_check(rates: &[f64], means: &[f64], ses: &[Option<f64>], sign: f64) -> SigmoidCheck {
+    let mut pts: Vec<(f64, f64, Option<f64>)> = rates
+        .iter()
+        .zip(means)
+        .zip(ses.iter().chain(std::iter::repeat(&None)))
+        .filter(|((k, m), _)| **k > 0.0 && k.is_finite() && m.is_finite())
+        .map(|((k, m), se)| (*k, *m, *se))
+        .collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let rates: Vec<f64> = pts.iter().map(|p| p.0).collect();
+    let x: Vec<f64> = rates.iter().map(|k| k.log10()).collect();
+    let y: Vec<f64> = pts.iter().map(|p| p.1).collect();
+    let se2: Vec<f64> = pts.iter().filter_map(|p| p.2).map(|e| e * e).collect();
+    let se_s = (!se2.is_empty()).then(|| (se2.iter().sum::<f64>() / se2.len() as f64).sqrt());
+    let mut out = SigmoidCheck {
+        fit: None,
+        r2: None,
+        step_s: None,
+        se_s,
+        rates,
+        failed: Vec::new(),
+        verdict: Verdict::NoData,
+    };
+    let finite = |f: &Sigmoid| {
+        [f.tau_lo, f.tau_hi, f.x0, f.w, f.sse]
+            .iter()
+            .all(|v| v.is_finite())
+    };
+    if x.len() < 4 {
+        out.failed.push(format!(
+            "no fit: {} rates k > 0 with data (need ≥ 4)",
+            x.len()
+        ));
+        return out;
+    }
+    let Some(fit) = fit_sigmoid(&x, &y).filter(finite) else {
+        out.failed
+            .push("no sigmoid: the fit did not converge".into());
+        out.verdict = Verdict::Differs;
+        return out;
+    };
+    out.fit = Some(fit);
+    let (x_lo, x_hi) = (x[0], x[x.len() - 1]);
+    let spread = y.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+        - y.iter().cloned().fold(f64::INFINITY, f64::min);
+    out.r2 = fit.r_squared(&x, &y);
+    if out.r2.is_none() || spread <= 1e-12 * y.iter().fold(1.0f64, |m, v| m.max(v.abs())) {
+        out.r2 = None;
+        out.failed
+            .push("no sigmoid: the condition means are all equal".into());
+        out.verdict = Verdict::Differs;
+        return out;
+    }
+    let step = (fit.eval(x_hi) - fit.eval(x_lo)).abs();
+    out.step_s = Some(step);
+    if let Some(se) = se_s {
+        if step < SIGMOID_STEP_SE * se {
+            out.failed.push(format!(
+                "no sigmoid: fitted change {step:.2} s < {SIGMOID_STEP_SE}·SE = {:.2} s \
+                 (within the replicate noise)",
+                SIGMOID_STEP_SE * se
+            ));
+        }
+    }
+    let r2 = out.r2.unwrap_or(f64::NEG_INFINITY);
+    if r2 < SIGMOID_R2 {
+        out.failed.push(format!("R² {r2:.2} < {SIGMOID_R2}"));
+    }
+    if fit.x0 < x_lo || fit.x0 > x_hi {
+        out.failed.push(format!(
+            "midpoint {} s⁻¹ outside the swept {}–{} s⁻¹",
+            sig3(fit.midpoint_rate()),
+            sig3(out.rates[0]),
+            sig3(out.rates[out.rates.len() - 1])
+        ));
+    }
+    if fit.w_at_upper_bound(x_hi - x_lo) {
+        out.failed
+            .push("w at its upper bound (no plateau in the range: a straight line)".into());
+    }
+    if sign * (fit.tau_hi - fit.tau_lo) <= 0.0 {
+        out.failed.push(format!(
+            "wrong direction: τ_hi − τ_lo = {:.2} s (the paper: {})",
+            fit.tau_hi - fit.tau_lo,
+            if sign > 0.0 { "> 0" } else { "< 0" }
+        ));
+    }
+    out.verdict = Verdict::of(out.failed.is_empty());
+    out
+}
+
+/// A number in 3 significant digits, plain (0.0316, 3.16, 316).
+fn sig3(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let d = (2 - x.abs().log10().floor() as i32).max(0) as usize;
+    format!("{x:.d$}")
+}
+
+impl SigmoidCheck {
+    /// The smallest spacing of the fitted rates in decades (0 with fewer than 2).
+    fn min_gap(&self) -> f64 {
+        self.rates
+            .windows(2)
+            .map(|w| (w[1] / w[0]).log10())
+            .fold(None, |m: Option<f64>, g| Some(m.map_or(g, |m| m.min(g))))
+            .unwrap_or(0.0)
+    }
+
+    /// The measured text: the fit, its quality and what failed.
+    pub fn text(&self) -> String {
+        let Some(f) = self.fit else {
+            return self.failed.join("; ");
+        };
+        let mut m = format!(
+            "sigmoid on τ_c at k > 0 ({} rates): midpoint k0 = {} s⁻¹ (log10 k0 = {:.2}), slope \
+             {:.2} s per decade at k0 (w = {} decades{}), plateaus τ_lo {:.2} s (low k), τ_hi \
+             {:.2} s (high k), R² {} on the condition means",
+            self.rates.len(),
+            sig3(f.midpoint_rate()),
+            f.x0,
+            f.midpoint_slope(),
+            sig3(f.w),
+            if f.w < 0.1 * self.min_gap() {
+                ": a step between two rates, its width not resolved"
+            } else {
+                ""
+            },
+            f.tau_lo,
+            f.tau_hi,
+            self.r2
+                .map(|r| format!("{r:.2}"))
+                .unwrap_or_else(|| "—".into()),
+        );
+        match (self.step_s, self.se_s) {
+            (Some(st), Some(se)) => {
+                let _ = write!(
+                    m,
+                    ", fitted change over the range {st:.2} s vs {SIGMOID_STEP_SE}·SE {:.2} s",
+                    SIGMOID_STEP_SE * se
+                );
+            }
+            (Some(st), None) => {
+                let _ = write!(
+                    m,
+                    ", fitted change over the range {st:.2} s (no SE: step not tested)"
+                );
+            }
+            _ => {}
+        }
+        if !self.failed.is_empty() {
+            let _ = write!(m, "; fails: {}", self.failed.join(", "));
+        }
+        m
+    }
+}
 
 /// The verdict of one claim.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -100,8 +296,14 @@ pub struct PointStats {
     /// Over the relieved replicates only.
     pub relief_mean_s: Option<f64>,
     pub relief_std_s: Option<f64>,
+    /// Whole-run minimum of S_x (summary.json), mean over replicates.
     pub min_nematic_mean: Option<f64>,
+    /// Minimum of S_x over the loaded window (n_beads ≥ N/2), mean over replicates.
+    pub min_nematic_loaded_mean: Option<f64>,
+    /// SF at the whole-run minimum of S_x, mean over replicates.
     pub shape_factor_mean: Option<f64>,
+    /// SF at the loaded-window minimum of S_x, mean over replicates.
+    pub shape_factor_loaded_mean: Option<f64>,
     pub max_dilation_mean: Option<f64>,
     pub t_max_s: f64,
 }
@@ -125,6 +327,36 @@ impl PointStats {
             return Some(self.t_max_s);
         }
         Some(f * self.relief_mean_s? + (1.0 - f) * self.t_max_s)
+    }
+    /// The standard error of τ_c: the sample std of the censored replicate values (relieved
+    /// ones as measured, unrelieved ones at t_max; reconstructed from n, f, τ̄ and its std) over
+    /// √n. `None` with fewer than 2 replicates, or 2 or more relieved without a std.
+    pub fn censored_relief_se_s(&self) -> Option<f64> {
+        let n = self.n;
+        if n < 2 {
+            return None;
+        }
+        let f = self.relieved_fraction?;
+        let k = (f * n as f64).round() as usize;
+        let t = self.t_max_s;
+        let (sum, ss) = if k == 0 {
+            (n as f64 * t, n as f64 * t * t)
+        } else {
+            let m = self.relief_mean_s?;
+            let var = match (k, self.relief_std_s) {
+                (1, _) => 0.0,
+                (_, Some(sd)) => sd * sd,
+                _ => return None,
+            };
+            let u = (n - k) as f64;
+            (
+                k as f64 * m + u * t,
+                (k - 1) as f64 * var + k as f64 * m * m + u * t * t,
+            )
+        };
+        let mean = sum / n as f64;
+        let var = ((ss - n as f64 * mean * mean) / (n - 1) as f64).max(0.0);
+        Some((var / n as f64).sqrt())
     }
     /// "τ_c 12.3 s (f 8/10, τ̄ 11.0 ± 2.0 s over relieved)".
     pub fn relief_text(&self) -> String {
@@ -304,7 +536,9 @@ pub fn load_preset(dir: &Path, name: &str) -> io::Result<Preset> {
             relief_mean_s: get(row, "relief_time_mean_s"),
             relief_std_s: get(row, "relief_time_std_s"),
             min_nematic_mean: get(row, "min_nematic_order_mean"),
+            min_nematic_loaded_mean: get(row, "min_nematic_order_loaded_mean"),
             shape_factor_mean: get(row, "shape_factor_at_min_nematic_mean"),
+            shape_factor_loaded_mean: get(row, "shape_factor_at_min_nematic_loaded_mean"),
             max_dilation_mean: get(row, "max_dilation_mean"),
             t_max_s,
         });
@@ -445,18 +679,24 @@ pub fn evaluate(root: &Path) -> Vec<Claim> {
 
     // --- Fig 3 ---
     let c = "stiff chains (k_b = 1e-19 N·m²) keep S_x ≈ 1";
-    let r = "min S_x (mean) > 0.9 at every density";
+    let r = "loaded min S_x (mean) > 0.9 at every density";
     match presets.get("fig3") {
         None => out.push(no_data("Fig 3C", c, r, &miss("fig3"))),
         Some(p) => {
-            let v: Vec<Option<f64>> = DENS
+            let pts: Vec<Option<&PointStats>> = DENS
                 .iter()
-                .map(|&d| {
-                    p.find(&[(KB, 1e-19), (DENSITY, d)])
-                        .and_then(|x| x.min_nematic_mean)
-                })
+                .map(|&d| p.find(&[(KB, 1e-19), (DENSITY, d)]))
                 .collect();
-            let measured = fmt_by_density(&v, "min S_x");
+            let v: Vec<Option<f64>> = pts
+                .iter()
+                .map(|x| x.and_then(|x| x.min_nematic_loaded_mean))
+                .collect();
+            let measured = DENS
+                .iter()
+                .zip(&pts)
+                .map(|(d, x)| format!("φ {d}: {}", order_text(*x)))
+                .collect::<Vec<_>>()
+                .join("; ");
             let verdict = if v.iter().any(|x| x.is_none()) {
                 Verdict::NoData
             } else {
@@ -466,20 +706,18 @@ pub fn evaluate(root: &Path) -> Vec<Claim> {
         }
     }
     let c = "flexible chains (k_b = 1e-21) lose more order at high density";
-    let r = "min S_x(1e-21, 0.9 φmax) < min S_x(1e-21, 0.3 φmax) and < min S_x(1e-19, 0.9 φmax)";
+    let r = "loaded min S_x: (1e-21, 0.9 φmax) < (1e-21, 0.3 φmax) and < (1e-19, 0.9 φmax)";
     match presets.get("fig3") {
         None => out.push(no_data("Fig 3D / S2", c, r, &miss("fig3"))),
         Some(p) => {
-            let g = |kb: f64, d: f64| {
-                p.find(&[(KB, kb), (DENSITY, d)])
-                    .and_then(|x| x.min_nematic_mean)
-            };
+            let pt = |kb: f64, d: f64| p.find(&[(KB, kb), (DENSITY, d)]);
+            let g = |kb: f64, d: f64| pt(kb, d).and_then(|x| x.min_nematic_loaded_mean);
             let (a, b, s) = (g(1e-21, 0.9), g(1e-21, 0.3), g(1e-19, 0.9));
             let measured = format!(
-                "min S_x: 1e-21 at 0.9 {}, at 0.3 {}; 1e-19 at 0.9 {}",
-                f2(a),
-                f2(b),
-                f2(s)
+                "1e-21 at 0.9: {}; 1e-21 at 0.3: {}; 1e-19 at 0.9: {}",
+                order_text(pt(1e-21, 0.9)),
+                order_text(pt(1e-21, 0.3)),
+                order_text(pt(1e-19, 0.9))
             );
             let verdict = match (a, b, s) {
                 (Some(a), Some(b), Some(s)) => Verdict::of(a < b && a < s),
@@ -491,8 +729,8 @@ pub fn evaluate(root: &Path) -> Vec<Claim> {
 
     // --- Fig 4 ---
     let c = "N_chain ≤ 3 loses nematic order, N_chain > 3 retains it";
-    let r = "at every density: min S_x < 0.9 for N = 1, 2, 3 (N = 1 has no bonds: S_x ≡ 0) and \
-             ≥ 0.9 for N = 4, 5";
+    let r = "at every density: loaded min S_x < 0.9 for N = 1, 2, 3 (N = 1 has no bonds: \
+             S_x ≡ 0) and ≥ 0.9 for N = 4, 5";
     match presets.get("fig4") {
         None => out.push(no_data("Fig 4B / S3", c, r, &miss("fig4"))),
         Some(p) => {
@@ -500,11 +738,12 @@ pub fn evaluate(root: &Path) -> Vec<Claim> {
             let mut ok = true;
             let mut any_missing = false;
             for &d in &DENS {
-                let v: Vec<Option<f64>> = (1..=5)
-                    .map(|n| {
-                        p.find(&[(NCHAIN, n as f64), (DENSITY, d)])
-                            .and_then(|x| x.min_nematic_mean)
-                    })
+                let pts: Vec<Option<&PointStats>> = (1..=5)
+                    .map(|n| p.find(&[(NCHAIN, n as f64), (DENSITY, d)]))
+                    .collect();
+                let v: Vec<Option<f64>> = pts
+                    .iter()
+                    .map(|x| x.and_then(|x| x.min_nematic_loaded_mean))
                     .collect();
                 any_missing |= v.iter().any(|x| x.is_none());
                 for (i, x) in v.iter().enumerate() {
@@ -517,8 +756,12 @@ pub fn evaluate(root: &Path) -> Vec<Claim> {
                     }
                 }
                 parts.push(format!(
-                    "φ {d}: N=1..5 {}",
-                    v.iter().map(|x| f2(*x)).collect::<Vec<_>>().join(", ")
+                    "φ {d}: N=1..5 loaded {} (whole run {})",
+                    v.iter().map(|x| f2(*x)).collect::<Vec<_>>().join(", "),
+                    pts.iter()
+                        .map(|x| f2(x.and_then(|x| x.min_nematic_mean)))
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ));
             }
             let verdict = if any_missing {
@@ -530,8 +773,8 @@ pub fn evaluate(root: &Path) -> Vec<Claim> {
         }
     }
     let c = "shape factor at min S_x scales with N_chain and is insensitive to density";
-    let r = "at every density SF strictly increasing in N = 1..5, and for every N the spread \
-             (max − min) over densities ≤ 0.05";
+    let r = "SF at the loaded min S_x: at every density strictly increasing in N = 1..5, and \
+             for every N the spread (max − min) over densities ≤ 0.05";
     match presets.get("fig4") {
         None => out.push(no_data("Fig 4C", c, r, &miss("fig4"))),
         Some(p) => {
@@ -541,7 +784,7 @@ pub fn evaluate(root: &Path) -> Vec<Claim> {
                     (1..=5)
                         .map(|n| {
                             p.find(&[(NCHAIN, n as f64), (DENSITY, d)])
-                                .and_then(|x| x.shape_factor_mean)
+                                .and_then(|x| x.shape_factor_loaded_mean)
                         })
                         .collect()
                 })
@@ -565,9 +808,16 @@ pub fn evaluate(root: &Path) -> Vec<Claim> {
                 let mut m = DENS
                     .iter()
                     .zip(&g)
-                    .map(|(d, r)| {
+                    .map(|(&d, r)| {
+                        let whole = (1..=5)
+                            .map(|n| {
+                                f2(p.find(&[(NCHAIN, n as f64), (DENSITY, d)])
+                                    .and_then(|x| x.shape_factor_mean))
+                            })
+                            .collect::<Vec<_>>()
+                            .join(", ");
                         format!(
-                            "φ {d}: SF N=1..5 {}",
+                            "φ {d}: SF N=1..5 {} (at the whole-run min {whole})",
                             r.iter()
                                 .map(|x| format!("{x:.3}"))
                                 .collect::<Vec<_>>()
@@ -631,25 +881,28 @@ pub fn evaluate(root: &Path) -> Vec<Claim> {
         }
     }
     let c = "shape factor falls as fission speeds up";
-    let r = "Kendall τ(k_fission, SF at min S_x) ≤ −0.6";
+    let r = "Kendall τ(k_fission, SF at the loaded min S_x) ≤ −0.6";
     match presets.get("fig5_fission") {
         None => out.push(no_data("Fig 5C", c, r, &miss("fig5_fission"))),
         Some(p) => out.push(stat_trend(
             &p.series(FISSION, &[]),
             FISSION,
+            |x| x.shape_factor_loaded_mean,
             |x| x.shape_factor_mean,
             -1.0,
             ("Fig 5C", c, r, "SF"),
         )),
     }
     let c = "fission prolongs relief, sigmoidally in log k_fission";
-    let r = "monotonic-trend check (no sigmoid fit here): Kendall τ(k_fission, τ_c) ≥ 0.6";
+    let r = sigmoid_rule("τ_hi > τ_lo (fission prolongs relief)");
     match presets.get("fig5_fission") {
-        None => out.push(no_data("Fig 5G", c, r, &miss("fig5_fission"))),
-        Some(p) => {
-            let (tau, text) = relief_trend(&p.series(FISSION, &[]), FISSION);
-            out.push(tau_claim(tau, TREND_TAU, 1.0, text, ("Fig 5G", c, r)));
-        }
+        None => out.push(no_data("Fig 5G", c, &r, &miss("fig5_fission"))),
+        Some(p) => out.push(sigmoid_claim(
+            &p.series(FISSION, &[]),
+            FISSION,
+            1.0,
+            ("Fig 5G", c, &r),
+        )),
     }
     let c = "fusion elongates chains beyond the initial N_chain = 5";
     let r = "late mean chain length (mean over t ≥ 5 s) > 5 at k_fusion = 100 s⁻¹";
@@ -673,15 +926,15 @@ pub fn evaluate(root: &Path) -> Vec<Claim> {
         }
     }
     let c = "minimum nematic order insensitive to fusion rate";
-    let r = "spread (max − min) of min S_x over the fusion rates ≤ 0.1";
+    let r = "spread (max − min) of the loaded min S_x over the fusion rates ≤ 0.1";
     match presets.get("fig5_fusion") {
         None => out.push(no_data("Fig 5E", c, r, &miss("fig5_fusion"))),
         Some(p) => {
             let s = p.series(FUSION, &[]);
-            let v: Vec<f64> = s.iter().filter_map(|x| x.min_nematic_mean).collect();
+            let v: Vec<f64> = s.iter().filter_map(|x| x.min_nematic_loaded_mean).collect();
             let m = s
                 .iter()
-                .map(|x| format!("k={}: {}", x.values[FUSION], f2(x.min_nematic_mean)))
+                .map(|x| format!("k={}: {}", x.values[FUSION], order_text(Some(x))))
                 .collect::<Vec<_>>()
                 .join("; ");
             let verdict = if v.len() < 2 || v.len() != s.len() {
@@ -695,25 +948,28 @@ pub fn evaluate(root: &Path) -> Vec<Claim> {
         }
     }
     let c = "shape factor rises with fusion rate";
-    let r = "Kendall τ(k_fusion, SF at min S_x) ≥ 0.6";
+    let r = "Kendall τ(k_fusion, SF at the loaded min S_x) ≥ 0.6";
     match presets.get("fig5_fusion") {
         None => out.push(no_data("Fig 5F", c, r, &miss("fig5_fusion"))),
         Some(p) => out.push(stat_trend(
             &p.series(FUSION, &[]),
             FUSION,
+            |x| x.shape_factor_loaded_mean,
             |x| x.shape_factor_mean,
             1.0,
             ("Fig 5F", c, r, "SF"),
         )),
     }
     let c = "fusion shortens relief, sigmoidally in log k_fusion";
-    let r = "monotonic-trend check (no sigmoid fit here): Kendall τ(k_fusion, τ_c) ≤ −0.6";
+    let r = sigmoid_rule("τ_hi < τ_lo (fusion shortens relief)");
     match presets.get("fig5_fusion") {
-        None => out.push(no_data("Fig 5H", c, r, &miss("fig5_fusion"))),
-        Some(p) => {
-            let (tau, text) = relief_trend(&p.series(FUSION, &[]), FUSION);
-            out.push(tau_claim(tau, TREND_TAU, -1.0, text, ("Fig 5H", c, r)));
-        }
+        None => out.push(no_data("Fig 5H", c, &r, &miss("fig5_fusion"))),
+        Some(p) => out.push(sigmoid_claim(
+            &p.series(FUSION, &[]),
+            FUSION,
+            -1.0,
+            ("Fig 5H", c, &r),
+        )),
     }
     let c = "phase diagram: fission prolongs jams, fusion shortens them";
     let r = "mean over fusion rates of Kendall τ(k_fission, τ_c) > 0 and mean over fission rates \
@@ -770,12 +1026,53 @@ pub fn evaluate(root: &Path) -> Vec<Claim> {
     out
 }
 
-fn fmt_by_density(v: &[Option<f64>], what: &str) -> String {
-    DENS.iter()
-        .zip(v)
-        .map(|(d, x)| format!("φ {d}: {what} {}", f2(*x)))
-        .collect::<Vec<_>>()
-        .join("; ")
+/// The rule text of Fig 5G, H.
+fn sigmoid_rule(direction: &str) -> String {
+    format!(
+        "fit τ(x) = τ_lo + (τ_hi − τ_lo)/(1 + exp(−(x − x0)/w)), x = log10 k, to τ_c of the rates \
+         k > 0 (k = 0 is off the log axis: printed, not fitted); holds iff R² ≥ {SIGMOID_R2} on \
+         the condition means, the midpoint 10^x0 inside the swept rates, the fitted change over \
+         them ≥ {SIGMOID_STEP_SE} pooled SE of τ_c, w below its bound (the x range) and \
+         {direction}"
+    )
+}
+
+/// Fig 5G, H: the sigmoid check of τ_c along `key`, with the k = 0 reference, the Kendall τ and
+/// the per-rate numbers.
+fn sigmoid_claim(
+    series: &[&PointStats],
+    key: &str,
+    sign: f64,
+    (fig, c, r): (&str, &str, &str),
+) -> Claim {
+    let rates: Vec<f64> = series.iter().map(|p| p.num(key).unwrap()).collect();
+    let means: Vec<f64> = series
+        .iter()
+        .map(|p| p.censored_relief_s().unwrap_or(f64::NAN))
+        .collect();
+    let ses: Vec<Option<f64>> = series.iter().map(|p| p.censored_relief_se_s()).collect();
+    let check = sigmoid_check(&rates, &means, &ses, sign);
+    let (tau, per_rate) = relief_trend(series, key);
+    let mut m = check.text();
+    if let Some(z) = series.iter().find(|p| p.num(key) == Some(0.0)) {
+        if let Some(t) = z.censored_relief_s() {
+            let _ = write!(m, "; k = 0 (not fitted): τ_c {t:.2} s");
+        }
+    }
+    let _ = write!(m, "; Kendall τ(k, τ_c) {}; {per_rate}", f2(tau));
+    claim(fig, c, r, m, check.verdict)
+}
+
+/// "min S_x loaded 0.951 (whole run 0.000)".
+fn order_text(p: Option<&PointStats>) -> String {
+    match p {
+        None => "—".into(),
+        Some(p) => format!(
+            "min S_x loaded {} (whole run {})",
+            f2(p.min_nematic_loaded_mean),
+            f2(p.min_nematic_mean)
+        ),
+    }
 }
 
 fn chain_text(vals: &[(String, Option<(f64, f64)>)]) -> String {
@@ -875,10 +1172,12 @@ fn tau_claim(
     }
 }
 
+/// Kendall τ of `stat` along `key`; `whole`: the whole-run counterpart, printed next to it.
 fn stat_trend(
     series: &[&PointStats],
     key: &str,
     stat: impl Fn(&PointStats) -> Option<f64>,
+    whole: impl Fn(&PointStats) -> Option<f64>,
     sign: f64,
     (fig, c, r, what): (&str, &str, &str, &str),
 ) -> Claim {
@@ -886,7 +1185,14 @@ fn stat_trend(
     let ys: Vec<f64> = series.iter().filter_map(|p| stat(p)).collect();
     let text = series
         .iter()
-        .map(|p| format!("k={}: {what} {}", p.values[key], f2(stat(p))))
+        .map(|p| {
+            format!(
+                "k={}: {what} {} (whole run {})",
+                p.values[key],
+                f2(stat(p)),
+                f2(whole(p))
+            )
+        })
         .collect::<Vec<_>>()
         .join("; ");
     let tau = if ys.len() == xs.len() {
@@ -1054,10 +1360,17 @@ pub fn report(root: &Path, header: &str) -> String {
          relieved fraction; \"τ̄ … over relieved\" is the mean (± sample std) **over the relieved \
          replicates only**; τ_c = f·τ̄ + (1 − f)·t_max counts every unrelieved replicate as t_max \
          (a lower bound of the true mean), and trends and ratios use τ_c. S_x is the nematic \
-         order (0 by definition without bonds), SF the shape factor at the minimum of S_x, \
-         Kendall τ the rank correlation (+1: strictly rising, −1: strictly falling). The \
-         sigmoid fits of Fig 5G, H are not made here: those rows check only the monotonic \
-         trend.\n\n",
+         order (0 by definition without bonds). \"Loaded min S_x\" is the minimum of S_x over \
+         the samples with at least half of the run's configured bead count N in the axon \
+         (`min_nematic_order_loaded`), which leaves out the filling start and the draining tail \
+         where a few beads remain and S_x is noise; the order rows judge it and print the \
+         whole-run minimum next to it. SF is the shape factor at that minimum. Kendall τ is the \
+         rank correlation (+1: strictly rising, −1: strictly falling). Fig 5G, H fit a sigmoid \
+         in log10 k to τ_c of the rates k > 0 (Levenberg–Marquardt, `axonjam_io::fit`; the \
+         plots' fig5g/h_sigmoid.json fit the relieved replicates instead, so their numbers \
+         differ); R² is on the condition means, the slope is dτ/dlog10 k at the midpoint, SE \
+         the pooled standard error of τ_c over the replicates; with 5 rates and 4 parameters \
+         R² alone is a weak test, hence the step and midpoint conditions.\n\n",
     );
     s.push_str(
         "| panel | claim of the paper | rule | measured | verdict |\n|---|---|---|---|---|\n",

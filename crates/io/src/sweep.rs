@@ -669,12 +669,19 @@ pub struct AggregateReport {
 }
 
 /// Columns of `conditions.csv` after `point` and the axis columns, `replicate` and `seed`.
-pub const CONDITION_COLUMNS: [&str; 11] = [
+/// `target_beads` and the `*_loaded` columns are computed at aggregation time from the run's
+/// `config.toml` and `timeseries.csv` ([`loaded_order`]); the others come from `summary.json`.
+pub const CONDITION_COLUMNS: [&str; 16] = [
     "relief_time_s",
     "relieved",
     "min_nematic_order",
     "t_min_nematic_order_s",
     "shape_factor_at_min_nematic",
+    "target_beads",
+    "loaded_min_beads",
+    "min_nematic_order_loaded",
+    "t_min_nematic_order_loaded_s",
+    "shape_factor_at_min_nematic_loaded",
     "max_dilation",
     "min_mean_abs_vx",
     "exits_back",
@@ -683,7 +690,6 @@ pub const CONDITION_COLUMNS: [&str; 11] = [
     "wall_s",
 ];
 
-/// Statistics of `conditions_summary.csv`, each as `<name>_mean`, `<name>_std`.
 /// The columns of `conditions_summary.csv` that are not varied keys, in file order: `point`, then
 /// (after the axis columns) `n`, the relief statistics and `<stat>_mean`, `<stat>_std` for every
 /// [`SUMMARY_STATS`]. Readers (the claims report, the plots) use this list to tell axis columns
@@ -705,11 +711,109 @@ pub fn summary_stat_columns() -> Vec<String> {
     cols
 }
 
-pub const SUMMARY_STATS: [&str; 3] = [
+/// Statistics of `conditions_summary.csv`, each as `<name>_mean`, `<name>_std` (over the complete
+/// replicates that have a value).
+pub const SUMMARY_STATS: [&str; 5] = [
     "min_nematic_order",
+    "min_nematic_order_loaded",
     "shape_factor_at_min_nematic",
+    "shape_factor_at_min_nematic_loaded",
     "max_dilation",
 ];
+
+/// The loaded window of a run: the samples with `n_beads ≥ LOADED_FRACTION · target_beads`
+/// (or `LOADED_FRACTION` of the run's peak `n_beads` if it never gets there; [`loaded_order`]).
+pub const LOADED_FRACTION: f64 = 0.5;
+
+/// The minimum nematic order of a run over its loaded window (see [`loaded_order`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LoadedOrder {
+    /// The bead count N the window is defined from.
+    pub target_beads: usize,
+    /// True if `target_beads` is the configured N (`protocol` and density settings of the run's
+    /// `config.toml`); false if it fell back to the largest `n_beads` of the time series.
+    pub target_from_config: bool,
+    /// The window's threshold: samples with `n_beads ≥ min_beads` (≥ 1).
+    pub min_beads: f64,
+    /// True if the axon never held half of `target_beads`, so the window is the samples with at
+    /// least half of the run's peak `n_beads` instead (e.g. N_chain = 1 at the paper's injection
+    /// rate: single beads leave about as fast as they enter and at most ≈ 20 % of N are present).
+    pub window_from_peak: bool,
+    /// min of `nematic_order` over the loaded samples (`None`: no sample is loaded).
+    pub min_nematic_order: Option<f64>,
+    /// The time of that minimum (the first, on ties).
+    pub t_min_s: Option<f64>,
+    /// `shape_factor` at that sample.
+    pub shape_factor_at_min: Option<f64>,
+}
+
+/// The configured bead count N of a run directory: `Protocol::target_beads` of the model its
+/// `config.toml` resolves to, N = floor(x·φmax·πR²L / (4/3·π r_m³)) (Table 1; the injector aims
+/// for it, as N directly with `protocol.stop_generation = "present"` and as round(N/N_chain)
+/// chains with `"generated"`; summary.json does not carry it). `None` if the file is missing or
+/// does not resolve.
+pub fn run_target_beads(run_dir: &Path) -> Option<usize> {
+    let config = Config::load::<&str>(&run_dir.join("config.toml"), &[]).ok()?;
+    let model = config.to_model().ok()?;
+    Some(model.protocol.target_beads(&model.force, &model.axon))
+}
+
+/// The minimum of `nematic_order` over the samples of a time series (`t_s`, `n_beads`,
+/// `nematic_order`, `shape_factor` columns; `rows` of numbers, `None` where a cell is not one)
+/// whose `n_beads` is at least half of `target_beads` (and at least 1). This leaves out the
+/// filling start and the draining tail, where a few beads (or none with bonds, S_x = 0) remain
+/// and S_x is noise. `target_beads = None`: N is the largest `n_beads` of the series
+/// (`target_from_config` false). If no sample reaches N/2, the window is the samples with at
+/// least half of the series' largest `n_beads` (`window_from_peak`), so every run with beads
+/// has a value. `None` if the series has no `n_beads` or `nematic_order` column, or no
+/// `n_beads` at all.
+pub fn loaded_order(
+    header: &[String],
+    rows: &[Vec<Option<f64>>],
+    target_beads: Option<usize>,
+) -> Option<LoadedOrder> {
+    let col = |name: &str| header.iter().position(|h| h == name);
+    let (ct, cn, cs) = (col("t_s")?, col("n_beads")?, col("nematic_order")?);
+    let csf = col("shape_factor");
+    let cell = |r: &Vec<Option<f64>>, c: usize| r.get(c).copied().flatten();
+    let peak = rows
+        .iter()
+        .filter_map(|r| cell(r, cn))
+        .fold(f64::NEG_INFINITY, f64::max);
+    if !peak.is_finite() {
+        return None;
+    }
+    let (target, from_config) = match target_beads {
+        Some(n) => (n, true),
+        None => (peak.max(0.0).round() as usize, false),
+    };
+    let mut threshold = (LOADED_FRACTION * target as f64).max(1.0);
+    let window_from_peak = peak + 1e-9 < threshold;
+    if window_from_peak {
+        threshold = (LOADED_FRACTION * peak).max(1.0);
+    }
+    let mut best: Option<(f64, Option<f64>, Option<f64>)> = None;
+    for r in rows {
+        let (Some(n), Some(sx)) = (cell(r, cn), cell(r, cs)) else {
+            continue;
+        };
+        if n + 1e-9 < threshold || sx.is_nan() {
+            continue;
+        }
+        if best.is_none_or(|(b, _, _)| sx < b) {
+            best = Some((sx, cell(r, ct), csf.and_then(|c| cell(r, c))));
+        }
+    }
+    Some(LoadedOrder {
+        target_beads: target,
+        target_from_config: from_config,
+        min_beads: threshold,
+        window_from_peak,
+        min_nematic_order: best.map(|b| b.0),
+        t_min_s: best.and_then(|b| b.1),
+        shape_factor_at_min: best.and_then(|b| b.2),
+    })
+}
 
 fn invalid(message: String) -> io::Error {
     io::Error::new(io::ErrorKind::InvalidData, message)
@@ -895,6 +999,36 @@ pub fn aggregate(
             RunStatus::Incomplete | RunStatus::Missing => report.missing.push(run.dir.clone()),
         }
     }
+    // Per-run statistics of the loaded window, from each complete run's timeseries.csv (read
+    // again below for the aggregate series; existing run directories need no rerun).
+    let mut loaded: HashMap<usize, Option<LoadedOrder>> = HashMap::new();
+    for run in &plan.runs {
+        if summaries.contains_key(&run.index) {
+            let dir = sweep_dir.join(&run.dir);
+            let s = read_series(&dir.join("timeseries.csv"))?;
+            loaded.insert(
+                run.index,
+                loaded_order(&s.header, &s.rows, run_target_beads(&dir)),
+            );
+        }
+    }
+    let loaded_stat = |index: usize, key: &str| -> Option<f64> {
+        let l = loaded.get(&index).copied().flatten()?;
+        match key {
+            "min_nematic_order_loaded" => l.min_nematic_order,
+            "t_min_nematic_order_loaded_s" => l.t_min_s,
+            "shape_factor_at_min_nematic_loaded" => l.shape_factor_at_min,
+            _ => None,
+        }
+    };
+    // A statistic of a run: from the loaded window or from summary.json.
+    let stat = |index: usize, s: &serde_json::Value, key: &str| -> Option<f64> {
+        if key.contains("_loaded") {
+            loaded_stat(index, key)
+        } else {
+            num(s, key)
+        }
+    };
     let values_of = |p: usize| -> Vec<String> {
         plan.points
             .get(p)
@@ -924,9 +1058,24 @@ pub fn aggregate(
             "min_nematic_order",
             "t_min_nematic_order_s",
             "shape_factor_at_min_nematic",
-            "max_dilation",
-            "min_mean_abs_vx",
         ] {
+            row.push(cell(num(s, key)));
+        }
+        let window = loaded.get(&run.index).copied().flatten();
+        row.push(
+            window
+                .map(|l| l.target_beads.to_string())
+                .unwrap_or_default(),
+        );
+        row.push(cell(window.map(|l| l.min_beads)));
+        for key in [
+            "min_nematic_order_loaded",
+            "t_min_nematic_order_loaded_s",
+            "shape_factor_at_min_nematic_loaded",
+        ] {
+            row.push(cell(loaded_stat(run.index, key)));
+        }
+        for key in ["max_dilation", "min_mean_abs_vx"] {
             row.push(cell(num(s, key)));
         }
         let ints = [
@@ -949,13 +1098,13 @@ pub fn aggregate(
     header.extend(summary_stat_columns().into_iter().skip(1));
     let mut rows = Vec::new();
     for point in &plan.points {
-        let done: Vec<&serde_json::Value> = plan
+        let done: Vec<(usize, &serde_json::Value)> = plan
             .runs_of(point.point)
-            .filter_map(|r| summaries.get(&r.index))
+            .filter_map(|r| summaries.get(&r.index).map(|s| (r.index, s)))
             .collect();
         let relief: Vec<f64> = done
             .iter()
-            .filter_map(|s| num(s, "relief_time_s"))
+            .filter_map(|(_, s)| num(s, "relief_time_s"))
             .collect();
         let mut row = vec![point.point.to_string()];
         row.extend(values_of(point.point));
@@ -969,7 +1118,7 @@ pub fn aggregate(
         row.push(cell(m));
         row.push(cell(s));
         for key in SUMMARY_STATS {
-            let xs: Vec<f64> = done.iter().filter_map(|s| num(s, key)).collect();
+            let xs: Vec<f64> = done.iter().filter_map(|(i, s)| stat(*i, s, key)).collect();
             let (m, s) = mean_std(&xs);
             row.push(cell(m));
             row.push(cell(s));

@@ -1,18 +1,25 @@
 //! The claims report on synthetic sweep directories whose verdicts are known.
 
 use axonjam_io::claims::{
-    evaluate, kendall_tau, load_preset, protocol_rows, report, write_report, Claim, Verdict,
+    evaluate, kendall_tau, load_preset, protocol_rows, report, sigmoid_check, write_report, Claim,
+    Verdict, SIGMOID_R2,
 };
 use std::fs;
 use std::path::Path;
 
 const STATS: &str = "n,relieved_fraction,relief_time_mean_s,relief_time_std_s,\
-min_nematic_order_mean,min_nematic_order_std,shape_factor_at_min_nematic_mean,\
-shape_factor_at_min_nematic_std,max_dilation_mean,max_dilation_std";
+min_nematic_order_mean,min_nematic_order_std,min_nematic_order_loaded_mean,\
+min_nematic_order_loaded_std,shape_factor_at_min_nematic_mean,shape_factor_at_min_nematic_std,\
+shape_factor_at_min_nematic_loaded_mean,shape_factor_at_min_nematic_loaded_std,\
+max_dilation_mean,max_dilation_std";
 
-/// One row: varied values, then (n, f, τ̄, min S_x, SF, dilation).
+/// One row: varied values, then (n, f, τ̄, loaded min S_x, SF at it, dilation).
 type Stats = (usize, f64, Option<f64>, f64, f64, f64);
 type Row<'a> = (&'a [&'a str], Stats);
+
+/// The whole-run min S_x and SF written next to the loaded ones: the draining-tail artefact
+/// (0: a few unbonded beads left), so a verdict that holds proves the loaded column was judged.
+const WHOLE_RUN: f64 = 0.0;
 
 fn write_summary(dir: &Path, keys: &[&str], rows: &[Row]) {
     fs::create_dir_all(dir).unwrap();
@@ -20,7 +27,7 @@ fn write_summary(dir: &Path, keys: &[&str], rows: &[Row]) {
     for (p, (vals, (n, f, tau, sx, sf, dil))) in rows.iter().enumerate() {
         let tau = tau.map(|t| t.to_string()).unwrap_or_default();
         s.push_str(&format!(
-            "{p},{},{n},{f},{tau},,{sx},,{sf},,{dil},\n",
+            "{p},{},{n},{f},{tau},,{WHOLE_RUN},,{sx},,{WHOLE_RUN},,{sf},,{dil},\n",
             vals.join(",")
         ));
     }
@@ -213,7 +220,21 @@ fn fig5_fission_fusion_and_trends() {
     assert!(find(&c, "Fig 5A")
         .measured
         .contains("k=100.0: L̄ late 1.00 (max 5.00)"));
-    assert!(find(&c, "Fig 5G").measured.starts_with("Kendall τ 1.00"));
+    let g = &find(&c, "Fig 5G").measured;
+    assert!(g.starts_with("sigmoid on τ_c at k > 0 (5 rates)"), "{g}");
+    assert!(g.contains("; k = 0 (not fitted): τ_c 5.00 s"), "{g}");
+    assert!(g.contains("Kendall τ(k, τ_c) 1.000"), "{g}");
+    assert!(!g.contains("fails"), "{g}");
+    // Rising between 0.1 and 1 s⁻¹: the midpoint lies there.
+    let k0: f64 = g
+        .split("midpoint k0 = ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((0.1..=1.0).contains(&k0), "{g}");
+    assert!(find(&c, "Fig 5E").measured.contains("(whole run 0.000)"));
 
     // Swapped: fission shortening, fusion fragmenting -> differs.
     rate_sweep(
@@ -228,6 +249,96 @@ fn fig5_fission_fusion_and_trends() {
     for fig in ["Fig 5A", "Fig 5C", "Fig 5G"] {
         assert_eq!(find(&c, fig).verdict, Verdict::Differs, "{fig}");
     }
+    assert!(find(&c, "Fig 5G").measured.contains("wrong direction"));
+
+    // Flat relief times: a clear "no sigmoid", no NaN.
+    let flat = [20.0; 6];
+    rate_sweep(
+        tmp.path(),
+        "fig5_fission",
+        "lifecycle.fission_rate_per_s",
+        &flat,
+        &[5.0, 4.8, 3.0, 1.2, 1.0, 1.0],
+        &[0.36, 0.35, 0.3, 0.1, 0.02, 0.0],
+    );
+    let g = find(&evaluate(tmp.path()), "Fig 5G").clone();
+    assert_eq!(g.verdict, Verdict::Differs);
+    assert!(g.measured.contains("no sigmoid"), "{}", g.measured);
+    assert!(!g.measured.contains("NaN") && !g.measured.contains("nan"));
+}
+
+#[test]
+fn sigmoid_check_rules() {
+    let rates = [0.0, 0.01, 0.1, 1.0, 10.0, 100.0];
+    let curve = |lo: f64, hi: f64, x0: f64, w: f64| -> Vec<f64> {
+        rates
+            .iter()
+            .map(|&k: &f64| {
+                let x = if k > 0.0 { k.log10() } else { -9.0 };
+                lo + (hi - lo) / (1.0 + (-(x - x0) / w).exp())
+            })
+            .collect()
+    };
+    let se = [Some(0.5); 6];
+    // A clean rise, midpoint 10^-0.5 s⁻¹: holds; rate 0 is not fitted.
+    let up = curve(10.0, 25.0, -0.5, 0.3);
+    let c = sigmoid_check(&rates, &up, &se, 1.0);
+    assert_eq!(c.verdict, Verdict::Holds, "{}", c.text());
+    assert_eq!(c.rates, [0.01, 0.1, 1.0, 10.0, 100.0]);
+    let f = c.fit.unwrap();
+    assert!(
+        (f.x0 + 0.5).abs() < 1e-3 && (f.w - 0.3).abs() < 1e-3,
+        "{f:?}"
+    );
+    assert!(c.r2.unwrap() > 0.999 && c.r2.unwrap() >= SIGMOID_R2);
+    // The same curve judged as fusion (must fall): wrong direction.
+    let c = sigmoid_check(&rates, &up, &se, -1.0);
+    assert_eq!(c.verdict, Verdict::Differs);
+    assert!(c.failed.iter().any(|f| f.contains("wrong direction")));
+    // A step within the noise: SE 3 s, the change 1 s < 3·SE.
+    let small = curve(20.0, 21.0, -0.5, 0.3);
+    let c = sigmoid_check(&rates, &small, &[Some(3.0); 6], 1.0);
+    assert_eq!(c.verdict, Verdict::Differs);
+    assert!(
+        c.failed[0].starts_with("no sigmoid: fitted change"),
+        "{:?}",
+        c.failed
+    );
+    // Midpoint beyond the swept rates (10^3 s⁻¹): the data only show the start of a rise.
+    let late = curve(10.0, 25.0, 3.0, 0.5);
+    let c = sigmoid_check(&rates, &late, &se, 1.0);
+    assert!(
+        c.failed.iter().any(|f| f.contains("outside the swept")),
+        "{}",
+        c.text()
+    );
+    // A straight line in log k: no plateau, w at its bound.
+    let line: Vec<f64> = rates
+        .iter()
+        .map(|&k: &f64| 20.0 + 2.0 * k.max(1e-9).log10())
+        .collect();
+    let c = sigmoid_check(&rates, &line, &se, 1.0);
+    assert_eq!(c.verdict, Verdict::Differs);
+    assert!(
+        c.failed.iter().any(|f| f.contains("upper bound")),
+        "{}",
+        c.text()
+    );
+    // Flat: no sigmoid, no R², no NaN anywhere in the text.
+    let c = sigmoid_check(&rates, &[7.0; 6], &se, 1.0);
+    assert_eq!(c.verdict, Verdict::Differs);
+    assert_eq!(c.r2, None);
+    assert!(c
+        .text()
+        .contains("no sigmoid: the condition means are all equal"));
+    assert!(!c.text().to_lowercase().contains("nan"));
+    // Too few positive rates: no data.
+    let c = sigmoid_check(&rates[..4], &up[..4], &se, 1.0);
+    assert_eq!(c.verdict, Verdict::NoData);
+    // Unknown SE (one replicate): the step is not tested.
+    let c = sigmoid_check(&rates, &up, &[None; 6], 1.0);
+    assert_eq!(c.verdict, Verdict::Holds);
+    assert!(c.text().contains("no SE: step not tested"));
 }
 
 #[test]
@@ -328,4 +439,74 @@ fn protocol_table_and_report_file() {
         text.contains("over the relieved \nreplicates only") || text.contains("over the relieved")
     );
     assert!(text.contains("| Fig 4D |"));
+}
+
+#[test]
+fn fig3_order_rows_judge_the_loaded_minimum() {
+    let tmp = tempfile::tempdir().unwrap();
+    let kb = "mitochondria.bending_rigidity_n_m2";
+    let mut vals: Vec<([&str; 2], f64)> = Vec::new();
+    for k in ["1e-21", "1e-20", "1e-19"] {
+        for d in ["0.3", "0.6", "0.9"] {
+            let sx = match (k, d) {
+                ("1e-19", _) => 0.95,
+                ("1e-21", "0.9") => 0.4,
+                _ => 0.8,
+            };
+            vals.push(([k, d], sx));
+        }
+    }
+    let rows: Vec<Row> = vals
+        .iter()
+        .map(|(v, sx)| (v.as_slice(), (10, 1.0, Some(5.0), *sx, 0.3, 0.0)))
+        .collect();
+    write_summary(&tmp.path().join("fig3"), &[kb, D], &rows);
+    let c = evaluate(tmp.path());
+    // The whole-run minima are all 0 (WHOLE_RUN): judged on them, 3C would differ.
+    let x = find(&c, "Fig 3C");
+    assert_eq!(x.verdict, Verdict::Holds, "{}", x.measured);
+    assert!(
+        x.measured
+            .contains("φ 0.3: min S_x loaded 0.950 (whole run 0.000)"),
+        "{}",
+        x.measured
+    );
+    let x = find(&c, "Fig 3D / S2");
+    assert_eq!(x.verdict, Verdict::Holds, "{}", x.measured);
+}
+
+#[test]
+fn censored_standard_error_known_value() {
+    use axonjam_io::claims::PointStats;
+    // 4 replicates, 2 relieved at 10 ± 2 s (sample std), 2 unrelieved at t_max = 30 s: the
+    // censored values have mean 20 s and sample variance
+    // ((k−1)s² + k·m² + (n−k)·T² − n·τ_c²)/(n − 1) = (4 + 200 + 1800 − 1600)/3 = 404/3.
+    let p = PointStats {
+        point: 0,
+        values: Default::default(),
+        n: 4,
+        relieved_fraction: Some(0.5),
+        relief_mean_s: Some(10.0),
+        relief_std_s: Some(2.0),
+        min_nematic_mean: None,
+        min_nematic_loaded_mean: None,
+        shape_factor_mean: None,
+        shape_factor_loaded_mean: None,
+        max_dilation_mean: None,
+        t_max_s: 30.0,
+    };
+    assert_eq!(p.censored_relief_s(), Some(20.0));
+    let se = p.censored_relief_se_s().unwrap();
+    assert!((se - (404.0f64 / 3.0 / 4.0).sqrt()).abs() < 1e-12, "{se}");
+    // All unrelieved: every value is t_max, no spread.
+    let q = PointStats {
+        relieved_fraction: Some(0.0),
+        relief_mean_s: None,
+        relief_std_s: None,
+        ..p.clone()
+    };
+    assert_eq!(q.censored_relief_se_s(), Some(0.0));
+    // One replicate: unknown.
+    let r = PointStats { n: 1, ..p };
+    assert_eq!(r.censored_relief_se_s(), None);
 }

@@ -2,7 +2,10 @@
 //! `# expect: <message>`), and aggregation on synthetic run directories.
 
 use axonjam_core::rng::derive_seed;
-use axonjam_io::sweep::{aggregate, record_failure, run_config, run_seed, Plan, SweepSpec};
+use axonjam_io::sweep::{
+    aggregate, loaded_order, record_failure, run_config, run_seed, run_target_beads,
+    summary_stat_columns, Plan, SweepSpec,
+};
 use std::collections::HashSet;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -332,6 +335,11 @@ fn aggregation_of_known_series() {
         "min_nematic_order",
         "t_min_nematic_order_s",
         "shape_factor_at_min_nematic",
+        "target_beads",
+        "loaded_min_beads",
+        "min_nematic_order_loaded",
+        "t_min_nematic_order_loaded_s",
+        "shape_factor_at_min_nematic_loaded",
         "max_dilation",
         "min_mean_abs_vx",
         "exits_back",
@@ -350,6 +358,9 @@ fn aggregation_of_known_series() {
     assert_eq!(rows[3][col(&h, "mitochondria.density_fraction")], "0.6");
     assert_eq!(rows[0][col(&h, "exits_back")], "7");
     assert_eq!(rows[0][col(&h, "exits_far")], "3");
+    // These series have no n_beads / nematic_order columns: no loaded window, empty cells.
+    assert_eq!(rows[0][col(&h, "target_beads")], "");
+    assert_eq!(rows[0][col(&h, "min_nematic_order_loaded")], "");
 
     // conditions_summary.csv: relief statistics over relieved replicates only.
     let (h, rows) = read_csv(&d.join("conditions_summary.csv"));
@@ -429,4 +440,131 @@ fn differing_timeseries_columns_are_an_error() {
     fs::write(d.join("runs/p000-r01/timeseries.csv"), "t_s,a\n0.0,1\n").unwrap();
     let e = aggregate(d, &p, None).unwrap_err().to_string();
     assert!(e.contains("runs/p000-r01/timeseries.csv"), "{e}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// The loaded-window minimum of the nematic order
+// ---------------------------------------------------------------------------------------------
+
+const TS_HEADER: &str = "t_s,n_beads,nematic_order,shape_factor";
+
+/// A run of target N = 81 (0.3 φmax): filling, loaded, draining. The whole-run minimum over
+/// samples with beads is −0.4 (3 beads left at t = 0.35); the loaded window (n_beads ≥ 40.5)
+/// holds t = 0.1 … 0.25, whose minimum is 0.88 at t = 0.2 (n_beads = 41, just in), not the
+/// 0.1 at t = 0.3 (n_beads = 40, just out), nor the −0.4 of the tail.
+const KNOWN: [(f64, f64, f64, f64); 9] = [
+    (0.0, 10.0, 1.0, 0.4),
+    (0.05, 30.0, 0.2, 0.3),
+    (0.1, 60.0, 0.95, 0.36),
+    (0.15, 81.0, 0.92, 0.35),
+    (0.2, 41.0, 0.88, 0.33),
+    (0.25, 50.0, 0.88, 0.2),
+    (0.3, 40.0, 0.1, 0.1),
+    (0.35, 3.0, -0.4, 0.05),
+    (0.4, 0.0, 0.0, 0.0),
+];
+
+fn known_series(scale_s: f64) -> String {
+    let mut ts = format!("{TS_HEADER}\n");
+    for (t, n, s, sf) in KNOWN {
+        let s = if s > 0.5 { s * scale_s } else { s };
+        ts.push_str(&format!("{t:.6},{n},{s:.6},{sf:.6}\n"));
+    }
+    ts
+}
+
+fn rows_of(text: &str) -> (Vec<String>, Vec<Vec<Option<f64>>>) {
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|c| c.parse().ok()).collect())
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn loaded_window_minimum_of_a_known_series() {
+    let (h, rows) = rows_of(&known_series(1.0));
+    let l = loaded_order(&h, &rows, Some(81)).unwrap();
+    assert_eq!(l.target_beads, 81);
+    assert!(l.target_from_config);
+    assert_eq!(l.min_nematic_order, Some(0.88));
+    assert_eq!(l.t_min_s, Some(0.2), "the first of two equal minima");
+    assert_eq!(l.shape_factor_at_min, Some(0.33));
+    // Without a configured N: the largest n_beads of the series (81 here), the same window.
+    let f = loaded_order(&h, &rows, None).unwrap();
+    assert_eq!((f.target_beads, f.target_from_config), (81, false));
+    assert_eq!(f.min_nematic_order, Some(0.88));
+    // A larger N moves the threshold: N = 120 needs ≥ 60 beads, leaving t = 0.1 and 0.15.
+    let big = loaded_order(&h, &rows, Some(120)).unwrap();
+    assert_eq!(big.min_nematic_order, Some(0.92));
+    assert_eq!((big.min_beads, big.window_from_peak), (60.0, false));
+    // N never half reached (peak 81 < 1000/2): the window is n_beads ≥ half the peak, 40.5.
+    let peak = loaded_order(&h, &rows, Some(1000)).unwrap();
+    assert_eq!((peak.min_beads, peak.window_from_peak), (40.5, true));
+    assert_eq!(peak.target_beads, 1000);
+    assert_eq!(peak.min_nematic_order, Some(0.88));
+    assert_eq!(peak.shape_factor_at_min, Some(0.33));
+    // No beads at all: no loaded sample (threshold 1), no value (an empty cell), not 0.
+    let (h0, r0) = rows_of(&format!("{TS_HEADER}\n0.0,0,0.0,0.0\n0.05,0,0.0,0.0\n"));
+    let none = loaded_order(&h0, &r0, Some(81)).unwrap();
+    assert_eq!(none.min_nematic_order, None);
+    assert_eq!(none.shape_factor_at_min, None);
+    // Series without the columns: nothing.
+    let (h2, r2) = rows_of("t_s,a\n0.0,1\n");
+    assert_eq!(loaded_order(&h2, &r2, Some(81)), None);
+}
+
+#[test]
+fn loaded_minimum_is_aggregated_from_existing_run_directories() {
+    let p = plan("replicates = 2\n[base]\n\"mitochondria.density_fraction\" = 0.3\n");
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    p.write(d).unwrap();
+    // Replicate 0: a config.toml that resolves to N = 81 (0.3 φmax, Table 1); replicate 1 has
+    // none (the fallback: the series' largest n_beads, also 81) and its loaded values scaled.
+    for (r, scale) in [(0, 1.0), (1, 0.5)] {
+        let run = d.join(format!("runs/p000-r0{r}"));
+        fs::create_dir_all(&run).unwrap();
+        fs::write(run.join("timeseries.csv"), known_series(scale)).unwrap();
+        let summary = serde_json::json!({
+            "relief_time_s": 1.0, "min_nematic_order": -0.4, "t_min_nematic_order_s": 0.35,
+            "shape_factor_at_min_nematic": 0.05, "max_dilation": 0.0, "steps": 400,
+            "wall_s": 0.1, "min_mean_abs_vx": 0.5,
+        });
+        fs::write(run.join("summary.json"), summary.to_string()).unwrap();
+    }
+    fs::write(
+        d.join("runs/p000-r00/config.toml"),
+        "[mitochondria]\ndensity_fraction = 0.3\n",
+    )
+    .unwrap();
+    assert_eq!(run_target_beads(&d.join("runs/p000-r00")), Some(81));
+    assert_eq!(run_target_beads(&d.join("runs/p000-r01")), None);
+    aggregate(d, &p, None).unwrap();
+
+    let (h, rows) = read_csv(&d.join("conditions.csv"));
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[0][col(&h, "target_beads")], "81");
+    assert_eq!(rows[1][col(&h, "target_beads")], "81");
+    assert_eq!(rows[0][col(&h, "loaded_min_beads")], "40.5");
+    assert_eq!(rows[0][col(&h, "min_nematic_order")], "-0.4");
+    assert_eq!(rows[0][col(&h, "min_nematic_order_loaded")], "0.88");
+    assert_eq!(rows[0][col(&h, "t_min_nematic_order_loaded_s")], "0.2");
+    assert_eq!(
+        rows[0][col(&h, "shape_factor_at_min_nematic_loaded")],
+        "0.33"
+    );
+    // Scaled by 0.5, the loaded samples are 0.475, 0.46, 0.44, 0.44: minimum 0.44 at t = 0.2.
+    assert_eq!(rows[1][col(&h, "min_nematic_order_loaded")], "0.44");
+
+    let (h, rows) = read_csv(&d.join("conditions_summary.csv"));
+    for c in summary_stat_columns() {
+        col(&h, &c);
+    }
+    let f = |name: &str| rows[0][col(&h, name)].parse::<f64>().unwrap();
+    assert!((f("min_nematic_order_loaded_mean") - 0.66).abs() < 1e-12);
+    assert!((f("min_nematic_order_loaded_std") - 0.44 / 2f64.sqrt()).abs() < 1e-12);
+    assert!((f("shape_factor_at_min_nematic_loaded_mean") - 0.33).abs() < 1e-12);
+    assert!((f("min_nematic_order_mean") + 0.4).abs() < 1e-12);
 }

@@ -1,8 +1,7 @@
-//! Plots: the sigmoid fit on known parameters, and every figure drawn from tiny synthetic sweep
-//! directories (2 replicates) in the layout of docs/sweeps.md.
+//! Plots: every figure drawn from tiny synthetic sweep directories (2 replicates) in the layout of
+//! docs/sweeps.md. (The sigmoid fit's own tests are in crates/io/tests/fit.rs.)
 
 use axonjam_viz::plot::data::{Sweep, CHAIN, DENSITY, FISSION, FUSION, STIFFNESS};
-use axonjam_viz::plot::fit::fit_sigmoid;
 use axonjam_viz::plot::{detect, plot_dir, plot_sweep};
 use std::fmt::Write as _;
 use std::fs;
@@ -34,7 +33,7 @@ fn write_sweep(dir: &Path, axes: &[&str], points: &[Vec<f64>], unrelieved: Optio
     fs::create_dir_all(dir.join("aggregate")).unwrap();
     let ax = axes.join(",");
     let mut cond = format!("point,{ax},replicate,seed,relief_time_s,relieved,min_nematic_order,t_min_nematic_order_s,shape_factor_at_min_nematic,max_dilation,min_mean_abs_vx,exits_back,exits_far,steps,wall_s\n");
-    let mut summ = format!("point,{ax},n,relieved_fraction,relief_time_mean_s,relief_time_std_s,min_nematic_order_mean,min_nematic_order_std,shape_factor_at_min_nematic_mean,shape_factor_at_min_nematic_std,max_dilation_mean,max_dilation_std\n");
+    let mut summ = format!("point,{ax},n,relieved_fraction,relief_time_mean_s,relief_time_std_s,min_nematic_order_mean,min_nematic_order_std,min_nematic_order_loaded_mean,min_nematic_order_loaded_std,shape_factor_at_min_nematic_mean,shape_factor_at_min_nematic_std,max_dilation_mean,max_dilation_std\n");
     for (p, vals) in points.iter().enumerate() {
         let vs: Vec<String> = vals.iter().map(|v| format!("{v}")).collect();
         let vs = vs.join(",");
@@ -73,9 +72,10 @@ fn write_sweep(dir: &Path, axes: &[&str], points: &[Vec<f64>], unrelieved: Optio
         };
         writeln!(
             summ,
-            "{p},{vs},{reps},{},{rm},{rs},{},0.007,0.355,0.007,{},0.0",
+            "{p},{vs},{reps},{},{rm},{rs},{},0.007,{},0.01,0.355,0.007,{},0.0",
             reliefs.len() as f64 / reps as f64,
             0.895 - 0.05 * p as f64,
+            0.95 - 0.04 * p as f64,
             0.05 * p as f64
         )
         .unwrap();
@@ -181,49 +181,6 @@ fn check_svg(path: &Path, labels: &[&str]) {
 }
 
 #[test]
-fn sigmoid_fit_recovers_known_parameters() {
-    // Rising (fission-like) and falling (fusion-like), 10 replicates at 5 rates, small noise.
-    for (lo, hi, x0, w) in [(3.0, 12.0, 0.3, 0.4), (9.0, 2.5, -0.7, 0.25)] {
-        let mut x = Vec::new();
-        let mut y = Vec::new();
-        let mut state = 12345u64;
-        for &k in &[0.01f64, 0.1, 1.0, 10.0, 100.0] {
-            for _ in 0..10 {
-                state = state
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                let u = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-                let xi = k.log10();
-                x.push(xi);
-                y.push(lo + (hi - lo) / (1.0 + (-(xi - x0) / w).exp()) + 0.1 * u);
-            }
-        }
-        let f = fit_sigmoid(&x, &y).expect("fit");
-        assert!((f.tau_lo - lo).abs() < 0.1, "{f:?}");
-        assert!((f.tau_hi - hi).abs() < 0.1, "{f:?}");
-        assert!((f.x0 - x0).abs() < 0.05, "{f:?}");
-        assert!((f.w - w).abs() < 0.05, "{f:?}");
-        assert!(f.rms() < 0.05, "{f:?}");
-    }
-    // Exact data on a finer grid: recovery to high precision.
-    let x: Vec<f64> = (0..25).map(|i| -2.0 + 0.17 * i as f64).collect();
-    let y: Vec<f64> = x
-        .iter()
-        .map(|&v| 4.0 + 6.0 / (1.0 + (-(v - 0.5) / 0.3f64).exp()))
-        .collect();
-    let f = fit_sigmoid(&x, &y).unwrap();
-    assert!(
-        (f.tau_lo - 4.0).abs() < 1e-6 && (f.tau_hi - 10.0).abs() < 1e-6,
-        "{f:?}"
-    );
-    assert!(
-        (f.x0 - 0.5).abs() < 1e-6 && (f.w - 0.3).abs() < 1e-6,
-        "{f:?}"
-    );
-    assert!(fit_sigmoid(&x[..3], &y[..3]).is_none());
-}
-
-#[test]
 fn every_figure_renders_from_tiny_sweeps() {
     // AXONJAM_PLOT_KEEP=DIR keeps the synthetic sweeps and their figures there, to look at.
     let tmp = tempfile::tempdir().unwrap();
@@ -250,6 +207,15 @@ fn every_figure_renders_from_tiny_sweeps() {
         ("fig3e", one, vec!["SF at minimum Sₓ"]),
         ("fig3f", one, vec!["relief time τ (s)", "n.r."]),
         (
+            "fig3c_loaded",
+            one,
+            vec![
+                "density φ / φmax",
+                "minimum Sₓ, n_beads ≥ N/2",
+                "loaded window",
+            ],
+        ),
+        (
             "s2",
             (1280, 960),
             vec!["time t (s)", "nematic order Sₓ", "shape factor SF"],
@@ -261,6 +227,11 @@ fn every_figure_renders_from_tiny_sweeps() {
         ),
         ("fig4c", one, vec!["SF at minimum Sₓ"]),
         ("fig4d", one, vec!["relief time τ (s)"]),
+        (
+            "fig4b_loaded",
+            one,
+            vec!["minimum Sₓ, n_beads ≥ N/2", "N = 5"],
+        ),
         (
             "s3",
             (1920, 960),

@@ -89,6 +89,10 @@ pub struct Point {
     pub relief_std: Option<f64>,
     pub min_nematic_mean: Option<f64>,
     pub min_nematic_std: Option<f64>,
+    /// Minimum Sₓ over the loaded window (n_beads ≥ N/2; `min_nematic_order_loaded`), if the
+    /// sweep has the column.
+    pub min_nematic_loaded_mean: Option<f64>,
+    pub min_nematic_loaded_std: Option<f64>,
     pub sf_at_min_mean: Option<f64>,
     pub sf_at_min_std: Option<f64>,
     pub max_dilation_mean: Option<f64>,
@@ -178,6 +182,8 @@ impl Sweep {
                 relief_std: summary.num(r, "relief_time_std_s"),
                 min_nematic_mean: summary.num(r, "min_nematic_order_mean"),
                 min_nematic_std: summary.num(r, "min_nematic_order_std"),
+                min_nematic_loaded_mean: summary.num(r, "min_nematic_order_loaded_mean"),
+                min_nematic_loaded_std: summary.num(r, "min_nematic_order_loaded_std"),
                 sf_at_min_mean: summary.num(r, "shape_factor_at_min_nematic_mean"),
                 sf_at_min_std: summary.num(r, "shape_factor_at_min_nematic_std"),
                 max_dilation_mean: summary.num(r, "max_dilation_mean"),

@@ -6,9 +6,9 @@
 //! | figure | axes it expects | files |
 //! |---|---|---|
 //! | [`fig2`] | density | fig2c (⟨\|vₓ\|⟩ and, beside it, ⟨\|v\|⟩ vs t), fig2d (relief time bars) |
-//! | [`fig3`] | density × k_b,mito | fig3b, fig3d (Sₓ, SF vs t at the highest density), fig3c, fig3e, fig3f (bars) |
+//! | [`fig3`] | density × k_b,mito | fig3b, fig3d (Sₓ, SF vs t at the highest density), fig3c, fig3e, fig3f (bars), fig3c_loaded (min Sₓ over n_beads ≥ N/2, if the sweep has it) |
 //! | [`s2`] | density × k_b,mito | s2 (Sₓ and SF vs t at each density below the highest) |
-//! | [`fig4`] | N_chain × density | fig4b, fig4c, fig4d (bars) |
+//! | [`fig4`] | N_chain × density | fig4b, fig4c, fig4d (bars), fig4b_loaded (as fig3c_loaded) |
 //! | [`s3`] | N_chain × density | s3 (Sₓ and SF vs t per N_chain, a column per density) |
 //! | [`fig5_fission`] | fission rate | fig5a, fig5b, fig5c (chain length, Sₓ, SF vs t), fig5g + fig5g_sigmoid.json |
 //! | [`fig5_fusion`] | fusion rate | fig5d, fig5e, fig5f, fig5h + fig5h_sigmoid.json |
@@ -41,6 +41,7 @@ const SX_LABEL: &str = "nematic order Sₓ";
 const SF_LABEL: &str = "shape factor SF";
 const RELIEF_LABEL: &str = "relief time τ (s)";
 const MIN_SX_LABEL: &str = "minimum Sₓ";
+const MIN_SX_LOADED_LABEL: &str = "minimum Sₓ, n_beads ≥ N/2";
 const SF_MIN_LABEL: &str = "SF at minimum Sₓ";
 const DENSITY_LABEL: &str = "density φ / φmax";
 /// The relief threshold of ⟨|vₓ|⟩ (95 % of v0), drawn dotted.
@@ -366,16 +367,36 @@ pub fn fig3_of(sweep: &Sweep, out: &Path) -> Out {
         RELIEF_LABEL,
         relief_bar,
     );
-    save_all(
-        vec![
-            Figure::single("fig3b", Panel::Line(b)),
-            Figure::single("fig3c", Panel::Bar(c)),
-            Figure::single("fig3d", Panel::Line(d)),
-            Figure::single("fig3e", Panel::Bar(e)),
-            Figure::single("fig3f", Panel::Bar(f)),
-        ],
-        out,
-    )
+    let mut figs = vec![
+        Figure::single("fig3b", Panel::Line(b)),
+        Figure::single("fig3c", Panel::Bar(c)),
+        Figure::single("fig3d", Panel::Line(d)),
+        Figure::single("fig3e", Panel::Bar(e)),
+        Figure::single("fig3f", Panel::Bar(f)),
+    ];
+    if has_loaded(&s) {
+        figs.push(Figure::single(
+            "fig3c_loaded",
+            Panel::Bar(grouped_bars(
+                &s,
+                DENSITY,
+                DENSITY_LABEL,
+                STIFFNESS,
+                "3C  minimum nematic order, loaded window",
+                MIN_SX_LOADED_LABEL,
+                |p| stat_bar(p.min_nematic_loaded_mean, p.min_nematic_loaded_std),
+            )),
+        ));
+    }
+    save_all(figs, out)
+}
+
+/// True if the sweep has the loaded-window minimum of Sₓ (`min_nematic_order_loaded_mean`).
+fn has_loaded(sweep: &Sweep) -> bool {
+    sweep
+        .points
+        .iter()
+        .any(|p| p.min_nematic_loaded_mean.is_some())
 }
 
 /// Fig S2 from a density × k_b,mito sweep: Sₓ and SF vs t per k_b at every density below the
@@ -458,14 +479,26 @@ pub fn fig4_of(sweep: &Sweep, out: &Path) -> Out {
         RELIEF_LABEL,
         relief_bar,
     );
-    save_all(
-        vec![
-            Figure::single("fig4b", Panel::Bar(b)),
-            Figure::single("fig4c", Panel::Bar(c)),
-            Figure::single("fig4d", Panel::Bar(d)),
-        ],
-        out,
-    )
+    let mut figs = vec![
+        Figure::single("fig4b", Panel::Bar(b)),
+        Figure::single("fig4c", Panel::Bar(c)),
+        Figure::single("fig4d", Panel::Bar(d)),
+    ];
+    if has_loaded(&s) {
+        figs.push(Figure::single(
+            "fig4b_loaded",
+            Panel::Bar(grouped_bars(
+                &s,
+                DENSITY,
+                DENSITY_LABEL,
+                CHAIN,
+                "4B  minimum nematic order, loaded window",
+                MIN_SX_LOADED_LABEL,
+                |p| stat_bar(p.min_nematic_loaded_mean, p.min_nematic_loaded_std),
+            )),
+        ));
+    }
+    save_all(figs, out)
 }
 
 /// Fig S3 from an N_chain × density sweep: Sₓ (top row) and SF (bottom row) vs t per N_chain,
@@ -621,7 +654,7 @@ fn sigmoid_figure(s: &Sweep, axis: &str, name: &str, title: &str, out: &Path) ->
             "midpoint_rate_per_s": f.midpoint_rate(),
             "w_decades": f.w,
             "midpoint_slope_s_per_decade": f.midpoint_slope(),
-            "w_at_upper_bound": f.w >= 0.999 * (x_hi - x_lo),
+            "w_at_upper_bound": f.w_at_upper_bound(x_hi - x_lo),
             "sse_s2": f.sse,
             "rms_s": f.rms(),
             "n": f.n,
