@@ -753,9 +753,44 @@ pub struct LoadedOrder {
 /// chains with `"generated"`; summary.json does not carry it). `None` if the file is missing or
 /// does not resolve.
 pub fn run_target_beads(run_dir: &Path) -> Option<usize> {
-    let config = Config::load::<&str>(&run_dir.join("config.toml"), &[]).ok()?;
-    let model = config.to_model().ok()?;
+    let model = run_model(run_dir)?;
     Some(model.protocol.target_beads(&model.force, &model.axon))
+}
+
+/// The model a run directory's `config.toml` resolves to (`None` if missing or invalid).
+fn run_model(run_dir: &Path) -> Option<axonjam_core::model::Model> {
+    let config = Config::load::<&str>(&run_dir.join("config.toml"), &[]).ok()?;
+    config.to_model().ok()
+}
+
+/// Columns of timeseries.csv that are averages over the beads present: undefined when the axon
+/// is empty (`n_beads` = 0, e.g. the last sample of a run that ended because every bead left,
+/// which the run writes with zeros). The ensemble mean leaves such samples out instead of
+/// averaging a zero speed or order in.
+pub const PER_BEAD_COLUMNS: [&str; 7] = [
+    "mean_abs_vx",
+    "mean_speed",
+    "nematic_order",
+    "shape_factor",
+    "mean_chain_length",
+    "mean_abs_vx_antero",
+    "mean_abs_vx_retro",
+];
+
+/// A run's time series as it enters the ensemble: only the samples on the run's sampling grid
+/// (multiples of `run.sample_interval_s`). A run that stops between two samples (every bead has
+/// left) writes one more row at its end time; that time is its own and would otherwise enter the
+/// union of sample times as a point where one replicate stands for the whole ensemble.
+fn on_sampling_grid(mut series: Series, sample_interval: Option<f64>) -> Series {
+    if let Some(dt) = sample_interval.filter(|dt| *dt > 0.0) {
+        series.rows.retain(|r| {
+            r.first().copied().flatten().is_some_and(|t| {
+                let k = t / dt;
+                (k - k.round()).abs() <= 1e-6 * k.abs().max(1.0)
+            })
+        });
+    }
+    series
 }
 
 /// The minimum of `nematic_order` over the samples of a time series (`t_s`, `n_beads`,
@@ -911,7 +946,7 @@ fn read_series(path: &Path) -> io::Result<Series> {
 
 /// Mean ± sample std of every numeric column over the replicates, on the union of their sample
 /// times; `n` = the replicates with a sample at that time (a run that ended early contributes
-/// nothing after its end).
+/// nothing after its end). The [`PER_BEAD_COLUMNS`] skip samples with `n_beads` = 0.
 fn aggregate_series(series: &[(String, Series)]) -> io::Result<(Vec<String>, Vec<Vec<String>>)> {
     let Some((first_dir, first)) = series.first() else {
         return Ok((vec!["t_s".into(), "n".into()], Vec::new()));
@@ -955,6 +990,12 @@ fn aggregate_series(series: &[(String, Series)]) -> io::Result<(Vec<String>, Vec
         header.push(format!("{}_mean", first.header[c]));
         header.push(format!("{}_std", first.header[c]));
     }
+    let n_beads = first.header.iter().position(|h| h == "n_beads");
+    let per_bead: Vec<bool> = first
+        .header
+        .iter()
+        .map(|h| PER_BEAD_COLUMNS.contains(&h.as_str()))
+        .collect();
     let mut rows = Vec::with_capacity(times.len());
     for t in times {
         let present: Vec<&Vec<Option<f64>>> = series
@@ -964,7 +1005,11 @@ fn aggregate_series(series: &[(String, Series)]) -> io::Result<(Vec<String>, Vec
             .collect();
         let mut row = vec![fmt_f64(t), present.len().to_string()];
         for &c in &numeric {
-            let xs: Vec<f64> = present.iter().filter_map(|r| r[c]).collect();
+            let xs: Vec<f64> = present
+                .iter()
+                .filter(|r| !per_bead[c] || n_beads.and_then(|nb| r[nb]) != Some(0.0))
+                .filter_map(|r| r[c])
+                .collect();
             let (m, s) = mean_std(&xs);
             row.push(cell(m));
             row.push(cell(s));
@@ -1133,8 +1178,10 @@ pub fn aggregate(
         let mut series = Vec::new();
         for run in plan.runs_of(point.point) {
             if summaries.contains_key(&run.index) {
-                let path = sweep_dir.join(&run.dir).join("timeseries.csv");
-                series.push((run.dir.clone(), read_series(&path)?));
+                let dir = sweep_dir.join(&run.dir);
+                let raw = read_series(&dir.join("timeseries.csv"))?;
+                let interval = run_model(&dir).map(|m| m.run.sample_interval);
+                series.push((run.dir.clone(), on_sampling_grid(raw, interval)));
             }
         }
         let (header, rows) = aggregate_series(&series)?;

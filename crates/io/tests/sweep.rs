@@ -568,3 +568,54 @@ fn loaded_minimum_is_aggregated_from_existing_run_directories() {
     assert!((f("shape_factor_at_min_nematic_loaded_mean") - 0.33).abs() < 1e-12);
     assert!((f("min_nematic_order_mean") + 0.4).abs() < 1e-12);
 }
+
+#[test]
+fn ensemble_series_leave_out_end_samples_and_empty_axons() {
+    // Two replicates sampled every 0.05 s (the default run.sample_interval_s). Replicate 1 stops
+    // at t = 0.084 s when its last bead leaves and writes an extra row there with zeros; at
+    // t = 0.05 s replicate 0's axon is momentarily empty (n_beads = 0, speed written as 0).
+    let p = plan("replicates = 2\n[base]\n\"mitochondria.density_fraction\" = 0.3\n");
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    p.write(d).unwrap();
+    let header = "t_s,n_beads,mean_abs_vx,exits_far\n";
+    let series = [
+        "0.000000,10,1.0,0\n0.050000,0,0.0,10\n0.100000,4,0.5,10\n",
+        "0.000000,10,0.8,0\n0.050000,6,0.6,4\n0.084000,0,0.0,10\n",
+    ];
+    for (r, body) in series.iter().enumerate() {
+        let run = d.join(format!("runs/p000-r0{r}"));
+        fs::create_dir_all(&run).unwrap();
+        fs::write(run.join("timeseries.csv"), format!("{header}{body}")).unwrap();
+        fs::write(
+            run.join("config.toml"),
+            "[mitochondria]\ndensity_fraction = 0.3\n",
+        )
+        .unwrap();
+        let summary = serde_json::json!({
+            "relief_time_s": null, "min_nematic_order": 0.0, "t_min_nematic_order_s": 0.0,
+            "shape_factor_at_min_nematic": 0.0, "max_dilation": 0.0, "steps": 100,
+            "wall_s": 0.1, "min_mean_abs_vx": 0.0,
+        });
+        fs::write(run.join("summary.json"), summary.to_string()).unwrap();
+    }
+    aggregate(d, &p, None).unwrap();
+    let (h, rows) = read_csv(&d.join("aggregate/p000.csv"));
+    let times: Vec<&str> = rows.iter().map(|r| r[col(&h, "t_s")].as_str()).collect();
+    assert_eq!(
+        times,
+        ["0.0", "0.05", "0.1"],
+        "the end sample at 0.084 s is not a grid time"
+    );
+    let at = |i: usize, name: &str| rows[i][col(&h, name)].parse::<f64>().ok();
+    // t = 0.05: both replicates count for n and for the bead and exit counts...
+    assert_eq!(at(1, "n"), Some(2.0));
+    assert_eq!(at(1, "n_beads_mean"), Some(3.0));
+    assert_eq!(at(1, "exits_far_mean"), Some(7.0));
+    // ...but the empty axon has no speed: the mean is replicate 1's alone, with no std.
+    assert_eq!(at(1, "mean_abs_vx_mean"), Some(0.6));
+    assert_eq!(at(1, "mean_abs_vx_std"), None);
+    // t = 0.1: only replicate 0 is still running.
+    assert_eq!(at(2, "n"), Some(1.0));
+    assert_eq!(at(2, "mean_abs_vx_mean"), Some(0.5));
+}
