@@ -307,7 +307,22 @@ impl MembraneEvaluator {
             out.resize(self.n_nodes);
         }
         let mut sums = std::mem::take(&mut self.sums);
-        let block_pass = |b: usize, f: BlockForces<'_>| self.block(b, pos, params, f);
+        type Slices<'a> = (
+            usize,
+            (
+                ((&'a mut [DVec3], &'a mut [DVec3]), &'a mut [DVec3]),
+                &'a mut [DVec3],
+            ),
+        );
+        let block_pass = |(b, (((bending, area), spectrin), actin)): Slices<'_>| {
+            let forces = BlockForces {
+                bending,
+                area,
+                spectrin,
+                actin,
+            };
+            self.block(b, pos, params, forces)
+        };
         let MembraneForces {
             bending,
             area,
@@ -322,17 +337,7 @@ impl MembraneEvaluator {
                 .zip(spectrin.par_chunks_mut(NODE_BLOCK))
                 .zip(actin.par_chunks_mut(NODE_BLOCK))
                 .enumerate()
-                .map(|(b, (((bending, area), spectrin), actin))| {
-                    block_pass(
-                        b,
-                        BlockForces {
-                            bending,
-                            area,
-                            spectrin,
-                            actin,
-                        },
-                    )
-                })
+                .map(block_pass)
                 .collect_into_vec(&mut sums);
         } else {
             sums.clear();
@@ -343,17 +348,7 @@ impl MembraneEvaluator {
                     .zip(spectrin.chunks_mut(NODE_BLOCK))
                     .zip(actin.chunks_mut(NODE_BLOCK))
                     .enumerate()
-                    .map(|(b, (((bending, area), spectrin), actin))| {
-                        block_pass(
-                            b,
-                            BlockForces {
-                                bending,
-                                area,
-                                spectrin,
-                                actin,
-                            },
-                        )
-                    }),
+                    .map(block_pass),
             );
         }
         // Left to right over blocks: a fixed order.
