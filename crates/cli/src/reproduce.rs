@@ -106,6 +106,20 @@ fn preset_text(name: &str, dir: Option<&Path>) -> Result<String> {
         .with_context(|| format!("no embedded preset {name}"))
 }
 
+/// The number of complete runs of a sweep directory and the sum of their `wall_s` (summary.json).
+fn run_seconds(sweep_dir: &Path) -> (usize, f64) {
+    let Ok(entries) = std::fs::read_dir(sweep_dir.join("runs")) else {
+        return (0, 0.0);
+    };
+    entries
+        .filter_map(|e| {
+            let text = std::fs::read_to_string(e.ok()?.path().join("summary.json")).ok()?;
+            let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+            v.get("wall_s")?.as_f64()
+        })
+        .fold((0, 0.0), |(n, s), w| (n + 1, s + w))
+}
+
 fn git_commit() -> Option<String> {
     let out = std::process::Command::new("git")
         .args(["rev-parse", "--short", "HEAD"])
@@ -161,6 +175,7 @@ pub fn reproduce(args: ReproduceArgs) -> Result<()> {
 
     let mut errors = Vec::new();
     let mut walls = Vec::new();
+    let mut run_time = Vec::new();
     for name in &presets {
         let t0 = Instant::now();
         let mut text = preset_text(name, args.preset_dir.as_deref())?;
@@ -178,6 +193,7 @@ pub fn reproduce(args: ReproduceArgs) -> Result<()> {
         });
         let wall = t0.elapsed().as_secs_f64();
         walls.push(format!("{name} {wall:.0} s"));
+        run_time.push((name.to_string(), run_seconds(&args.out.join(name))));
         if let Err(e) = result {
             eprintln!("{name}: {e:#}");
             errors.push(format!("{name}: {e:#}"));
@@ -221,6 +237,18 @@ pub fn reproduce(args: ReproduceArgs) -> Result<()> {
             .map(|j| j.to_string())
             .unwrap_or_else(|| "all cores".into()),
     );
+    let (runs, seconds) = run_time
+        .iter()
+        .fold((0, 0.0), |(n, s), (_, (k, t))| (n + k, s + t));
+    header.push_str(&format!(
+        "- run time: {seconds:.0} s summed over the {runs} complete runs' own `wall_s` (each on one \
+         thread; unlike the wall time above, it does not drop when a rerun finds the runs done): {}\n",
+        run_time
+            .iter()
+            .map(|(name, (_, t))| format!("{name} {t:.0} s"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
     if let Some(c) = git_commit() {
         header.push_str(&format!("- commit: {c}\n"));
     }

@@ -76,6 +76,10 @@ fn reproduce_tiny_presets_resumes_and_reports() {
     let report = fs::read_to_string(out.join("REPRODUCTION.md")).unwrap();
     assert!(report.contains("- replicates: 1 per condition"), "{report}");
     assert!(report.contains("- presets: fig2, fig4"), "{report}");
+    assert!(
+        report.contains("summed over the 5 complete runs' own `wall_s`"),
+        "{report}"
+    );
     let beads = report
         .lines()
         .find(|l| l.starts_with("| Table 1 / Fig 2 |"))
