@@ -1044,18 +1044,32 @@ pub fn aggregate(
             RunStatus::Incomplete | RunStatus::Missing => report.missing.push(run.dir.clone()),
         }
     }
-    // Per-run statistics of the loaded window, from each complete run's timeseries.csv (read
-    // again below for the aggregate series; existing run directories need no rerun).
+    // One pass over the complete runs, point by point, reading each run's timeseries.csv and
+    // config.toml once: the per-run statistics of the loaded window (existing run directories
+    // need no rerun) and the point's mean time series, aggregate/p{point}.csv.
+    fs::create_dir_all(sweep_dir.join("aggregate"))?;
     let mut loaded: HashMap<usize, Option<LoadedOrder>> = HashMap::new();
-    for run in &plan.runs {
-        if summaries.contains_key(&run.index) {
-            let dir = sweep_dir.join(&run.dir);
-            let s = read_series(&dir.join("timeseries.csv"))?;
-            loaded.insert(
-                run.index,
-                loaded_order(&s.header, &s.rows, run_target_beads(&dir)),
-            );
+    for point in &plan.points {
+        let mut series = Vec::new();
+        for run in plan.runs_of(point.point) {
+            if summaries.contains_key(&run.index) {
+                let dir = sweep_dir.join(&run.dir);
+                let raw = read_series(&dir.join("timeseries.csv"))?;
+                let model = run_model(&dir);
+                let target = model
+                    .as_ref()
+                    .map(|m| m.protocol.target_beads(&m.force, &m.axon));
+                loaded.insert(run.index, loaded_order(&raw.header, &raw.rows, target));
+                let interval = model.map(|m| m.run.sample_interval);
+                series.push((run.dir.clone(), on_sampling_grid(raw, interval)));
+            }
         }
+        let (header, rows) = aggregate_series(&series)?;
+        write_csv(
+            &sweep_dir.join(aggregate_file_name(point.point)),
+            &header,
+            &rows,
+        )?;
     }
     let loaded_stat = |index: usize, key: &str| -> Option<f64> {
         let l = loaded.get(&index).copied().flatten()?;
@@ -1171,26 +1185,6 @@ pub fn aggregate(
         rows.push(row);
     }
     write_csv(&sweep_dir.join("conditions_summary.csv"), &header, &rows)?;
-
-    // aggregate/p{point}.csv
-    fs::create_dir_all(sweep_dir.join("aggregate"))?;
-    for point in &plan.points {
-        let mut series = Vec::new();
-        for run in plan.runs_of(point.point) {
-            if summaries.contains_key(&run.index) {
-                let dir = sweep_dir.join(&run.dir);
-                let raw = read_series(&dir.join("timeseries.csv"))?;
-                let interval = run_model(&dir).map(|m| m.run.sample_interval);
-                series.push((run.dir.clone(), on_sampling_grid(raw, interval)));
-            }
-        }
-        let (header, rows) = aggregate_series(&series)?;
-        write_csv(
-            &sweep_dir.join(aggregate_file_name(point.point)),
-            &header,
-            &rows,
-        )?;
-    }
 
     // sweep_summary.json
     let failed: Vec<serde_json::Value> = report

@@ -7,23 +7,10 @@ use std::fmt::Write as _;
 use std::fs;
 use std::path::Path;
 
-const SERIES: [&str; 15] = [
-    "n_beads",
-    "n_mitochondria",
-    "mean_abs_vx",
-    "mean_speed",
-    "nematic_order",
-    "shape_factor",
-    "mean_chain_length",
-    "fissions",
-    "fusions",
-    "exits_far",
-    "exits_back",
-    "max_dilation",
-    "mean_abs_vx_antero",
-    "mean_abs_vx_retro",
-    "leaked_beads",
-];
+/// The columns of a synthetic aggregate/pNNN.csv: those the run writer writes (after `t_s`).
+fn series() -> &'static [&'static str] {
+    &axonjam_io::run_dir::TIMESERIES_COLUMNS[1..]
+}
 
 /// Writes a synthetic sweep directory with `points` (each a list of axis values, in `axes`
 /// order) and 2 replicates. Relief time grows with the point index; a point whose first value
@@ -80,14 +67,14 @@ fn write_sweep(dir: &Path, axes: &[&str], points: &[Vec<f64>], unrelieved: Optio
         )
         .unwrap();
         let mut agg = String::from("t_s,n");
-        for c in SERIES {
+        for c in series() {
             write!(agg, ",{c}_mean,{c}_std").unwrap();
         }
         agg.push('\n');
         for i in 0..=40 {
             let t = 0.05 * i as f64;
             write!(agg, "{t},{reps}").unwrap();
-            for (ci, _) in SERIES.iter().enumerate() {
+            for (ci, _) in series().iter().enumerate() {
                 let m = 1.0 - 0.3 * (-(t - 1.0).powi(2) * 4.0).exp() * (1.0 + 0.1 * p as f64)
                     + 0.01 * ci as f64;
                 write!(agg, ",{m},{}", 0.02 + 0.01 * t).unwrap();

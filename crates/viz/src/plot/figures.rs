@@ -340,53 +340,25 @@ pub fn fig3_of(sweep: &Sweep, out: &Path) -> Out {
         &format!("3D  shape factor at φ = {} φmax", num(dmax)),
         SF_LABEL,
     )?;
-    let c = grouped_bars(
+    let bars = order_bars(
         &s,
-        DENSITY,
-        DENSITY_LABEL,
         STIFFNESS,
-        "3C  minimum nematic order",
-        MIN_SX_LABEL,
-        |p| stat_bar(p.min_nematic_mean, p.min_nematic_std),
-    );
-    let e = grouped_bars(
-        &s,
-        DENSITY,
-        DENSITY_LABEL,
-        STIFFNESS,
-        "3E  shape factor at minimum Sₓ",
-        SF_MIN_LABEL,
-        |p| stat_bar(p.sf_at_min_mean, p.sf_at_min_std),
-    );
-    let f = grouped_bars(
-        &s,
-        DENSITY,
-        DENSITY_LABEL,
-        STIFFNESS,
-        "3F  relief time",
-        RELIEF_LABEL,
-        relief_bar,
+        [
+            "3C  minimum nematic order",
+            "3E  shape factor at minimum Sₓ",
+            "3F  relief time",
+            "3C  minimum nematic order, loaded window",
+        ],
     );
     let mut figs = vec![
         Figure::single("fig3b", Panel::Line(b)),
-        Figure::single("fig3c", Panel::Bar(c)),
+        Figure::single("fig3c", Panel::Bar(bars.min_sx)),
         Figure::single("fig3d", Panel::Line(d)),
-        Figure::single("fig3e", Panel::Bar(e)),
-        Figure::single("fig3f", Panel::Bar(f)),
+        Figure::single("fig3e", Panel::Bar(bars.sf_at_min)),
+        Figure::single("fig3f", Panel::Bar(bars.relief)),
     ];
-    if has_loaded(&s) {
-        figs.push(Figure::single(
-            "fig3c_loaded",
-            Panel::Bar(grouped_bars(
-                &s,
-                DENSITY,
-                DENSITY_LABEL,
-                STIFFNESS,
-                "3C  minimum nematic order, loaded window",
-                MIN_SX_LOADED_LABEL,
-                |p| stat_bar(p.min_nematic_loaded_mean, p.min_nematic_loaded_std),
-            )),
-        ));
+    if let Some(loaded) = bars.loaded {
+        figs.push(Figure::single("fig3c_loaded", Panel::Bar(loaded)));
     }
     save_all(figs, out)
 }
@@ -397,6 +369,37 @@ fn has_loaded(sweep: &Sweep) -> bool {
         .points
         .iter()
         .any(|p| p.min_nematic_loaded_mean.is_some())
+}
+
+/// The density-grouped bars that Figs 3 and 4 share, with bars per value of `group`.
+struct OrderBars {
+    min_sx: BarPanel,
+    sf_at_min: BarPanel,
+    relief: BarPanel,
+    /// The loaded-window minimum of Sₓ, if the sweep has it ([`has_loaded`]).
+    loaded: Option<BarPanel>,
+}
+
+/// [`OrderBars`] with the titles of the minimum Sₓ, SF-at-minimum, relief-time and loaded-minimum
+/// panels.
+fn order_bars(s: &Sweep, group: &str, titles: [&str; 4]) -> OrderBars {
+    let bars = |title: &str, y_label: &str, bar: &dyn Fn(&Point) -> Option<Bar>| {
+        grouped_bars(s, DENSITY, DENSITY_LABEL, group, title, y_label, bar)
+    };
+    OrderBars {
+        min_sx: bars(titles[0], MIN_SX_LABEL, &|p| {
+            stat_bar(p.min_nematic_mean, p.min_nematic_std)
+        }),
+        sf_at_min: bars(titles[1], SF_MIN_LABEL, &|p| {
+            stat_bar(p.sf_at_min_mean, p.sf_at_min_std)
+        }),
+        relief: bars(titles[2], RELIEF_LABEL, &relief_bar),
+        loaded: has_loaded(s).then(|| {
+            bars(titles[3], MIN_SX_LOADED_LABEL, &|p| {
+                stat_bar(p.min_nematic_loaded_mean, p.min_nematic_loaded_std)
+            })
+        }),
+    }
 }
 
 /// Fig S2 from a density × k_b,mito sweep: Sₓ and SF vs t per k_b at every density below the
@@ -452,51 +455,23 @@ pub fn fig4(sweep_dir: &Path, out_dir: &Path) -> Out {
 pub fn fig4_of(sweep: &Sweep, out: &Path) -> Out {
     need(sweep, &[CHAIN, DENSITY])?;
     let s = slice(sweep, &[CHAIN, DENSITY]);
-    let b = grouped_bars(
+    let bars = order_bars(
         &s,
-        DENSITY,
-        DENSITY_LABEL,
         CHAIN,
-        "4B  minimum nematic order",
-        MIN_SX_LABEL,
-        |p| stat_bar(p.min_nematic_mean, p.min_nematic_std),
-    );
-    let c = grouped_bars(
-        &s,
-        DENSITY,
-        DENSITY_LABEL,
-        CHAIN,
-        "4C  shape factor at minimum Sₓ",
-        SF_MIN_LABEL,
-        |p| stat_bar(p.sf_at_min_mean, p.sf_at_min_std),
-    );
-    let d = grouped_bars(
-        &s,
-        DENSITY,
-        DENSITY_LABEL,
-        CHAIN,
-        "4D  relief time",
-        RELIEF_LABEL,
-        relief_bar,
+        [
+            "4B  minimum nematic order",
+            "4C  shape factor at minimum Sₓ",
+            "4D  relief time",
+            "4B  minimum nematic order, loaded window",
+        ],
     );
     let mut figs = vec![
-        Figure::single("fig4b", Panel::Bar(b)),
-        Figure::single("fig4c", Panel::Bar(c)),
-        Figure::single("fig4d", Panel::Bar(d)),
+        Figure::single("fig4b", Panel::Bar(bars.min_sx)),
+        Figure::single("fig4c", Panel::Bar(bars.sf_at_min)),
+        Figure::single("fig4d", Panel::Bar(bars.relief)),
     ];
-    if has_loaded(&s) {
-        figs.push(Figure::single(
-            "fig4b_loaded",
-            Panel::Bar(grouped_bars(
-                &s,
-                DENSITY,
-                DENSITY_LABEL,
-                CHAIN,
-                "4B  minimum nematic order, loaded window",
-                MIN_SX_LOADED_LABEL,
-                |p| stat_bar(p.min_nematic_loaded_mean, p.min_nematic_loaded_std),
-            )),
-        ));
+    if let Some(loaded) = bars.loaded {
+        figs.push(Figure::single("fig4b_loaded", Panel::Bar(loaded)));
     }
     save_all(figs, out)
 }
