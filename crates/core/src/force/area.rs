@@ -27,16 +27,18 @@ pub fn triangle_area(ri: DVec3, rj: DVec3, rk: DVec3) -> f64 {
 /// is evaluated as −(∇_i A_f + ∇_j A_f)); zero gradient for a degenerate triangle.
 #[inline(always)]
 pub fn triangle_area_gradient(ri: DVec3, rj: DVec3, rk: DVec3) -> ([DVec3; 3], f64) {
+    // Branch-free (a degenerate triangle's NaNs are discarded by the final select), so that the
+    // lane kernel of `membrane_columns` vectorises it.
     let n = (rj - ri).cross(rk - ri);
     let len = n.length();
-    if len == 0.0 {
-        return ([DVec3::ZERO; 3], 0.0);
-    }
     let half_nhat = n * (0.5 / len);
     let gi = half_nhat.cross(rk - rj);
     let gj = half_nhat.cross(ri - rk);
-    // ½ n̂ × (r_j − r_i) = −(∇_i A_f + ∇_j A_f): the three edges sum to zero.
-    ([gi, gj, -(gi + gj)], 0.5 * len)
+    if len == 0.0 {
+        ([DVec3::ZERO; 3], 0.0)
+    } else {
+        ([gi, gj, -(gi + gj)], 0.5 * len)
+    }
 }
 
 /// Total area A = Σ_f A_f (serial, in triangle order).

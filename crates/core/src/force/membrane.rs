@@ -24,6 +24,7 @@
 //!
 //! Clamped nodes get their forces like any other; the integrator decides to ignore them.
 
+use crate::force::membrane_columns::{ColumnEvaluator, Isa};
 use crate::force::{area, bond, membrane_bending};
 use crate::mesh::{Mesh, MeshBond};
 use crate::model::ForceParams;
@@ -194,6 +195,22 @@ pub struct MembraneEvaluator {
     area0: f64,
     sums: Vec<BlockSums>,
     parallel: bool,
+    /// The column fast path, when the mesh is made of complete rings (the paper's cylinder).
+    columns: Option<ColumnEvaluator>,
+    method: Method,
+}
+
+/// Which of the two equivalent evaluations runs. They use the same per-element formulas (same
+/// bits per element) and differ only in the order in which a node adds up its contributions, so
+/// they agree to rounding (tested to 1e-12 relative).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// Per-ring stencil in SIMD lanes ([`super::membrane_columns`]); needs a mesh of complete
+    /// rings, otherwise the blocks run.
+    Columns,
+    /// Per-node-block element lists: any triangulated mesh; each node sums in ascending element
+    /// order, the same bits as the serial scatter loops.
+    Blocks,
 }
 
 impl MembraneEvaluator {
@@ -262,7 +279,37 @@ impl MembraneEvaluator {
             area0: mesh.area0,
             sums: Vec::new(),
             parallel: true,
+            columns: ColumnEvaluator::new(mesh),
+            method: Method::Columns,
         }
+    }
+
+    /// Prefer the column path (the default; falls back to blocks on a mesh that is not made of
+    /// complete rings) or force the block path.
+    pub fn with_method(mut self, method: Method) -> Self {
+        self.method = method;
+        self
+    }
+
+    /// The method evaluations actually use.
+    pub fn method(&self) -> Method {
+        match (self.method, &self.columns) {
+            (Method::Columns, Some(_)) => Method::Columns,
+            _ => Method::Blocks,
+        }
+    }
+
+    /// Runs the column path's lane kernels with `isa` (which must be in [`Isa::available`]);
+    /// the results are the same bits for every instruction set.
+    pub fn with_isa(mut self, isa: Isa) -> Self {
+        assert!(
+            Isa::available().contains(&isa),
+            "{isa:?} is not supported by this CPU"
+        );
+        if let Some(c) = self.columns.as_mut() {
+            c.set_isa(isa);
+        }
+        self
     }
 
     /// Use rayon (the pool the caller installs, or the global one) or run serially. The results
@@ -306,6 +353,42 @@ impl MembraneEvaluator {
         if out.len() != self.n_nodes {
             out.resize(self.n_nodes);
         }
+        let total = if let (Method::Columns, Some(columns)) = (self.method, self.columns.as_mut()) {
+            let MembraneForces {
+                bending,
+                area,
+                spectrin,
+                actin,
+                ..
+            } = out;
+            let s = columns.evaluate(pos, params, self.parallel, bending, area, spectrin, actin);
+            BlockSums {
+                bending: s.bending,
+                area: s.area,
+                spectrin: s.spectrin,
+                actin: s.actin,
+            }
+        } else {
+            self.evaluate_blocks(pos, params, out)
+        };
+        out.total_area = total.area;
+        out.energy = MembraneEnergies {
+            bending: total.bending,
+            area: area::energy_of_area(params.k_ae, self.area0, total.area),
+            spectrin: total.spectrin,
+            actin: total.actin,
+        };
+        let c = area::force_factor(params.k_ae, self.area0, total.area);
+        out.area.iter_mut().for_each(|g| *g *= c);
+    }
+
+    /// The block path: every node block in parallel (or in order), then the block sums in order.
+    fn evaluate_blocks(
+        &mut self,
+        pos: &[DVec3],
+        params: &ForceParams,
+        out: &mut MembraneForces,
+    ) -> BlockSums {
         let mut sums = std::mem::take(&mut self.sums);
         type Slices<'a> = (
             usize,
@@ -359,15 +442,7 @@ impl MembraneEvaluator {
             actin: a.actin + s.actin,
         });
         self.sums = sums;
-        out.total_area = total.area;
-        out.energy = MembraneEnergies {
-            bending: total.bending,
-            area: area::energy_of_area(params.k_ae, self.area0, total.area),
-            spectrin: total.spectrin,
-            actin: total.actin,
-        };
-        let c = area::force_factor(params.k_ae, self.area0, total.area);
-        out.area.iter_mut().for_each(|g| *g *= c);
+        total
     }
 
     /// One block: the forces on its nodes from every element touching them, each node's sum in
@@ -482,14 +557,7 @@ fn bonds_block(
     for &tag in list {
         let b = &bonds[(tag & !OWNED) as usize];
         let [i, j] = b.nodes.map(|n| n as usize);
-        let rij = pos[i] - pos[j];
-        let r = rij.length();
-        let d = r - b.rest;
-        let f = if r == 0.0 {
-            DVec3::ZERO
-        } else {
-            rij * (-k * d / r)
-        };
+        let (f, energy) = bond_force_energy(k, b.rest, pos[i], pos[j]);
         if let Some(o) = out.get_mut(i.wrapping_sub(base)) {
             *o += f;
         }
@@ -497,10 +565,23 @@ fn bonds_block(
             *o -= f;
         }
         if tag & OWNED != 0 {
-            e += 0.5 * k * d * d;
+            e += energy;
         }
     }
     e
+}
+
+/// One Hookean bond: the force −k (|r_ij| − ℓ0) r̂_ij on node i (−that on j) and the energy
+/// k/2 (|r_ij| − ℓ0)². Zero force for coincident nodes. Branch-free, for the lane kernels of
+/// [`super::membrane_columns`]; same bits as [`bond::force_on_i`] and [`bond::energy`].
+#[inline(always)]
+pub(crate) fn bond_force_energy(k: f64, rest: f64, ri: DVec3, rj: DVec3) -> (DVec3, f64) {
+    let rij = ri - rj;
+    let r = rij.length();
+    let d = r - rest;
+    let f = rij * (-k * d / r);
+    let f = if r == 0.0 { DVec3::ZERO } else { f };
+    (f, 0.5 * k * d * d)
 }
 
 /// Energy Σ k/2 (|r_ij| − ℓ0)² of a list of bonds (reference definition, through [`bond::energy`]).
@@ -574,6 +655,135 @@ mod tests {
 
     fn eval(m: &Mesh, p: &ForceParams) -> MembraneForces {
         MembraneEvaluator::new(m).compute(m, p)
+    }
+
+    fn eval_blocks(m: &Mesh, p: &ForceParams) -> MembraneForces {
+        MembraneEvaluator::new(m)
+            .with_method(Method::Blocks)
+            .compute(m, p)
+    }
+
+    /// Every bit of a result: forces, energies and area (PartialEq on f64 would accept
+    /// −0.0 == 0.0).
+    fn bits(f: &MembraneForces) -> Vec<u64> {
+        [&f.bending, &f.area, &f.spectrin, &f.actin]
+            .iter()
+            .flat_map(|v| v.iter().flat_map(|x| x.to_array()))
+            .chain([
+                f.energy.bending,
+                f.energy.area,
+                f.energy.spectrin,
+                f.energy.actin,
+                f.total_area,
+            ])
+            .map(f64::to_bits)
+            .collect()
+    }
+
+    #[test]
+    fn the_cylinder_takes_the_column_path_and_other_meshes_the_blocks() {
+        let m = perturbed_paper_mesh(true);
+        assert_eq!(MembraneEvaluator::new(&m).method(), Method::Columns);
+        assert_eq!(
+            MembraneEvaluator::new(&m)
+                .with_method(Method::Blocks)
+                .method(),
+            Method::Blocks
+        );
+        // One triangle fewer: its type no longer fills its ring.
+        let mut broken = m.clone();
+        broken.triangles.pop();
+        assert_eq!(MembraneEvaluator::new(&broken).method(), Method::Blocks);
+        // Nodes numbered across rings (swap two nodes of different rings everywhere).
+        let mut shuffled = m.clone();
+        let (a, b) = (5u32, 5000u32);
+        let swap = |i: u32| {
+            if i == a {
+                b
+            } else if i == b {
+                a
+            } else {
+                i
+            }
+        };
+        shuffled.nodes.swap(a as usize, b as usize);
+        for t in &mut shuffled.triangles {
+            *t = t.map(swap);
+        }
+        for h in &mut shuffled.hinges {
+            (h.i, h.j, h.k, h.l) = (swap(h.i), swap(h.j), swap(h.k), swap(h.l));
+        }
+        for bd in shuffled
+            .spectrin
+            .iter_mut()
+            .chain(shuffled.actin.iter_mut())
+        {
+            (bd.i, bd.j) = (swap(bd.i), swap(bd.j));
+        }
+        assert_eq!(MembraneEvaluator::new(&shuffled).method(), Method::Blocks);
+        // ... and the block path still gives that mesh the same forces, renumbered.
+        let p = ForceParams::paper();
+        let (f, g) = (eval(&m, &p), eval(&shuffled, &p));
+        let scale = f.bending.iter().map(|x| x.length()).fold(0.0, f64::max);
+        for i in 0..m.len() as u32 {
+            let d = f.bending[i as usize] - g.bending[swap(i) as usize];
+            assert!(d.length() <= 1e-12 * scale);
+        }
+    }
+
+    #[test]
+    fn column_path_agrees_with_the_block_path() {
+        let p = ForceParams::paper();
+        let mut small = perturbed_cylinder(5, 0.05, true);
+        small.area0 *= 1.05;
+        let mut paper = perturbed_paper_mesh(true);
+        paper.area0 *= 0.97;
+        for m in [small, paper] {
+            let ev = MembraneEvaluator::new(&m);
+            assert_eq!(ev.method(), Method::Columns);
+            let (c, b) = (eval(&m, &p), eval_blocks(&m, &p));
+            for (name, x, y) in [
+                ("bending", &c.bending, &b.bending),
+                ("area", &c.area, &b.area),
+                ("spectrin", &c.spectrin, &b.spectrin),
+                ("actin", &c.actin, &b.actin),
+            ] {
+                let scale = y.iter().map(|v| v.length()).fold(0.0, f64::max);
+                assert!(scale > 0.0, "{name}: no force");
+                for (u, v) in x.iter().zip(y) {
+                    assert!((*u - *v).length() <= 1e-12 * scale, "{name}: {u} vs {v}");
+                }
+            }
+            for (name, x, y) in [
+                ("bending", c.energy.bending, b.energy.bending),
+                ("area", c.energy.area, b.energy.area),
+                ("spectrin", c.energy.spectrin, b.energy.spectrin),
+                ("actin", c.energy.actin, b.energy.actin),
+                ("total area", c.total_area, b.total_area),
+            ] {
+                assert!((x - y).abs() <= 1e-12 * y.abs(), "{name}: {x} vs {y}");
+            }
+        }
+    }
+
+    #[test]
+    fn column_path_gives_the_same_bits_with_every_instruction_set() {
+        let m = perturbed_paper_mesh(true);
+        let p = ForceParams::paper();
+        let reference = MembraneEvaluator::new(&m)
+            .with_isa(Isa::Baseline)
+            .with_parallel(false)
+            .compute(&m, &p);
+        for isa in Isa::available() {
+            let f = MembraneEvaluator::new(&m)
+                .with_isa(isa)
+                .with_parallel(false)
+                .compute(&m, &p);
+            assert!(
+                bits(&f) == bits(&reference),
+                "{isa:?} differs from the baseline"
+            );
+        }
     }
 
     /// `m` with its nodes at `pos`.
@@ -664,7 +874,7 @@ mod tests {
         let mut m = perturbed_cylinder(3, 0.05, true);
         m.area0 *= 1.1;
         let p = unit_params();
-        let f = eval(&m, &p);
+        let f = eval_blocks(&m, &p);
         let mut bend = vec![DVec3::ZERO; m.len()];
         let eb = membrane_bending::add_forces(p.k_b, &m.hinges, &m.nodes, &mut bend);
         let mut ar = vec![DVec3::ZERO; m.len()];
@@ -714,7 +924,7 @@ mod tests {
             (b.i, b.j) = (flip(b.i), flip(b.j));
         }
         let p = ForceParams::paper();
-        let f = eval(&m, &p);
+        let f = eval_blocks(&m, &p);
         let mut bend = vec![DVec3::ZERO; m.len()];
         let eb = membrane_bending::add_forces(p.k_b, &m.hinges, &m.nodes, &mut bend);
         assert!(f.bending == bend);
@@ -745,31 +955,26 @@ mod tests {
     fn results_are_bitwise_identical_for_any_thread_count() {
         let m = perturbed_paper_mesh(true);
         let p = ForceParams::paper();
-        let serial = MembraneEvaluator::new(&m)
-            .with_parallel(false)
-            .compute(&m, &p);
-        for threads in [1, 2, 3] {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            let par = pool.install(|| MembraneEvaluator::new(&m).compute(&m, &p));
-            // PartialEq on f64 would accept −0.0 == 0.0; compare bits.
-            let bits = |f: &MembraneForces| -> Vec<u64> {
-                [&f.bending, &f.area, &f.spectrin, &f.actin]
-                    .iter()
-                    .flat_map(|v| v.iter().flat_map(|x| x.to_array()))
-                    .chain([
-                        f.energy.bending,
-                        f.energy.area,
-                        f.energy.spectrin,
-                        f.energy.actin,
-                        f.total_area,
-                    ])
-                    .map(f64::to_bits)
-                    .collect()
-            };
-            assert!(bits(&serial) == bits(&par), "{threads} threads differ");
+        for method in [Method::Columns, Method::Blocks] {
+            let serial = MembraneEvaluator::new(&m)
+                .with_method(method)
+                .with_parallel(false)
+                .compute(&m, &p);
+            for threads in [1, 2, 3] {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                let par = pool.install(|| {
+                    MembraneEvaluator::new(&m)
+                        .with_method(method)
+                        .compute(&m, &p)
+                });
+                assert!(
+                    bits(&serial) == bits(&par),
+                    "{method:?}: {threads} threads differ"
+                );
+            }
         }
     }
 

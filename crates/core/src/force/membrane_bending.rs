@@ -37,10 +37,14 @@ use glam::DVec3;
 /// else 1 − cos δ.
 #[inline]
 pub fn one_minus_cos(sin_d: f64, cos_d: f64) -> f64 {
+    // Both branches computed, then selected: a branch-free form that vectorises in the lane
+    // kernels of `membrane_columns` (same bits as an if/else).
+    let small = sin_d * sin_d / (1.0 + cos_d);
+    let large = 1.0 - cos_d;
     if cos_d > 0.0 {
-        sin_d * sin_d / (1.0 + cos_d)
+        small
     } else {
-        1.0 - cos_d
+        large
     }
 }
 
@@ -156,29 +160,40 @@ pub fn hinge_forces_energy(
     rk: DVec3,
     rl: DVec3,
 ) -> ([DVec3; 4], f64) {
-    let Some(HingeGeometry {
-        n1,
-        n2,
-        sin_phi: s,
-        cos_phi: co,
-        ck,
-        cl,
-        ak,
-        al,
-    }) = hinge_geometry(ri, rj, rk, rl)
-    else {
-        return ([DVec3::ZERO; 4], 0.0);
-    };
-    // δ = φ − φ0.
+    // The same quantities as `hinge_geometry`, in the same order (same bits), written without an
+    // early return: the degenerate case computes NaNs that the final select discards, so the lane
+    // kernels of `membrane_columns` vectorise this function.
+    let e = rj - ri;
+    let n1 = e.cross(rk - ri);
+    let n2 = (ri - rj).cross(rl - rj);
+    let e2 = e.dot(e);
+    let n1sq = n1.dot(n1);
+    let n2sq = n2.dot(n2);
+    let p = n1sq * n2sq;
+    let degenerate = e2 == 0.0 || p == 0.0;
+    let inv_e2 = 1.0 / e2;
+    let elen = e2.sqrt();
+    let inv_n1n2 = 1.0 / p.sqrt();
+    let inv_p = inv_n1n2 * inv_n1n2;
+    let s = n1.cross(n2).dot(e) * (elen * inv_e2) * inv_n1n2;
+    let co = n1.dot(n2) * inv_n1n2;
+    let ck = elen * n2sq * inv_p;
+    let cl = elen * n1sq * inv_p;
+    let ak = (rk - ri).dot(e) * inv_e2;
+    let al = (rl - ri).dot(e) * inv_e2;
     let sin_d = s * cos_phi0 - co * sin_phi0;
     let cos_d = co * cos_phi0 + s * sin_phi0;
-    // F_q = a ∂φ/∂r_q with a = −c sin δ.
     let a = c * sin_d;
     let fk = n1 * (a * ck);
     let fl = n2 * (a * cl);
     let fj = -(fk * ak + fl * al);
     let fi = -(fk + fl + fj);
-    ([fi, fj, fk, fl], c * one_minus_cos(sin_d, cos_d))
+    let energy = c * one_minus_cos(sin_d, cos_d);
+    if degenerate {
+        ([DVec3::ZERO; 4], 0.0)
+    } else {
+        ([fi, fj, fk, fl], energy)
+    }
 }
 
 /// Forces of one hinge on its four nodes (i, j, k, l): F_q = −k_b w sin(φ − φ0) ∂φ/∂r_q.

@@ -6,6 +6,7 @@ pub mod bend;
 pub mod bond;
 pub mod membrane;
 pub mod membrane_bending;
+pub mod membrane_columns;
 pub mod pair;
 pub mod spring;
 pub mod steric;
