@@ -52,10 +52,19 @@ pub fn bench(seconds: f64, only: Option<&str>) -> Result<()> {
                 continue;
             }
         };
+        // Inside a pool, as `axonjam run` steps: the loop runs on a rayon worker, so the
+        // per-step parallel regions start from a worker instead of being injected from outside
+        // (which costs a thread hand-off every step).
+        let pool = rayon::ThreadPoolBuilder::new()
+            .build()
+            .map_err(|e| anyhow::anyhow!("cannot start the thread pool: {e}"))?;
         let start = std::time::Instant::now();
-        while !sim.finished() {
-            sim.step().map_err(|e| anyhow::anyhow!("{e}"))?;
-        }
+        pool.install(|| -> Result<()> {
+            while !sim.finished() {
+                sim.step().map_err(|e| anyhow::anyhow!("{e}"))?;
+            }
+            Ok(())
+        })?;
         let wall = start.elapsed().as_secs_f64();
         let line = format!(
             "{:<22} {:>9.0} steps/s  ({} steps, first {:.1} s simulated; {})",

@@ -50,7 +50,7 @@ fn bench_step(c: &mut Criterion) {
             lists.update(
                 &sim.mito.pos,
                 &sim.mesh.nodes,
-                false,
+                None,
                 2.0 * p.r_m,
                 p.wca_cutoff(),
             );

@@ -58,16 +58,18 @@ impl CellGrid {
         grid
     }
 
+    #[inline]
     fn coords(&self, p: DVec3) -> [usize; 3] {
+        // `as usize` saturates (negative and NaN give 0) and truncates, which for v ≥ 0 is the
+        // floor: no `f64::floor`, a libm call on baseline x86-64, and no `[0, 1, 2].map(..)`,
+        // which is not inlined here. Together they made binning the 9,648 membrane nodes cost
+        // 17 ns a node.
         let q = (p - self.origin) * self.inv_cell;
-        [0, 1, 2].map(|a| {
-            let v = q[a].floor();
-            if v.is_nan() || v < 0.0 {
-                0
-            } else {
-                (v as usize).min(self.dims[a] - 1)
-            }
-        })
+        [
+            (q.x as usize).min(self.dims[0] - 1),
+            (q.y as usize).min(self.dims[1] - 1),
+            (q.z as usize).min(self.dims[2] - 1),
+        ]
     }
 
     fn cell_index(&self, p: DVec3) -> usize {
@@ -271,7 +273,12 @@ pub struct VerletLists {
     built_beads: Vec<DVec3>,
     /// Position of each bead when its node list was built (NaN: never).
     node_built_at: Vec<DVec3>,
-    built_nodes: Vec<DVec3>,
+    /// Node count when the node grid was built.
+    built_node_count: usize,
+    /// Upper bound on how far any node has moved since the node grid was built: the sum of the
+    /// bounds passed to [`VerletLists::update`] (by the triangle inequality), so no pass over the
+    /// nodes is needed (scanning 9,648 nodes against a copy cost ~35 µs a step, memory bound).
+    node_motion: f64,
     /// Grid of the nodes, rebuilt when nodes have moved.
     node_grid: Option<CellGrid>,
     rho_min: f64,
@@ -292,6 +299,8 @@ impl VerletLists {
     pub fn invalidate(&mut self) {
         self.built_beads.clear();
         self.node_built_at.clear();
+        // Nodes may have been moved outside the integrator: the grid cannot be trusted.
+        self.node_grid = None;
     }
 
     /// Beads were removed (`leave[i]`): drop their pairs and node lists and renumber the rest.
@@ -346,13 +355,15 @@ impl VerletLists {
     }
 
     /// Brings both lists up to date (see the type's docs); the bead-pair list is rebuilt when
-    /// twice the largest bead displacement exceeds its skin. Returns whether the pair list or any
-    /// node list was rebuilt.
+    /// twice the largest bead displacement exceeds its skin. `node_motion`: `None` if the nodes
+    /// never move; `Some(d)` if no node has moved farther than `d` since the previous call (the
+    /// integrator's largest node step). Returns whether the pair list or any node list was
+    /// rebuilt.
     pub fn update(
         &mut self,
         beads: &[DVec3],
         nodes: &[DVec3],
-        nodes_move: bool,
+        node_motion: Option<f64>,
         bead_cutoff: f64,
         node_cutoff: f64,
     ) -> bool {
@@ -376,12 +387,10 @@ impl VerletLists {
         }
         // Node motion since the grid was built counts against every bead's skin; once it uses
         // up half the skin, rebuild the grid and every list.
-        let mut node_moved = 0.0;
-        if nodes_move && self.built_nodes.len() == nodes.len() {
-            node_moved = max_displacement2(&self.built_nodes, nodes).sqrt();
-        }
+        self.node_motion += node_motion.unwrap_or(0.0);
+        let mut node_moved = self.node_motion;
         if self.node_grid.is_none()
-            || self.built_nodes.len() != nodes.len()
+            || self.built_node_count != nodes.len()
             || node_moved > 0.5 * self.node_skin
         {
             // Cells of half the range: on a thin shell of nodes small cells keep the candidates
@@ -389,12 +398,13 @@ impl VerletLists {
             // visits. Callgrind, dense default, 10 s: range/3 → 2.66e9, range/2 → 2.54e9,
             // range/1.5 → 2.50e9, range → 2.50e9 instructions; range/2 was fastest in wall time.
             self.node_grid = Some(CellGrid::new(nodes, range / 2.0));
-            self.built_nodes = nodes.to_vec();
+            self.built_node_count = nodes.len();
             self.rho_min = nodes
                 .iter()
                 .map(|p| (p.y * p.y + p.z * p.z).sqrt())
                 .fold(f64::INFINITY, f64::min);
             self.node_built_at.iter_mut().for_each(|p| *p = DVec3::NAN);
+            self.node_motion = 0.0;
             node_moved = 0.0;
         }
         let grid = self.node_grid.as_ref().expect("grid built above");

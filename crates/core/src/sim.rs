@@ -16,6 +16,7 @@ use crate::protocol::{mark_exits, Exits, Injector};
 use crate::rng::{Purpose, Stream};
 use crate::state::Mitochondria;
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// Verlet-list skin (reduced length). Beads move ~1e-3 per step, so lists last ~25+ steps; the
 /// forces do not depend on this value (see [`crate::neighbor`]), only the speed does.
@@ -29,6 +30,9 @@ pub const DEFAULT_NODE_SKIN: f64 = 0.02;
 /// have blown up (dt too large for the configuration, or overlapping injection far beyond the
 /// paper's regime), and continuing would produce garbage rather than physics.
 pub const RUNAWAY_DISPLACEMENT_IN_R_M: f64 = 1.0;
+
+/// Membrane nodes per parallel task of the integrator (ten tasks on the paper mesh).
+const INTEGRATE_CHUNK: usize = 1024;
 
 /// Per-term forces on beads (reduced), recomputed every step.
 #[derive(Clone, Debug, Default)]
@@ -225,6 +229,8 @@ pub struct Simulation {
     fission_rng: Stream,
     fusion_rng: Stream,
     leave: Vec<bool>,
+    /// Largest node displacement of the last step (bounds the node motion for the lists).
+    node_step: f64,
 }
 
 impl Simulation {
@@ -255,6 +261,7 @@ impl Simulation {
             step: 0,
             time: 0.0,
             leave: Vec::new(),
+            node_step: 0.0,
             model,
         };
         sim.inject();
@@ -298,12 +305,13 @@ impl Simulation {
 
     /// Evaluates the forces at the current state (rebuilding lists if needed).
     pub fn compute_forces(&mut self) {
-        let nodes_move = self.model.axon.deformable;
+        let node_motion = self.model.axon.deformable.then_some(self.node_step);
+        self.node_step = 0.0;
         let p = &self.model.force;
         if self.lists.update(
             &self.mito.pos,
             &self.mesh.nodes,
-            nodes_move,
+            node_motion,
             2.0 * p.r_m,
             p.wca_cutoff(),
         ) {
@@ -378,17 +386,38 @@ impl Simulation {
         }
         if let Some(m) = self.membrane.as_deref() {
             let inv_gamma = dt / self.model.force.gamma_a;
-            for (i, node) in self.mesh.nodes.iter_mut().enumerate() {
-                if self.mesh.clamped[i] {
-                    continue;
+            let clamped = &self.mesh.clamped;
+            // Nodes are independent: chunks in parallel, each stopping at its first runaway; the
+            // lowest-index runaway is reported (the same one as a serial loop would find).
+            // Each chunk also returns its largest step, for the neighbour lists' motion bound.
+            let move_chunk = |(c, nodes): (usize, &mut [DVec3])| -> (Option<(usize, DVec3)>, f64) {
+                let mut largest = 0.0f64;
+                for (k, node) in nodes.iter_mut().enumerate() {
+                    let i = c * INTEGRATE_CHUNK + k;
+                    if clamped[i] {
+                        continue;
+                    }
+                    let f = m.forces.total(i) + m.wca[i];
+                    let dx = f * inv_gamma;
+                    let moved = dx.length();
+                    if moved.is_nan() || moved > limit {
+                        return (Some((i, dx)), largest);
+                    }
+                    largest = largest.max(moved);
+                    *node += dx;
                 }
-                let f = m.forces.total(i) + m.wca[i];
-                let dx = f * inv_gamma;
-                let moved = dx.length();
-                if moved.is_nan() || moved > limit {
-                    return Err(node_runaway(m, i, dx, self.step, self.time + dt));
-                }
-                *node += dx;
+                (None, largest)
+            };
+            let chunks: Vec<(Option<(usize, DVec3)>, f64)> = self
+                .mesh
+                .nodes
+                .par_chunks_mut(INTEGRATE_CHUNK)
+                .enumerate()
+                .map(move_chunk)
+                .collect();
+            self.node_step = chunks.iter().fold(0.0, |a, c| a.max(c.1));
+            if let Some((i, dx)) = chunks.into_iter().find_map(|c| c.0) {
+                return Err(node_runaway(m, i, dx, self.step, self.time + dt));
             }
         }
         Ok(())

@@ -125,3 +125,49 @@ fn clamped_nodes_never_move() {
         "the free mesh never moved: the test would be vacuous"
     );
 }
+
+/// The bead–node lists follow the moving membrane through the integrator's bound on node motion
+/// (no scan of the nodes): at several times of the dense default run, whose jam pushes the
+/// membrane out, the WCA on beads and nodes from the simulation's own lists is bitwise the
+/// brute-force one (same pairs in the same order).
+#[test]
+fn node_lists_follow_the_moving_membrane() {
+    use axonjam_core::neighbor::{brute_force_cross, brute_force_pairs, VerletLists};
+    use axonjam_core::sim::{bead_forces, BeadForces};
+    let mut sim = Simulation::new(deformable()).unwrap();
+    let mut checked = 0;
+    while sim.time < 4.0 {
+        sim.step().unwrap();
+        if !sim.step.is_multiple_of(500) || sim.time < 1.0 {
+            continue;
+        }
+        sim.compute_forces();
+        let p = sim.model.force.clone();
+        let mut brute = VerletLists::new(0.0, 0.0);
+        brute.bead_pairs = brute_force_pairs(&sim.mito.pos, 2.0 * p.r_m);
+        brute.bead_nodes = brute_force_cross(&sim.mito.pos, &sim.mesh.nodes, p.wca_cutoff());
+        let mut fb = BeadForces::default();
+        let mut node_wca = vec![DVec3::ZERO; sim.mesh.nodes.len()];
+        bead_forces(
+            &sim.model,
+            &sim.mito,
+            &sim.mesh.nodes,
+            &brute,
+            &mut fb,
+            Some(&mut node_wca),
+        );
+        assert!(
+            fb.wca.iter().any(|f| f.length() > 1e-6),
+            "no WCA at t = {}",
+            sim.time
+        );
+        assert_eq!(fb.wca, sim.forces.wca, "bead WCA at t = {}", sim.time);
+        let own = &sim.membrane.as_ref().unwrap().wca;
+        assert_eq!(&node_wca, own, "node WCA at t = {}", sim.time);
+        checked += 1;
+    }
+    assert_eq!(checked, 7);
+    // Several times the lists' node skin (0.02): the bound, not luck, kept them exact.
+    let moved = max_node_displacement(&sim);
+    assert!(moved > 0.05, "the membrane barely moved ({moved})");
+}

@@ -67,7 +67,7 @@ fn dense_state_third_law_and_lists_equal_brute_force() {
     bead_forces(&sim.model, m, nodes, &brute, &mut fb, Some(&mut node_wca));
     let mut fv = BeadForces::default();
     sim.lists
-        .update(&m.pos, nodes, false, 2.0 * p.r_m, p.wca_cutoff());
+        .update(&m.pos, nodes, None, 2.0 * p.r_m, p.wca_cutoff());
     bead_forces(&sim.model, m, nodes, &sim.lists, &mut fv, None);
     for term in BeadForces::TERMS {
         let a = fb.term(term);
