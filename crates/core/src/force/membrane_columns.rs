@@ -583,9 +583,9 @@ impl ColumnEvaluator {
                 debug_assert_eq!(ring_anchor[slot], c);
                 let src = &ring[slot][e.ty][e.output * 3 * n_pad..][..3 * n_pad];
                 if e.negate {
-                    shifted.iter_mut().zip(src).for_each(|(a, s)| *a -= s);
+                    sub_assign(shifted, src);
                 } else {
-                    shifted.iter_mut().zip(src).for_each(|(a, s)| *a += s);
+                    add_assign(shifted, src);
                 }
                 any = true;
             }
@@ -598,8 +598,8 @@ impl ColumnEvaluator {
             for (d, a) in [&mut *ax, &mut *ay, &mut *az].into_iter().enumerate() {
                 let src = &shifted[d * n_pad..d * n_pad + n];
                 let (a1, a2) = a[..n].split_at_mut(n - sh);
-                a1.iter_mut().zip(&src[sh..]).for_each(|(a, s)| *a += s);
-                a2.iter_mut().zip(&src[..sh]).for_each(|(a, s)| *a += s);
+                add_assign(a1, &src[sh..]);
+                add_assign(a2, &src[..sh]);
             }
         }
         for (k, o) in out.iter_mut().enumerate() {
@@ -608,13 +608,31 @@ impl ColumnEvaluator {
     }
 }
 
-/// Lanes g·LANES … (g+1)·LANES − 1 of `v`, copied: the kernels compute on local arrays, which
-/// LLVM vectorises without alias checks between a dozen input and output slices.
+/// `a[i] += s[i]`. A function of its own so that its `&mut`/`&` arguments tell LLVM that the two
+/// do not overlap (inlined, the guarantee stays as alias metadata), and the loop vectorises
+/// without run-time overlap checks; written inline in `gather_ring`, where both come from one
+/// scratch struct, it did not.
 #[inline(always)]
-fn group(v: &[f64], g: usize) -> [f64; LANES] {
-    v[g * LANES..(g + 1) * LANES]
-        .try_into()
-        .expect("a whole lane group")
+fn add_assign(a: &mut [f64], s: &[f64]) {
+    for (x, y) in a.iter_mut().zip(s) {
+        *x += *y;
+    }
+}
+
+/// `a[i] -= s[i]` (see [`add_assign`]).
+#[inline(always)]
+fn sub_assign(a: &mut [f64], s: &[f64]) {
+    for (x, y) in a.iter_mut().zip(s) {
+        *x -= *y;
+    }
+}
+
+/// `v` as groups of LANES lanes (its length is a multiple of LANES). The kernels read inputs
+/// through these and compute into local arrays, which LLVM vectorises without alias checks
+/// between a dozen input and output slices.
+#[inline(always)]
+fn lane_groups(v: &[f64]) -> &[[f64; LANES]] {
+    v.as_chunks::<LANES>().0
 }
 
 /// The first K arrays of `len` lanes of `out`.
@@ -636,21 +654,36 @@ fn split_arrays<const K: usize>(out: &mut [f64], len: usize) -> [&mut [f64]; K] 
 fn hinge_lanes(k_b: f64, p: [&[f64]; 3], x: &[&[f64]; 12], out: &mut [f64], e: &mut [f64]) {
     let len = e.len();
     let mut outs = split_arrays::<12>(out, len);
+    let ix = lane_groups(x[0]);
+    let iy = lane_groups(x[1]);
+    let iz = lane_groups(x[2]);
+    let jx = lane_groups(x[3]);
+    let jy = lane_groups(x[4]);
+    let jz = lane_groups(x[5]);
+    let kx = lane_groups(x[6]);
+    let ky = lane_groups(x[7]);
+    let kz = lane_groups(x[8]);
+    let lx = lane_groups(x[9]);
+    let ly = lane_groups(x[10]);
+    let lz = lane_groups(x[11]);
+    let w_all = lane_groups(p[0]);
+    let cp0_all = lane_groups(p[1]);
+    let sp0_all = lane_groups(p[2]);
     for g in 0..len / LANES {
         let lanes = g * LANES..(g + 1) * LANES;
-        let ix = group(x[0], g);
-        let iy = group(x[1], g);
-        let iz = group(x[2], g);
-        let jx = group(x[3], g);
-        let jy = group(x[4], g);
-        let jz = group(x[5], g);
-        let kx = group(x[6], g);
-        let ky = group(x[7], g);
-        let kz = group(x[8], g);
-        let lx = group(x[9], g);
-        let ly = group(x[10], g);
-        let lz = group(x[11], g);
-        let (w, cp0, sp0) = (group(p[0], g), group(p[1], g), group(p[2], g));
+        let ix = &ix[g];
+        let iy = &iy[g];
+        let iz = &iz[g];
+        let jx = &jx[g];
+        let jy = &jy[g];
+        let jz = &jz[g];
+        let kx = &kx[g];
+        let ky = &ky[g];
+        let kz = &kz[g];
+        let lx = &lx[g];
+        let ly = &ly[g];
+        let lz = &lz[g];
+        let (w, cp0, sp0) = (&w_all[g], &cp0_all[g], &sp0_all[g]);
         let mut o = [[0.0; LANES]; 12];
         let mut en = [0.0; LANES];
         let [fix, fiy, fiz, fjx, fjy, fjz, fkx, fky, fkz, flx, fly, flz] = &mut o;
@@ -716,17 +749,26 @@ fn hinge_lanes(k_b: f64, p: [&[f64]; 3], x: &[&[f64]; 12], out: &mut [f64], e: &
 fn triangle_lanes(x: &[&[f64]; 12], out: &mut [f64], e: &mut [f64]) {
     let len = e.len();
     let mut outs = split_arrays::<9>(out, len);
+    let ix = lane_groups(x[0]);
+    let iy = lane_groups(x[1]);
+    let iz = lane_groups(x[2]);
+    let jx = lane_groups(x[3]);
+    let jy = lane_groups(x[4]);
+    let jz = lane_groups(x[5]);
+    let kx = lane_groups(x[6]);
+    let ky = lane_groups(x[7]);
+    let kz = lane_groups(x[8]);
     for g in 0..len / LANES {
         let lanes = g * LANES..(g + 1) * LANES;
-        let ix = group(x[0], g);
-        let iy = group(x[1], g);
-        let iz = group(x[2], g);
-        let jx = group(x[3], g);
-        let jy = group(x[4], g);
-        let jz = group(x[5], g);
-        let kx = group(x[6], g);
-        let ky = group(x[7], g);
-        let kz = group(x[8], g);
+        let ix = &ix[g];
+        let iy = &iy[g];
+        let iz = &iz[g];
+        let jx = &jx[g];
+        let jy = &jy[g];
+        let jz = &jz[g];
+        let kx = &kx[g];
+        let ky = &ky[g];
+        let kz = &kz[g];
         let mut o = [[0.0; LANES]; 9];
         let mut en = [0.0; LANES];
         let [gix, giy, giz, gjx, gjy, gjz, gkx, gky, gkz] = &mut o;
@@ -762,15 +804,22 @@ fn triangle_lanes(x: &[&[f64]; 12], out: &mut [f64], e: &mut [f64]) {
 fn bond_lanes(k: f64, rest: &[f64], x: &[&[f64]; 12], out: &mut [f64], e: &mut [f64]) {
     let len = e.len();
     let mut outs = split_arrays::<3>(out, len);
+    let ix = lane_groups(x[0]);
+    let iy = lane_groups(x[1]);
+    let iz = lane_groups(x[2]);
+    let jx = lane_groups(x[3]);
+    let jy = lane_groups(x[4]);
+    let jz = lane_groups(x[5]);
+    let rest_all = lane_groups(rest);
     for g in 0..len / LANES {
         let lanes = g * LANES..(g + 1) * LANES;
-        let ix = group(x[0], g);
-        let iy = group(x[1], g);
-        let iz = group(x[2], g);
-        let jx = group(x[3], g);
-        let jy = group(x[4], g);
-        let jz = group(x[5], g);
-        let rest = group(rest, g);
+        let ix = &ix[g];
+        let iy = &iy[g];
+        let iz = &iz[g];
+        let jx = &jx[g];
+        let jy = &jy[g];
+        let jz = &jz[g];
+        let rest = &rest_all[g];
         let mut o = [[0.0; LANES]; 3];
         let mut en = [0.0; LANES];
         let [fx, fy, fz] = &mut o;
