@@ -307,52 +307,48 @@ impl Simulation {
     pub fn compute_forces(&mut self) {
         let node_motion = self.model.axon.deformable.then_some(self.node_step);
         self.node_step = 0.0;
-        let p = &self.model.force;
-        if self.lists.update(
-            &self.mito.pos,
-            &self.mesh.nodes,
-            node_motion,
-            2.0 * p.r_m,
-            p.wca_cutoff(),
-        ) {
+        let (model, mito, mesh) = (&self.model, &self.mito, &self.mesh);
+        let (lists, bead_out) = (&mut self.lists, &mut self.forces);
+        let p = &model.force;
+        // The lists, then the bead terms, against the nodes' positions (WCA reactions into
+        // `node_wca` when the membrane moves). Returns the energies and whether a list was
+        // rebuilt.
+        let mut beads = |node_wca: Option<&mut [DVec3]>| {
+            let rebuilt = lists.update(
+                &mito.pos,
+                &mesh.nodes,
+                node_motion,
+                2.0 * p.r_m,
+                p.wca_cutoff(),
+            );
+            let energies = bead_forces(model, mito, &mesh.nodes, lists, bead_out, node_wca);
+            (energies, rebuilt)
+        };
+        let (energies, rebuilt) = match self.membrane.as_deref_mut() {
+            None => beads(None),
+            Some(membrane) => {
+                // The bead side (lists and bead terms, serial) and the membrane terms (parallel
+                // over rings) read the same positions and write disjoint arrays, so they run
+                // side by side: one thread starts on the beads while the other takes membrane
+                // work, and both share what is left. Neither result depends on the scheduling.
+                let MembraneState {
+                    evaluator,
+                    forces,
+                    wca,
+                } = membrane;
+                let (bead_side, ()) = rayon::join(
+                    || {
+                        wca.iter_mut().for_each(|f| *f = DVec3::ZERO);
+                        beads(Some(&mut wca[..]))
+                    },
+                    || evaluator.evaluate(mesh, p, forces),
+                );
+                bead_side
+            }
+        };
+        if rebuilt {
             self.counters.list_builds += 1;
         }
-        let Some(membrane) = self.membrane.as_deref_mut() else {
-            self.energies = bead_forces(
-                &self.model,
-                &self.mito,
-                &self.mesh.nodes,
-                &self.lists,
-                &mut self.forces,
-                None,
-            );
-            return;
-        };
-        // The bead terms (serial) and the membrane terms (parallel over node blocks) read the same
-        // positions and write disjoint arrays, so they run side by side: one thread starts on the
-        // beads while the other takes membrane blocks, and both share the remaining blocks. Each
-        // side's result does not depend on the scheduling.
-        let MembraneState {
-            evaluator,
-            forces,
-            wca,
-        } = membrane;
-        let (model, mito, mesh, lists) = (&self.model, &self.mito, &self.mesh, &self.lists);
-        let bead_out = &mut self.forces;
-        let (energies, ()) = rayon::join(
-            || {
-                wca.iter_mut().for_each(|f| *f = DVec3::ZERO);
-                bead_forces(
-                    model,
-                    mito,
-                    &mesh.nodes,
-                    lists,
-                    bead_out,
-                    Some(&mut wca[..]),
-                )
-            },
-            || evaluator.evaluate(mesh, &model.force, forces),
-        );
         self.energies = energies;
     }
 
