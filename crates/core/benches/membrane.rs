@@ -1,8 +1,10 @@
 //! Criterion benchmark of one full membrane evaluation (bending, area, spectrin, actin) on the
 //! paper mesh (9,648 nodes, 28,560 hinges, 19,104 triangles, 29,760 bonds), slightly perturbed:
-//! serial, and on rayon pools of 1 and 2 threads (bitwise identical results).
+//! serial, and on rayon pools of 1 and 2 threads (bitwise identical results); the column path with
+//! each instruction set this CPU has, and the block path.
 
-use axonjam_core::force::membrane::{MembraneEvaluator, MembraneForces};
+use axonjam_core::force::membrane::{MembraneEvaluator, MembraneForces, Method};
+use axonjam_core::force::membrane_columns::Isa;
 use axonjam_core::mesh::Mesh;
 use axonjam_core::model::{AxonSpec, ForceParams};
 use axonjam_core::DVec3;
@@ -31,6 +33,21 @@ fn bench_membrane(c: &mut Criterion) {
     let mut serial = MembraneEvaluator::new(&m).with_parallel(false);
     c.bench_function("membrane forces, 9,648 nodes, serial", |b| {
         b.iter(|| serial.evaluate(&m, &p, &mut out))
+    });
+    for isa in Isa::available() {
+        let mut ev = MembraneEvaluator::new(&m)
+            .with_isa(isa)
+            .with_parallel(false);
+        c.bench_function(
+            &format!("membrane forces, 9,648 nodes, serial, column path {isa:?}"),
+            |b| b.iter(|| ev.evaluate(&m, &p, &mut out)),
+        );
+    }
+    let mut blocks = MembraneEvaluator::new(&m)
+        .with_method(Method::Blocks)
+        .with_parallel(false);
+    c.bench_function("membrane forces, 9,648 nodes, serial, block path", |b| {
+        b.iter(|| blocks.evaluate(&m, &p, &mut out))
     });
     for threads in [1, 2] {
         let pool = rayon::ThreadPoolBuilder::new()

@@ -1191,6 +1191,18 @@ mod tests {
             let t = pool.install(|| best_time_us(|| ev.evaluate(&m, &p, &mut f)));
             println!("membrane evaluation, 9,648 nodes, rayon {threads} thread(s): {t:.1} µs");
         }
+        let mut blocks = MembraneEvaluator::new(&m)
+            .with_method(Method::Blocks)
+            .with_parallel(false);
+        let t = best_time_us(|| blocks.evaluate(&m, &p, &mut f));
+        println!("membrane evaluation, 9,648 nodes, block path, serial: {t:.1} µs");
+        for isa in Isa::available() {
+            let mut ev = MembraneEvaluator::new(&m)
+                .with_isa(isa)
+                .with_parallel(false);
+            let t = best_time_us(|| ev.evaluate(&m, &p, &mut f));
+            println!("membrane evaluation, 9,648 nodes, column path {isa:?}, serial: {t:.1} µs");
+        }
         let t = std::time::Instant::now();
         let _ = MembraneEvaluator::new(&m);
         println!(
