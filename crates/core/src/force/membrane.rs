@@ -8,8 +8,11 @@
 //! - spectrin: E = Σ_{(i,j) ∈ spectrin} k_S/2 · (|r_ij| − ℓ0_ij)²;
 //! - actin: E = Σ_{(i,j) ∈ actin} k_A/2 · (|r_ij| − ℓ0_ij)² (the Hookean bond of [`bond`]).
 //!
-//! [`MembraneEvaluator`] computes them in one parallel pass that gives the same bits whatever the
-//! number of threads. The nodes are cut into fixed blocks of [`NODE_BLOCK`] consecutive indices;
+//! [`MembraneEvaluator`] computes them with one of two methods ([`Method`]), each giving the same
+//! bits whatever the number of threads. On a mesh made of complete rings (the paper's cylinder)
+//! the column path of [`super::membrane_columns`] runs: a per-ring stencil in SIMD lanes, about
+//! twice as fast. Any other mesh takes the block path described here, which the tests also use
+//! as the reference (its node sums are the serial scatter loops' bits). The nodes are cut into fixed blocks of `NODE_BLOCK` consecutive indices;
 //! each block is handled by one thread, which evaluates every hinge, triangle and bond touching
 //! one of its nodes and adds the contributions to its own nodes only, in ascending element order
 //! and then position within the element. So every node's sum has one fixed order (the order of

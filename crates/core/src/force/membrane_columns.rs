@@ -7,29 +7,32 @@
 //! can be computed side by side in SIMD lanes, and every node collects its contributions from
 //! fixed lane offsets instead of element lists. The generic block path spends most of its time
 //! gathering four positions per hinge and scattering four forces; here those become contiguous
-//! copies.
+//! loads. Serial evaluation of the paper mesh on the development VM: 1,132 µs (block path) →
+//! ≈ 950 µs (baseline SSE2), ≈ 700 µs (AVX2), ≈ 570 µs (AVX-512).
 //!
 //! How:
 //! - Node `c·n + k` is node `k` of ring (column) `c`. An element with nodes `q_0 … q_{M−1}` is
 //!   anchored at the ring and lane of `q_0`; its *type* is the parity of the anchor ring and the
-//!   offsets (Δc, Δk mod n) of every node from `q_0`. [`ColumnEvaluator::new`] classifies every
+//!   offsets (Δc, Δk mod n) of every node from `q_0`. `ColumnEvaluator::new` classifies every
 //!   element and accepts the mesh only if each type fills whole rings (all n lanes of an anchor
 //!   ring, once each); otherwise the caller keeps the block path.
-//! - Per anchor ring and type, the element inputs are copied (rotated by Δk) from a
-//!   structure-of-arrays copy of the positions into lane arrays, and a lane kernel computes all
-//!   n elements. The kernels repeat, operation for operation, [`membrane_bending::hinge_forces_energy`],
-//!   [`crate::force::area::triangle_area_gradient`] and the bond force of [`super::membrane`], so every element
-//!   contribution is the same bits as the generic path's.
-//! - Node forces: for every term a fixed *recipe* lists (type, slot) pairs; a node's sum runs over
-//!   the recipe in order, starting from zero. So each node's force has one fixed summation order,
-//!   independent of the number of threads or of how the rings are split among them. The order
-//!   differs from the block path's (ascending element index), so the two agree to rounding, not
-//!   bitwise.
+//! - Per anchor ring and type, a lane kernel computes all n elements, reading its inputs in place
+//!   from a structure-of-arrays copy of the window's positions in which each ring's lanes are
+//!   repeated (so the rotation by Δk of any slot is one contiguous slice). The kernels repeat,
+//!   operation for operation, [`membrane_bending::hinge_forces_energy`],
+//!   [`crate::force::area::triangle_area_gradient`] and `membrane::bond_force_energy`,
+//!   so every element contribution is the same bits as the block path's (tested lane by lane).
+//! - Node forces: for every term a fixed *recipe* lists (type, slot) pairs, sorted by lane
+//!   shift; a node's sum runs over the recipe in order, starting from zero (the entries of one
+//!   shift summed first, then each shift's sum added). So each node's force has one fixed
+//!   summation order, independent of the number of threads or of how the rings are split among
+//!   them. The order differs from the block path's (ascending element index), so the two agree
+//!   to rounding, not bitwise.
 //! - Rings are processed in increasing order with a sliding window of the anchor rings a node ring
 //!   needs (Δc spans −1…2 on the paper mesh: 4 rings, ~100 kB, cache resident); threads take
 //!   contiguous ranges of node rings and recompute the few anchor rings at their edges.
-//! - Energies and the total area are summed per anchor ring (types in order, lanes in order),
-//!   then over rings in order.
+//! - Energies and the total area are summed per anchor ring (lane k into partial sum k mod 8,
+//!   types in order; the 8 partial sums pairwise), then over rings in order.
 //! - The lane kernels are compiled three times: baseline, AVX2 and AVX-512F, chosen at run time
 //!   ([`Isa::detect`]). Rust never contracts a multiply and an add into an FMA, and IEEE add,
 //!   multiply, divide and square root are exactly rounded in every instruction set, so all three
