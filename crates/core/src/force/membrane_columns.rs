@@ -37,6 +37,17 @@
 //!   ([`Isa::detect`]). Rust never contracts a multiply and an add into an FMA, and IEEE add,
 //!   multiply, divide and square root are exactly rounded in every instruction set, so all three
 //!   give the same bits (tested).
+//!
+//! Maintenance: that LLVM vectorises the lane kernels is not guaranteed by anything but their
+//! shape, and small changes have silently turned one back into scalar code (reading lane groups
+//! through `[..].map`, building the input slice array with a loop instead of
+//! `std::array::from_fn`, the bond kernel as one loop). After touching this file, check the
+//! square roots of the AVX-512 path, `objdump -d target/release/axonjam | awk
+//! '/rings_avx512.*>:$/{f=1} f&&/^$/{f=0} f' | grep -E 'vsqrt[ps]d' | awk '{print $2}' | sort |
+//! uniq -c`: packed `vsqrtpd` at least 5 times (hinge 2, triangle 1, spectrin and actin bonds 1
+//! each; 7 at this commit, beside 4 scalar `vsqrtsd`; a scalarised kernel adds 8 or 16 of those),
+//! and compare the ignored test `membrane_timing` (≈ 570 µs serial with AVX-512 on the
+//! development VM).
 
 use crate::force::membrane_bending;
 use crate::mesh::Mesh;
