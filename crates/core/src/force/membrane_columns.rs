@@ -341,8 +341,11 @@ impl ColumnEvaluator {
         spectrin: &mut [DVec3],
         actin: &mut [DVec3],
     ) -> RingSums {
-        let parts = if parallel {
-            (2 * rayon::current_num_threads()).clamp(1, self.rings)
+        // Two ranges per thread (one thread may start late, busy with the beads); one range on a
+        // single thread, as in a sweep, where a split would only recompute its edge rings.
+        let threads = rayon::current_num_threads();
+        let parts = if parallel && threads > 1 {
+            (2 * threads).min(self.rings)
         } else {
             1
         };
