@@ -1,5 +1,7 @@
-//! `axonjam bench`: steps per second of the standard systems on one thread (membrane systems on
-//! the threads rayon gives, i.e. all cores), one line each.
+//! `axonjam bench`: steps per second of the standard systems, one line each. Each system steps
+//! inside a rayon pool of `--threads` threads (default all cores): the bead engine is serial, the
+//! membrane of a deformable axon uses the pool. `--repeat N` runs each system N times and prints
+//! the median and the best, the figures the README and the notes report.
 
 use anyhow::Result;
 use axonjam_core::model::Model;
@@ -36,47 +38,85 @@ fn systems() -> Vec<System> {
     ]
 }
 
-pub fn bench(seconds: f64, only: Option<&str>) -> Result<()> {
+pub fn bench(seconds: f64, only: Option<&str>, repeat: usize, threads: usize) -> Result<()> {
+    // Inside a pool, as `axonjam run` steps: the loop runs on a rayon worker, so the per-step
+    // parallel regions start from a worker instead of being injected from outside (which costs
+    // a thread hand-off every step).
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| anyhow::anyhow!("cannot start the thread pool: {e}"))?;
+    let threads = pool.current_num_threads();
     for sys in systems() {
         if only.is_some_and(|o| !sys.name.contains(o)) {
             continue;
         }
         let mut model = sys.model;
         model.run.t_max = seconds;
-        let mut sim = match Simulation::new(model) {
-            Ok(s) => s,
-            Err(e) => {
-                if !crate::emit(&format!("{:<22} skipped: {e}", sys.name))? {
-                    return Ok(());
+        let mut rates = Vec::with_capacity(repeat);
+        let mut steps = 0;
+        for _ in 0..repeat {
+            let mut sim = match Simulation::new(model.clone()) {
+                Ok(s) => s,
+                Err(e) => {
+                    if !crate::emit(&format!("{:<22} skipped: {e}", sys.name))? {
+                        return Ok(());
+                    }
+                    break;
                 }
-                continue;
-            }
+            };
+            let start = std::time::Instant::now();
+            pool.install(|| -> Result<()> {
+                while !sim.finished() {
+                    sim.step().map_err(|e| anyhow::anyhow!("{e}"))?;
+                }
+                Ok(())
+            })?;
+            rates.push(sim.step as f64 / start.elapsed().as_secs_f64());
+            steps = sim.step;
+        }
+        if rates.is_empty() {
+            continue;
+        }
+        let line = if repeat == 1 {
+            format!(
+                "{:<22} {:>9.0} steps/s  ({steps} steps, first {seconds:.1} s simulated, {threads} thread(s); {})",
+                sys.name, rates[0], sys.about
+            )
+        } else {
+            let (median, best) = median_and_best(&mut rates);
+            format!(
+                "{:<22} {:>9.0} steps/s median, {best:.0} best of {repeat}  ({steps} steps, first {seconds:.1} s simulated, {threads} thread(s); {})",
+                sys.name, median, sys.about
+            )
         };
-        // Inside a pool, as `axonjam run` steps: the loop runs on a rayon worker, so the
-        // per-step parallel regions start from a worker instead of being injected from outside
-        // (which costs a thread hand-off every step).
-        let pool = rayon::ThreadPoolBuilder::new()
-            .build()
-            .map_err(|e| anyhow::anyhow!("cannot start the thread pool: {e}"))?;
-        let start = std::time::Instant::now();
-        pool.install(|| -> Result<()> {
-            while !sim.finished() {
-                sim.step().map_err(|e| anyhow::anyhow!("{e}"))?;
-            }
-            Ok(())
-        })?;
-        let wall = start.elapsed().as_secs_f64();
-        let line = format!(
-            "{:<22} {:>9.0} steps/s  ({} steps, first {:.1} s simulated; {})",
-            sys.name,
-            sim.step as f64 / wall,
-            sim.step,
-            seconds,
-            sys.about
-        );
         if !crate::emit(&line)? {
             return Ok(());
         }
     }
     Ok(())
+}
+
+/// The median (mean of the middle two for an even count) and the largest value.
+fn median_and_best(rates: &mut [f64]) -> (f64, f64) {
+    rates.sort_by(f64::total_cmp);
+    let n = rates.len();
+    let median = if n % 2 == 1 {
+        rates[n / 2]
+    } else {
+        0.5 * (rates[n / 2 - 1] + rates[n / 2])
+    };
+    (median, rates[n - 1])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::median_and_best;
+
+    #[test]
+    fn median_and_best_of_odd_and_even_counts() {
+        assert_eq!(median_and_best(&mut [3.0, 1.0, 2.0]), (2.0, 3.0));
+        assert_eq!(median_and_best(&mut [4.0, 1.0, 3.0, 2.0]), (2.5, 4.0));
+        assert_eq!(median_and_best(&mut [7.0]), (7.0, 7.0));
+    }
 }

@@ -187,6 +187,14 @@ enum Command {
         /// Only systems whose name contains this.
         #[arg(long)]
         only: Option<String>,
+        /// Runs per system; with more than one, each line gives the median and the best (wall
+        /// time on a shared machine varies from run to run).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+        repeat: u32,
+        /// Threads of the rayon pool the systems step in (0: all cores). The membrane of a
+        /// deformable axon uses them; runs of a sweep get 1.
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
     },
 }
 
@@ -302,7 +310,12 @@ fn main() -> ExitCode {
             preset_dir,
             movie_t_max_s,
         }),
-        Command::Bench { seconds, only } => bench::bench(seconds, only.as_deref()),
+        Command::Bench {
+            seconds,
+            only,
+            repeat,
+            threads,
+        } => bench::bench(seconds, only.as_deref(), repeat as usize, threads),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

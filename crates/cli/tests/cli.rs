@@ -374,3 +374,39 @@ fn gsd_reads_back_in_python() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// `bench --repeat` reports a median and a best per system, on the asked thread count; a zero
+/// repeat is refused with the allowed range.
+#[test]
+fn bench_repeats_and_reports_median_and_best() {
+    let out = axonjam(&[
+        "bench",
+        "--only",
+        "dense-fixed",
+        "--seconds",
+        "0.02",
+        "--repeat",
+        "3",
+        "--threads",
+        "1",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    // dense-fixed and dense-fixed-granular match "dense-fixed".
+    assert_eq!(lines.len(), 2, "{text}");
+    for line in lines {
+        assert!(line.contains("steps/s median"), "{line}");
+        assert!(line.contains("best of 3"), "{line}");
+        assert!(line.contains("(20 steps"), "{line}");
+        assert!(line.contains("1 thread(s)"), "{line}");
+    }
+    let out = axonjam(&["bench", "--repeat", "0"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--repeat") && err.contains("1.."), "{err}");
+}
