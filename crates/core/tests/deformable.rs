@@ -171,3 +171,63 @@ fn node_lists_follow_the_moving_membrane() {
     let moved = max_node_displacement(&sim);
     assert!(moved > 0.05, "the membrane barely moved ({moved})");
 }
+
+/// A membrane node pulled far out runs away: the step stops with the lowest-index node whose
+/// step exceeds r_m, the one a serial scan over the nodes finds (the integrator works in parallel
+/// chunks), named with the term that pulls hardest on it.
+#[test]
+fn membrane_runaway_names_the_lowest_index_node() {
+    use axonjam_core::force::membrane::membrane_forces;
+    use axonjam_core::sim::SimError;
+    let mut model = deformable();
+    model.protocol.density_fraction = 0.01;
+    let mut sim = Simulation::new(model).unwrap();
+    sim.mito = Mitochondria::new();
+    sim.velocity.clear();
+    sim.injector.done = true;
+    // Two free nodes in different integrator chunks (1,024 nodes each), moved radially outward.
+    for node in [5000, 3000] {
+        let p = sim.mesh.nodes[node];
+        // k_S = 2.06e-4, γ_a = 1, dt = 1e-3: a step of r_m needs a stretch of ~1e6.
+        sim.mesh.nodes[node] = p + DVec3::new(0.0, p.y, p.z) * 5e6;
+    }
+    sim.lists.invalidate();
+    let p = sim.model.force.clone();
+    let f = membrane_forces(&sim.mesh, &p);
+    let limit = p.r_m;
+    let expected = (0..sim.mesh.nodes.len())
+        .find(|&i| {
+            !sim.mesh.clamped[i] && (f.total(i) * (sim.model.run.dt / p.gamma_a)).length() > limit
+        })
+        .expect("some node runs away");
+    assert!(
+        expected < 3000,
+        "a neighbour of node 3000 comes first ({expected})"
+    );
+    match sim.step() {
+        Err(SimError::Runaway {
+            object,
+            index,
+            term,
+            step,
+            ..
+        }) => {
+            assert_eq!(object, "membrane node");
+            assert_eq!(index, expected);
+            let terms = [
+                ("bending", f.bending[index]),
+                ("area", f.area[index]),
+                ("spectrin", f.spectrin[index]),
+                ("actin", f.actin[index]),
+            ];
+            let largest = terms
+                .iter()
+                .max_by(|a, b| a.1.length().total_cmp(&b.1.length()))
+                .unwrap()
+                .0;
+            assert_eq!(term, largest);
+            assert_eq!(step, 1);
+        }
+        other => panic!("expected a runaway, got {other:?}"),
+    }
+}

@@ -155,13 +155,26 @@ struct Block {
     actin: Vec<u32>,
 }
 
-/// Per-block sums: the four energies and the area of the owned elements.
+/// Sums over a set of elements (a node block's owned elements, an anchor ring's): the bending,
+/// spectrin and actin energies and the total triangle area.
 #[derive(Clone, Copy, Debug, Default)]
-struct BlockSums {
-    bending: f64,
-    area: f64,
-    spectrin: f64,
-    actin: f64,
+pub(crate) struct TermSums {
+    pub bending: f64,
+    pub area: f64,
+    pub spectrin: f64,
+    pub actin: f64,
+}
+
+impl TermSums {
+    /// Term by term `self + other` (left to right over blocks or rings: a fixed order).
+    pub fn plus(self, other: Self) -> Self {
+        Self {
+            bending: self.bending + other.bending,
+            area: self.area + other.area,
+            spectrin: self.spectrin + other.spectrin,
+            actin: self.actin + other.actin,
+        }
+    }
 }
 
 /// For `n_blocks` blocks and the node lists of a term's elements (in element order), the tagged
@@ -196,7 +209,7 @@ pub struct MembraneEvaluator {
     actin: Vec<BondTerm>,
     blocks: Vec<Block>,
     area0: f64,
-    sums: Vec<BlockSums>,
+    sums: Vec<TermSums>,
     parallel: bool,
     /// The column fast path, when the mesh is made of complete rings (the paper's cylinder).
     columns: Option<ColumnEvaluator>,
@@ -356,23 +369,17 @@ impl MembraneEvaluator {
         if out.len() != self.n_nodes {
             out.resize(self.n_nodes);
         }
-        let total = if let (Method::Columns, Some(columns)) = (self.method, self.columns.as_mut()) {
-            let MembraneForces {
-                bending,
-                area,
-                spectrin,
-                actin,
-                ..
-            } = out;
-            let s = columns.evaluate(pos, params, self.parallel, bending, area, spectrin, actin);
-            BlockSums {
-                bending: s.bending,
-                area: s.area,
-                spectrin: s.spectrin,
-                actin: s.actin,
-            }
-        } else {
-            self.evaluate_blocks(pos, params, out)
+        let MembraneForces {
+            bending,
+            area,
+            spectrin,
+            actin,
+            ..
+        } = out;
+        let terms = [&mut bending[..], area, spectrin, actin];
+        let total = match (self.method, self.columns.as_mut()) {
+            (Method::Columns, Some(columns)) => columns.evaluate(pos, params, self.parallel, terms),
+            _ => self.evaluate_blocks(pos, params, terms),
         };
         out.total_area = total.area;
         out.energy = MembraneEnergies {
@@ -390,8 +397,8 @@ impl MembraneEvaluator {
         &mut self,
         pos: &[DVec3],
         params: &ForceParams,
-        out: &mut MembraneForces,
-    ) -> BlockSums {
+        [bending, area, spectrin, actin]: [&mut [DVec3]; 4],
+    ) -> TermSums {
         let mut sums = std::mem::take(&mut self.sums);
         type Slices<'a> = (
             usize,
@@ -409,13 +416,6 @@ impl MembraneEvaluator {
             };
             self.block(b, pos, params, forces)
         };
-        let MembraneForces {
-            bending,
-            area,
-            spectrin,
-            actin,
-            ..
-        } = out;
         if self.parallel {
             bending
                 .par_chunks_mut(NODE_BLOCK)
@@ -438,12 +438,7 @@ impl MembraneEvaluator {
             );
         }
         // Left to right over blocks: a fixed order.
-        let total = sums.iter().fold(BlockSums::default(), |a, s| BlockSums {
-            bending: a.bending + s.bending,
-            area: a.area + s.area,
-            spectrin: a.spectrin + s.spectrin,
-            actin: a.actin + s.actin,
-        });
+        let total = sums.iter().fold(TermSums::default(), |a, s| a.plus(*s));
         self.sums = sums;
         total
     }
@@ -452,16 +447,10 @@ impl MembraneEvaluator {
     /// ascending element order, then position within the element (so a node's force does not
     /// depend on the blocking either); `f.area` receives Σ ∇A_f, not yet scaled. Returns the sums
     /// over the elements the block owns.
-    fn block(
-        &self,
-        b: usize,
-        pos: &[DVec3],
-        params: &ForceParams,
-        f: BlockForces<'_>,
-    ) -> BlockSums {
+    fn block(&self, b: usize, pos: &[DVec3], params: &ForceParams, f: BlockForces<'_>) -> TermSums {
         let base = b * NODE_BLOCK;
         let block = &self.blocks[b];
-        let mut sums = BlockSums::default();
+        let mut sums = TermSums::default();
         let BlockForces {
             bending,
             area,

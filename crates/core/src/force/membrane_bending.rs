@@ -69,9 +69,10 @@ pub fn hinge_energy(
 
 /// The scalars every hinge quantity is built from: n1, n2, (sin φ, cos φ), |e|/|n1|², |e|/|n2|²
 /// and the edge fractions α_k = ((r_k − r_i)·e)/|e|², α_l = ((r_l − r_i)·e)/|e|². Two square roots
-/// and two divisions. `None` for a degenerate hinge.
+/// and two divisions. Computed without an early return (a degenerate hinge, |e| = 0 or a wing of
+/// zero area, gives NaNs and `degenerate = true`), so that a caller can select instead of branch.
 #[inline(always)]
-fn hinge_geometry(ri: DVec3, rj: DVec3, rk: DVec3, rl: DVec3) -> Option<HingeGeometry> {
+fn hinge_geometry(ri: DVec3, rj: DVec3, rk: DVec3, rl: DVec3) -> HingeGeometry {
     let e = rj - ri;
     let n1 = e.cross(rk - ri);
     let n2 = (ri - rj).cross(rl - rj);
@@ -79,9 +80,6 @@ fn hinge_geometry(ri: DVec3, rj: DVec3, rk: DVec3, rl: DVec3) -> Option<HingeGeo
     let n1sq = n1.dot(n1);
     let n2sq = n2.dot(n2);
     let p = n1sq * n2sq;
-    if e2 == 0.0 || p == 0.0 {
-        return None;
-    }
     let inv_e2 = 1.0 / e2;
     let elen = e2.sqrt();
     let inv_n1n2 = 1.0 / p.sqrt(); // 1/(|n1||n2|)
@@ -93,7 +91,8 @@ fn hinge_geometry(ri: DVec3, rj: DVec3, rk: DVec3, rl: DVec3) -> Option<HingeGeo
     let cl = elen * n1sq * inv_p; // |e|/|n2|²
     let ak = (rk - ri).dot(e) * inv_e2;
     let al = (rl - ri).dot(e) * inv_e2;
-    Some(HingeGeometry {
+    HingeGeometry {
+        degenerate: e2 == 0.0 || p == 0.0,
         n1,
         n2,
         sin_phi,
@@ -102,11 +101,12 @@ fn hinge_geometry(ri: DVec3, rj: DVec3, rk: DVec3, rl: DVec3) -> Option<HingeGeo
         cl,
         ak,
         al,
-    })
+    }
 }
 
 /// See [`hinge_geometry`].
 struct HingeGeometry {
+    degenerate: bool,
     n1: DVec3,
     n2: DVec3,
     sin_phi: f64,
@@ -130,6 +130,7 @@ pub fn dihedral_gradient(
     rl: DVec3,
 ) -> Option<([DVec3; 4], f64, f64)> {
     let HingeGeometry {
+        degenerate,
         n1,
         n2,
         sin_phi,
@@ -138,7 +139,10 @@ pub fn dihedral_gradient(
         cl,
         ak,
         al,
-    } = hinge_geometry(ri, rj, rk, rl)?;
+    } = hinge_geometry(ri, rj, rk, rl);
+    if degenerate {
+        return None;
+    }
     let gk = n1 * -ck;
     let gl = n2 * -cl;
     let gj = -(gk * ak + gl * al);
@@ -160,27 +164,19 @@ pub fn hinge_forces_energy(
     rk: DVec3,
     rl: DVec3,
 ) -> ([DVec3; 4], f64) {
-    // The same quantities as `hinge_geometry`, in the same order (same bits), written without an
-    // early return: the degenerate case computes NaNs that the final select discards, so the lane
-    // kernels of `membrane_columns` vectorise this function.
-    let e = rj - ri;
-    let n1 = e.cross(rk - ri);
-    let n2 = (ri - rj).cross(rl - rj);
-    let e2 = e.dot(e);
-    let n1sq = n1.dot(n1);
-    let n2sq = n2.dot(n2);
-    let p = n1sq * n2sq;
-    let degenerate = e2 == 0.0 || p == 0.0;
-    let inv_e2 = 1.0 / e2;
-    let elen = e2.sqrt();
-    let inv_n1n2 = 1.0 / p.sqrt();
-    let inv_p = inv_n1n2 * inv_n1n2;
-    let s = n1.cross(n2).dot(e) * (elen * inv_e2) * inv_n1n2;
-    let co = n1.dot(n2) * inv_n1n2;
-    let ck = elen * n2sq * inv_p;
-    let cl = elen * n1sq * inv_p;
-    let ak = (rk - ri).dot(e) * inv_e2;
-    let al = (rl - ri).dot(e) * inv_e2;
+    // Branch-free: the degenerate case computes NaNs that the final select discards (the lane
+    // kernel of `membrane_columns` spells the same operations out per component).
+    let HingeGeometry {
+        degenerate,
+        n1,
+        n2,
+        sin_phi: s,
+        cos_phi: co,
+        ck,
+        cl,
+        ak,
+        al,
+    } = hinge_geometry(ri, rj, rk, rl);
     let sin_d = s * cos_phi0 - co * sin_phi0;
     let cos_d = co * cos_phi0 + s * sin_phi0;
     let a = c * sin_d;

@@ -44,11 +44,11 @@
 //! `std::array::from_fn`, the bond kernel as one loop). After touching this file, check the
 //! square roots of the AVX-512 path, `objdump -d target/release/axonjam | awk
 //! '/rings_avx512.*>:$/{f=1} f&&/^$/{f=0} f' | grep -E 'vsqrt[ps]d' | awk '{print $2}' | sort |
-//! uniq -c`: packed `vsqrtpd` at least 5 times (hinge 2, triangle 1, spectrin and actin bonds 1
-//! each; 7 at this commit, beside 4 scalar `vsqrtsd`; a scalarised kernel adds 8 or 16 of those),
-//! and compare the ignored test `membrane_timing` (≈ 570 µs serial with AVX-512 on the
-//! development VM).
+//! uniq -c`: packed `vsqrtpd` 5 times (hinge 2, triangle 1, spectrin and actin bonds 1 each)
+//! and no scalar `vsqrtsd` (a scalarised kernel shows 8 or 16 of those), and compare the ignored
+//! test `membrane_timing` (≈ 550 µs serial with AVX-512 on the development VM).
 
+use crate::force::membrane::TermSums;
 use crate::force::membrane_bending;
 use crate::mesh::Mesh;
 use crate::model::ForceParams;
@@ -59,8 +59,11 @@ use std::collections::BTreeMap;
 /// Lane arrays are padded to a multiple of this (one AVX-512 register of f64). The energy
 /// reduction below is written for 8.
 const LANES: usize = 8;
+/// One group of lanes.
+type Lane = [f64; LANES];
 
-/// The instruction set the lane kernels run with.
+/// The instruction set the lane kernels run with, from the narrowest to the widest (the order
+/// [`Isa::available`] relies on).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Isa {
     /// Whatever the compile target has (x86-64: SSE2).
@@ -154,15 +157,6 @@ struct RecipeEntry {
     negate: bool,
 }
 
-/// Per anchor ring: the energies of its elements and the area of its triangles.
-#[derive(Clone, Copy, Debug, Default)]
-pub(crate) struct RingSums {
-    pub bending: f64,
-    pub area: f64,
-    pub spectrin: f64,
-    pub actin: f64,
-}
-
 /// Work arrays of one thread's range of rings.
 #[derive(Clone, Debug, Default)]
 struct Scratch {
@@ -177,7 +171,7 @@ struct Scratch {
     acc: [Vec<f64>; 3],
     /// One lane shift's unrotated sum, `shifted[d·n_pad + k]`.
     shifted: Vec<f64>,
-    sums: Vec<RingSums>,
+    sums: Vec<TermSums>,
 }
 
 /// The column fast path (see the module doc).
@@ -328,19 +322,16 @@ impl ColumnEvaluator {
         self.isa = isa;
     }
 
-    /// Evaluates every term at `pos` into the four arrays (area: Σ_f ∇A_f, unscaled); returns the
-    /// sums over all rings. `parallel` splits the rings among rayon's threads (same bits).
-    #[allow(clippy::too_many_arguments)]
+    /// Evaluates every term at `pos` into the four arrays bending, area (Σ_f ∇A_f, unscaled),
+    /// spectrin, actin; returns the sums over all rings. `parallel` splits the rings among rayon's
+    /// threads (same bits).
     pub(crate) fn evaluate(
         &mut self,
         pos: &[DVec3],
         params: &ForceParams,
         parallel: bool,
-        bending: &mut [DVec3],
-        area_grad: &mut [DVec3],
-        spectrin: &mut [DVec3],
-        actin: &mut [DVec3],
-    ) -> RingSums {
+        [bending, area_grad, spectrin, actin]: [&mut [DVec3]; 4],
+    ) -> TermSums {
         // Two ranges per thread (one thread may start late, busy with the beads); one range on a
         // single thread, as in a sweep, where a split would only recompute its edge rings.
         let threads = rayon::current_num_threads();
@@ -374,15 +365,11 @@ impl ColumnEvaluator {
         } else {
             jobs.into_iter().for_each(run);
         }
-        let mut total = RingSums::default();
-        for sc in &scratch {
-            for r in &sc.sums {
-                total.bending += r.bending;
-                total.area += r.area;
-                total.spectrin += r.spectrin;
-                total.actin += r.actin;
-            }
-        }
+        // Anchor ring sums in ring order (the ranges are in order).
+        let total = scratch
+            .iter()
+            .flat_map(|sc| &sc.sums)
+            .fold(TermSums::default(), |a, r| a.plus(*r));
         self.scratch = scratch;
         total
     }
@@ -510,11 +497,11 @@ impl ColumnEvaluator {
                     let block = block as usize;
                     // Lane k of slot q is node (c + dc, (k + dk) mod n).
                     let window = &sc.window;
-                    let x: [&[f64]; 12] = std::array::from_fn(|i| {
+                    let x: [&[Lane]; 12] = std::array::from_fn(|i| {
                         let (q, d) = (i / 3, i % 3);
                         let (dc, dk) = ty.offsets.get(q).copied().unwrap_or((0, 0));
                         let base = ((c + dc - w_lo) as usize) * stride + dk;
-                        &window[d][base..base + n_pad]
+                        lane_groups(&window[d][base..base + n_pad])
                     });
                     let p = |i: usize| &ty.params[i][block * n_pad..(block + 1) * n_pad];
                     let outbuf = &mut sc.ring[slot][t];
@@ -540,7 +527,7 @@ impl ColumnEvaluator {
             let reduce = |l: &[f64; LANES]| {
                 ((l[0] + l[1]) + (l[2] + l[3])) + ((l[4] + l[5]) + (l[6] + l[7]))
             };
-            let sums = RingSums {
+            let sums = TermSums {
                 bending: reduce(&partial[Term::Bending as usize]),
                 area: reduce(&partial[Term::Area as usize]),
                 spectrin: reduce(&partial[Term::Spectrin as usize]),
@@ -648,8 +635,24 @@ fn sub_assign(a: &mut [f64], s: &[f64]) {
 /// through these and compute into local arrays, which LLVM vectorises without alias checks
 /// between a dozen input and output slices.
 #[inline(always)]
-fn lane_groups(v: &[f64]) -> &[[f64; LANES]] {
+fn lane_groups(v: &[f64]) -> &[Lane] {
     v.as_chunks::<LANES>().0
+}
+
+/// Writes lane group g of a kernel's K outputs and of its energies.
+#[inline(always)]
+fn store_group<const K: usize>(
+    outs: &mut [&mut [f64]; K],
+    o: &[Lane; K],
+    e: &mut [f64],
+    en: &Lane,
+    g: usize,
+) {
+    let lanes = g * LANES..(g + 1) * LANES;
+    for (dst, src) in outs.iter_mut().zip(o) {
+        dst[lanes.clone()].copy_from_slice(src);
+    }
+    e[lanes].copy_from_slice(en);
 }
 
 /// The first K arrays of `len` lanes of `out`.
@@ -662,56 +665,46 @@ fn split_arrays<const K: usize>(out: &mut [f64], len: usize) -> [&mut [f64]; K] 
 // The lane kernels spell out, component by component, the glam expressions of the scalar
 // functions they copy (dot = (x·x + y·y) + z·z; cross = (a_y b_z − b_y a_z, …); vector times
 // scalar per component), so that each lane is the same bits as the scalar function (tested by
-// `lane_kernels_are_the_scalar_functions_bit_for_bit`). Written over plain slices of one length
-// so that LLVM vectorises the lane loop.
+// `lane_kernels_are_the_scalar_functions_bit_for_bit`). Each reads its inputs as lane groups
+// (`x[i][g]`), computes a group into local arrays and stores it with `store_group`: with no
+// aliasing between a dozen inputs and outputs to prove, LLVM vectorises the loop over the lanes.
 
 /// [`membrane_bending::hinge_forces_energy`] in lanes: `x[q·3 + d]` is coordinate d of slot q
 /// (i, j, k, l); writes the force on slot q to `out[(q·3 + d)·len + h]` and the energy to `e[h]`.
 #[inline(always)]
-fn hinge_lanes(k_b: f64, p: [&[f64]; 3], x: &[&[f64]; 12], out: &mut [f64], e: &mut [f64]) {
+fn hinge_lanes(k_b: f64, p: [&[f64]; 3], x: &[&[Lane]; 12], out: &mut [f64], e: &mut [f64]) {
     let len = e.len();
     let mut outs = split_arrays::<12>(out, len);
-    let ix = lane_groups(x[0]);
-    let iy = lane_groups(x[1]);
-    let iz = lane_groups(x[2]);
-    let jx = lane_groups(x[3]);
-    let jy = lane_groups(x[4]);
-    let jz = lane_groups(x[5]);
-    let kx = lane_groups(x[6]);
-    let ky = lane_groups(x[7]);
-    let kz = lane_groups(x[8]);
-    let lx = lane_groups(x[9]);
-    let ly = lane_groups(x[10]);
-    let lz = lane_groups(x[11]);
-    let w_all = lane_groups(p[0]);
-    let cp0_all = lane_groups(p[1]);
-    let sp0_all = lane_groups(p[2]);
+    let (w, cp0, sp0) = (lane_groups(p[0]), lane_groups(p[1]), lane_groups(p[2]));
+    let [ix, iy, iz, jx, jy, jz, kx, ky, kz, lx, ly, lz] = *x;
     for g in 0..len / LANES {
-        let lanes = g * LANES..(g + 1) * LANES;
-        let ix = &ix[g];
-        let iy = &iy[g];
-        let iz = &iz[g];
-        let jx = &jx[g];
-        let jy = &jy[g];
-        let jz = &jz[g];
-        let kx = &kx[g];
-        let ky = &ky[g];
-        let kz = &kz[g];
-        let lx = &lx[g];
-        let ly = &ly[g];
-        let lz = &lz[g];
-        let (w, cp0, sp0) = (&w_all[g], &cp0_all[g], &sp0_all[g]);
         let mut o = [[0.0; LANES]; 12];
         let mut en = [0.0; LANES];
         let [fix, fiy, fiz, fjx, fjy, fjz, fkx, fky, fkz, flx, fly, flz] = &mut o;
         for h in 0..LANES {
-            let c = k_b * w[h];
+            let c = k_b * w[g][h];
             // e = rj − ri, n1 = e × (rk − ri), n2 = (ri − rj) × (rl − rj)
-            let (ex, ey, ez) = (jx[h] - ix[h], jy[h] - iy[h], jz[h] - iz[h]);
-            let (ax, ay, az) = (kx[h] - ix[h], ky[h] - iy[h], kz[h] - iz[h]);
+            let (ex, ey, ez) = (
+                jx[g][h] - ix[g][h],
+                jy[g][h] - iy[g][h],
+                jz[g][h] - iz[g][h],
+            );
+            let (ax, ay, az) = (
+                kx[g][h] - ix[g][h],
+                ky[g][h] - iy[g][h],
+                kz[g][h] - iz[g][h],
+            );
             let (n1x, n1y, n1z) = (ey * az - ay * ez, ez * ax - az * ex, ex * ay - ax * ey);
-            let (bx, by, bz) = (ix[h] - jx[h], iy[h] - jy[h], iz[h] - jz[h]);
-            let (dx, dy, dz) = (lx[h] - jx[h], ly[h] - jy[h], lz[h] - jz[h]);
+            let (bx, by, bz) = (
+                ix[g][h] - jx[g][h],
+                iy[g][h] - jy[g][h],
+                iz[g][h] - jz[g][h],
+            );
+            let (dx, dy, dz) = (
+                lx[g][h] - jx[g][h],
+                ly[g][h] - jy[g][h],
+                lz[g][h] - jz[g][h],
+            );
             let (n2x, n2y, n2z) = (by * dz - dy * bz, bz * dx - dz * bx, bx * dy - dx * by);
             let e2 = ex * ex + ey * ey + ez * ez;
             let n1sq = n1x * n1x + n1y * n1y + n1z * n1z;
@@ -732,10 +725,14 @@ fn hinge_lanes(k_b: f64, p: [&[f64]; 3], x: &[&[f64]; 12], out: &mut [f64], e: &
             let ck = elen * n2sq * inv_p;
             let cl = elen * n1sq * inv_p;
             let ak = (ax * ex + ay * ey + az * ez) * inv_e2;
-            let (gx, gy, gz) = (lx[h] - ix[h], ly[h] - iy[h], lz[h] - iz[h]);
+            let (gx, gy, gz) = (
+                lx[g][h] - ix[g][h],
+                ly[g][h] - iy[g][h],
+                lz[g][h] - iz[g][h],
+            );
             let al = (gx * ex + gy * ey + gz * ez) * inv_e2;
-            let sin_d = s * cp0[h] - co * sp0[h];
-            let cos_d = co * cp0[h] + s * sp0[h];
+            let sin_d = s * cp0[g][h] - co * sp0[g][h];
+            let cos_d = co * cp0[g][h] + s * sp0[g][h];
             let a = c * sin_d;
             let (ack, acl) = (a * ck, a * cl);
             let (kfx, kfy, kfz) = (n1x * ack, n1y * ack, n1z * ack);
@@ -754,53 +751,48 @@ fn hinge_lanes(k_b: f64, p: [&[f64]; 3], x: &[&[f64]; 12], out: &mut [f64], e: &
             (flx[h], fly[h], flz[h]) = (keep(lfx), keep(lfy), keep(lfz));
             en[h] = keep(energy);
         }
-        for (dst, src) in outs.iter_mut().zip(&o) {
-            dst[lanes.clone()].copy_from_slice(src);
-        }
-        e[lanes].copy_from_slice(&en);
+        store_group(&mut outs, &o, e, &en, g);
     }
 }
 
 /// [`crate::force::area::triangle_area_gradient`] in lanes: gradients on slots 0–2 and the areas.
 #[inline(always)]
-fn triangle_lanes(x: &[&[f64]; 12], out: &mut [f64], e: &mut [f64]) {
+fn triangle_lanes(x: &[&[Lane]; 12], out: &mut [f64], e: &mut [f64]) {
     let len = e.len();
     let mut outs = split_arrays::<9>(out, len);
-    let ix = lane_groups(x[0]);
-    let iy = lane_groups(x[1]);
-    let iz = lane_groups(x[2]);
-    let jx = lane_groups(x[3]);
-    let jy = lane_groups(x[4]);
-    let jz = lane_groups(x[5]);
-    let kx = lane_groups(x[6]);
-    let ky = lane_groups(x[7]);
-    let kz = lane_groups(x[8]);
+    let [ix, iy, iz, jx, jy, jz, kx, ky, kz, ..] = *x;
     for g in 0..len / LANES {
-        let lanes = g * LANES..(g + 1) * LANES;
-        let ix = &ix[g];
-        let iy = &iy[g];
-        let iz = &iz[g];
-        let jx = &jx[g];
-        let jy = &jy[g];
-        let jz = &jz[g];
-        let kx = &kx[g];
-        let ky = &ky[g];
-        let kz = &kz[g];
         let mut o = [[0.0; LANES]; 9];
         let mut en = [0.0; LANES];
         let [gix, giy, giz, gjx, gjy, gjz, gkx, gky, gkz] = &mut o;
         for h in 0..LANES {
             // n = (rj − ri) × (rk − ri)
-            let (ax, ay, az) = (jx[h] - ix[h], jy[h] - iy[h], jz[h] - iz[h]);
-            let (bx, by, bz) = (kx[h] - ix[h], ky[h] - iy[h], kz[h] - iz[h]);
+            let (ax, ay, az) = (
+                jx[g][h] - ix[g][h],
+                jy[g][h] - iy[g][h],
+                jz[g][h] - iz[g][h],
+            );
+            let (bx, by, bz) = (
+                kx[g][h] - ix[g][h],
+                ky[g][h] - iy[g][h],
+                kz[g][h] - iz[g][h],
+            );
             let (nx, ny, nz) = (ay * bz - by * az, az * bx - bz * ax, ax * by - bx * ay);
             let l = (nx * nx + ny * ny + nz * nz).sqrt();
             let f = 0.5 / l;
             let (hx, hy, hz) = (nx * f, ny * f, nz * f);
             // gi = ½n̂ × (rk − rj), gj = ½n̂ × (ri − rk), gk = −(gi + gj)
-            let (ux, uy, uz) = (kx[h] - jx[h], ky[h] - jy[h], kz[h] - jz[h]);
+            let (ux, uy, uz) = (
+                kx[g][h] - jx[g][h],
+                ky[g][h] - jy[g][h],
+                kz[g][h] - jz[g][h],
+            );
             let (ix_, iy_, iz_) = (hy * uz - uy * hz, hz * ux - uz * hx, hx * uy - ux * hy);
-            let (vx, vy, vz) = (ix[h] - kx[h], iy[h] - ky[h], iz[h] - kz[h]);
+            let (vx, vy, vz) = (
+                ix[g][h] - kx[g][h],
+                iy[g][h] - ky[g][h],
+                iz[g][h] - kz[g][h],
+            );
             let (jx_, jy_, jz_) = (hy * vz - vy * hz, hz * vx - vz * hx, hx * vy - vx * hy);
             let degenerate = l == 0.0;
             let keep = |v: f64| if degenerate { 0.0 } else { v };
@@ -809,57 +801,46 @@ fn triangle_lanes(x: &[&[f64]; 12], out: &mut [f64], e: &mut [f64]) {
             (gkx[h], gky[h], gkz[h]) = (keep(-(ix_ + jx_)), keep(-(iy_ + jy_)), keep(-(iz_ + jz_)));
             en[h] = keep(0.5 * l);
         }
-        for (dst, src) in outs.iter_mut().zip(&o) {
-            dst[lanes.clone()].copy_from_slice(src);
-        }
-        e[lanes].copy_from_slice(&en);
+        store_group(&mut outs, &o, e, &en, g);
     }
 }
 
 /// [`super::membrane::bond_force_energy`] in lanes: the force on node 0 and the energy.
 #[inline(always)]
-fn bond_lanes(k: f64, rest: &[f64], x: &[&[f64]; 12], out: &mut [f64], e: &mut [f64]) {
+fn bond_lanes(k: f64, rest: &[f64], x: &[&[Lane]; 12], out: &mut [f64], e: &mut [f64]) {
     let len = e.len();
     let mut outs = split_arrays::<3>(out, len);
-    let ix = lane_groups(x[0]);
-    let iy = lane_groups(x[1]);
-    let iz = lane_groups(x[2]);
-    let jx = lane_groups(x[3]);
-    let jy = lane_groups(x[4]);
-    let jz = lane_groups(x[5]);
-    let rest_all = lane_groups(rest);
+    let rest = lane_groups(rest);
+    let [ix, iy, iz, jx, jy, jz, ..] = *x;
     for g in 0..len / LANES {
-        let lanes = g * LANES..(g + 1) * LANES;
-        let ix = &ix[g];
-        let iy = &iy[g];
-        let iz = &iz[g];
-        let jx = &jx[g];
-        let jy = &jy[g];
-        let jz = &jz[g];
-        let rest = &rest_all[g];
         let mut o = [[0.0; LANES]; 3];
         let mut en = [0.0; LANES];
         let [fx, fy, fz] = &mut o;
         let mut rr = [0.0; LANES];
         let mut s = [0.0; LANES];
         for h in 0..LANES {
-            let (rx, ry, rz) = (ix[h] - jx[h], iy[h] - jy[h], iz[h] - jz[h]);
+            let (rx, ry, rz) = (
+                ix[g][h] - jx[g][h],
+                iy[g][h] - jy[g][h],
+                iz[g][h] - jz[g][h],
+            );
             rr[h] = (rx * rx + ry * ry + rz * rz).sqrt();
         }
         for h in 0..LANES {
-            let d = rr[h] - rest[h];
+            let d = rr[h] - rest[g][h];
             s[h] = -k * d / rr[h];
             en[h] = 0.5 * k * d * d;
         }
         for h in 0..LANES {
-            let (rx, ry, rz) = (ix[h] - jx[h], iy[h] - jy[h], iz[h] - jz[h]);
+            let (rx, ry, rz) = (
+                ix[g][h] - jx[g][h],
+                iy[g][h] - jy[g][h],
+                iz[g][h] - jz[g][h],
+            );
             let keep = |v: f64| if rr[h] == 0.0 { 0.0 } else { v };
             (fx[h], fy[h], fz[h]) = (keep(rx * s[h]), keep(ry * s[h]), keep(rz * s[h]));
         }
-        for (dst, src) in outs.iter_mut().zip(&o) {
-            dst[lanes.clone()].copy_from_slice(src);
-        }
-        e[lanes].copy_from_slice(&en);
+        store_group(&mut outs, &o, e, &en, g);
     }
 }
 
@@ -887,8 +868,9 @@ mod tests {
             coords[3 + d][3] = coords[d][3];
             coords[6 + d][5] = 0.5 * (coords[d][5] + coords[3 + d][5]);
         }
-        let x: [&[f64]; 12] = std::array::from_fn(|i| &coords[i][..]);
-        let node = |q: usize, h: usize| DVec3::new(x[q * 3][h], x[q * 3 + 1][h], x[q * 3 + 2][h]);
+        let x: [&[Lane]; 12] = std::array::from_fn(|i| lane_groups(&coords[i]));
+        let c = |i: usize, h: usize| coords[i][h];
+        let node = |q: usize, h: usize| DVec3::new(c(q * 3, h), c(q * 3 + 1, h), c(q * 3 + 2, h));
         let w: Vec<f64> = (0..len).map(|h| 0.5 + h as f64 * 0.1).collect();
         let phi0: Vec<f64> = (0..len).map(|h| 0.3 - h as f64 * 0.05).collect();
         let (cp, sp): (Vec<f64>, Vec<f64>) = phi0.iter().map(|p| (p.cos(), p.sin())).unzip();
