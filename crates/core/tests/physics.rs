@@ -129,3 +129,37 @@ fn collision_produces_a_dip_in_mean_abs_vx() {
     assert!(early > 0.9, "free flow at 0.5 s: {early}");
     assert!(late_min < 0.5, "no dip: min after 2 s is {late_min}");
 }
+
+/// A bead placed almost on a membrane node runs away in one step: the run stops with a Runaway
+/// that names the bead and the WCA (its force diverges at contact), before anything moves.
+#[test]
+fn bead_on_a_wall_node_runs_away_and_is_named() {
+    use axonjam_core::sim::SimError;
+    let mut model = Model::paper();
+    model.protocol.density_fraction = 0.01;
+    let mut sim = Simulation::new(model).unwrap();
+    sim.mito = Mitochondria::new();
+    let node = sim.mesh.nodes[2000];
+    // 1 % of r_m inside the node, towards the axis.
+    let inward = -DVec3::new(0.0, node.y, node.z).normalize() * (0.01 * sim.model.force.r_m);
+    sim.mito.add_chain(&[node + inward], Direction::Anterograde);
+    sim.velocity = vec![DVec3::ZERO; 1];
+    sim.injector.done = true;
+    sim.lists.invalidate();
+    let before = sim.mito.pos[0];
+    match sim.step() {
+        Err(SimError::Runaway {
+            object,
+            index,
+            term,
+            step,
+            magnitude,
+            ..
+        }) => {
+            assert_eq!((object, index, term, step), ("bead", 0, "wca", 1));
+            assert!(magnitude > 1e3, "{magnitude}");
+        }
+        other => panic!("expected a runaway, got {other:?}"),
+    }
+    assert_eq!(sim.mito.pos[0], before, "the runaway step moved the bead");
+}
