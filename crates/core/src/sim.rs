@@ -5,7 +5,7 @@
 //! axon): dr/dt = F/γ_a, clamped nodes fixed. The velocity recorded for observables is the one of
 //! the Euler step (free propulsion for a bead injected this step).
 
-use crate::force::membrane::{MembraneEvaluator, MembraneForces};
+use crate::force::membrane::{MembraneEvaluator, MembraneForces, StepForces};
 use crate::force::pair::{add_cross, add_pairs};
 use crate::force::{bend, spring, steric::Steric, wca::Wca};
 use crate::mesh::Mesh;
@@ -118,12 +118,31 @@ pub fn bead_forces(
     }
 }
 
-fn node_runaway(m: &MembraneState, i: usize, dx: DVec3, step: u64, time: f64) -> SimError {
+/// A squared step that is NaN or beyond the squared limit.
+#[inline(always)]
+fn runs_away(moved2: f64, limit2: f64) -> bool {
+    moved2.is_nan() || moved2 > limit2
+}
+
+/// Names the term pulling hardest on node `i`. The per-term forces are evaluated again here, at
+/// the positions of the failed step (the integrator writes the new positions to a second buffer
+/// and has not swapped it in), since a step keeps only the sums it integrates.
+fn node_runaway(
+    m: &mut MembraneState,
+    nodes: &[DVec3],
+    params: &crate::model::ForceParams,
+    i: usize,
+    dx: DVec3,
+    step: u64,
+    time: f64,
+) -> SimError {
+    let mut f = MembraneForces::zeros(nodes.len());
+    m.evaluator.evaluate_positions(nodes, params, &mut f);
     let terms = [
-        ("bending", m.forces.bending[i]),
-        ("area", m.forces.area[i]),
-        ("spectrin", m.forces.spectrin[i]),
-        ("actin", m.forces.actin[i]),
+        ("bending", f.bending[i]),
+        ("area", f.area[i]),
+        ("spectrin", f.spectrin[i]),
+        ("actin", f.actin[i]),
         ("wca", m.wca[i]),
     ];
     let (term, f) =
@@ -203,9 +222,14 @@ pub struct Sample {
 #[derive(Clone, Debug)]
 pub struct MembraneState {
     pub evaluator: MembraneEvaluator,
-    pub forces: MembraneForces,
+    /// The membrane forces of the last evaluation, as the integrator reads them.
+    pub forces: StepForces,
     /// Reaction of the bead–node WCA on each node.
     pub wca: Vec<DVec3>,
+    /// The integrator's output buffer: the nodes' new positions, swapped with `Mesh::nodes` once
+    /// every node has moved without running away (so that a failed step leaves the positions it
+    /// was evaluated at).
+    pub next_nodes: Vec<DVec3>,
 }
 
 /// The whole state of a run.
@@ -240,8 +264,9 @@ impl Simulation {
         let membrane = model.axon.deformable.then(|| {
             Box::new(MembraneState {
                 evaluator: MembraneEvaluator::new(&mesh),
-                forces: MembraneForces::zeros(mesh.nodes.len()),
+                forces: StepForces::default(),
                 wca: vec![DVec3::ZERO; mesh.nodes.len()],
+                next_nodes: mesh.nodes.clone(),
             })
         });
         let injector = Injector::new(&model.protocol, &model.force, &model.axon);
@@ -335,13 +360,14 @@ impl Simulation {
                     evaluator,
                     forces,
                     wca,
+                    ..
                 } = membrane;
                 let (bead_side, ()) = rayon::join(
                     || {
                         wca.iter_mut().for_each(|f| *f = DVec3::ZERO);
                         beads(Some(&mut wca[..]))
                     },
-                    || evaluator.evaluate(mesh, p, forces),
+                    || evaluator.evaluate_for_step(&mesh.nodes, p, forces),
                 );
                 bead_side
             }
@@ -380,41 +406,66 @@ impl Simulation {
             self.velocity[i] = v;
             self.mito.pos[i] += dx;
         }
-        if let Some(m) = self.membrane.as_deref() {
+        if let Some(m) = self.membrane.as_deref_mut() {
             let inv_gamma = dt / self.model.force.gamma_a;
-            let clamped = &self.mesh.clamped;
-            // Nodes are independent: chunks in parallel, each stopping at its first runaway; the
-            // lowest-index runaway is reported (the same one as a serial loop would find).
-            // Each chunk also returns its largest step, for the neighbour lists' motion bound.
-            let move_chunk = |(c, nodes): (usize, &mut [DVec3])| -> (Option<(usize, DVec3)>, f64) {
-                let mut largest = 0.0f64;
-                for (k, node) in nodes.iter_mut().enumerate() {
-                    let i = c * INTEGRATE_CHUNK + k;
-                    if clamped[i] {
-                        continue;
-                    }
-                    let f = m.forces.total(i) + m.wca[i];
-                    let dx = f * inv_gamma;
-                    let moved = dx.length();
-                    if moved.is_nan() || moved > limit {
-                        return (Some((i, dx)), largest);
-                    }
-                    largest = largest.max(moved);
-                    *node += dx;
+            let (clamped, nodes) = (&self.mesh.clamped, &self.mesh.nodes);
+            let (forces, wca) = (&m.forces, &m.wca);
+            let limit2 = limit * limit;
+            // Nodes are independent: chunks in parallel. A chunk moves all its nodes in one
+            // branch-free loop (LLVM vectorises it), then, only if one ran away, finds its
+            // first runaway; the lowest-index runaway over the chunks is reported (the one a
+            // serial loop would find). Each chunk also returns its largest squared step, for the
+            // neighbour lists' motion bound.
+            let move_chunk = |(c, next): (usize, &mut [DVec3])| -> (Option<(usize, DVec3)>, f64) {
+                let range = c * INTEGRATE_CHUNK..c * INTEGRATE_CHUNK + next.len();
+                let len = next.len();
+                let [ex, ey, ez] = forces.elastic.each_ref().map(|v| &v[range.clone()]);
+                let [ax, ay, az] = forces.area_gradient.each_ref().map(|v| &v[range.clone()]);
+                let (wca, old, clamped) = (
+                    &wca[range.clone()],
+                    &nodes[range.clone()],
+                    &clamped[range.clone()],
+                );
+                assert!([ex, ey, ez, ax, ay, az].iter().all(|v| v.len() == len));
+                assert!(wca.len() == len && old.len() == len && clamped.len() == len);
+                let a = forces.area_factor;
+                // `StepForces::force`, on slices whose bounds are checked once above.
+                let step = |k: usize| -> DVec3 {
+                    let f = DVec3::new(ex[k] + a * ax[k], ey[k] + a * ay[k], ez[k] + a * az[k]);
+                    (f + wca[k]) * inv_gamma
+                };
+                let mut largest2 = 0.0f64;
+                let mut runaway = false;
+                for (k, new) in next.iter_mut().enumerate() {
+                    let dx = step(k);
+                    let moved2 = if clamped[k] { 0.0 } else { dx.length_squared() };
+                    runaway |= runs_away(moved2, limit2);
+                    largest2 = largest2.max(moved2);
+                    *new = if clamped[k] { old[k] } else { old[k] + dx };
                 }
-                (None, largest)
+                if !runaway {
+                    return (None, largest2);
+                }
+                let first = (0..len).find(|&k| {
+                    let moved2 = step(k).length_squared();
+                    !clamped[k] && runs_away(moved2, limit2)
+                });
+                (first.map(|k| (range.start + k, step(k))), largest2)
             };
-            let chunks: Vec<(Option<(usize, DVec3)>, f64)> = self
-                .mesh
-                .nodes
+            let chunks: Vec<(Option<(usize, DVec3)>, f64)> = m
+                .next_nodes
                 .par_chunks_mut(INTEGRATE_CHUNK)
                 .enumerate()
                 .map(move_chunk)
                 .collect();
-            self.node_step = chunks.iter().fold(0.0, |a, c| a.max(c.1));
-            if let Some((i, dx)) = chunks.into_iter().find_map(|c| c.0) {
-                return Err(node_runaway(m, i, dx, self.step, self.time + dt));
+            if let Some((i, dx)) = chunks.iter().find_map(|c| c.0) {
+                let (step, time) = (self.step, self.time + dt);
+                return Err(node_runaway(m, nodes, &self.model.force, i, dx, step, time));
             }
+            // √ of the largest square: the largest length, bit for bit (√ is monotonic and
+            // correctly rounded).
+            self.node_step = chunks.iter().fold(0.0f64, |a, c| a.max(c.1)).sqrt();
+            std::mem::swap(&mut self.mesh.nodes, &mut m.next_nodes);
         }
         Ok(())
     }

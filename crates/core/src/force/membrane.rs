@@ -27,7 +27,7 @@
 //!
 //! Clamped nodes get their forces like any other; the integrator decides to ignore them.
 
-use crate::force::membrane_columns::{ColumnEvaluator, Isa};
+use crate::force::membrane_columns::{ColumnEvaluator, Isa, NodeOut, Sums};
 use crate::force::{area, bond, membrane_bending};
 use crate::mesh::{Mesh, MeshBond};
 use crate::model::ForceParams;
@@ -116,6 +116,48 @@ impl MembraneForces {
         ] {
             v.clear();
             v.resize(n, DVec3::ZERO);
+        }
+    }
+}
+
+/// The membrane forces as a time step uses them ([`MembraneEvaluator::evaluate_for_step`]),
+/// one array per coordinate: the force on node i is
+/// `elastic(i) + area_factor · area_gradient(i)` ([`StepForces::force`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct StepForces {
+    /// −∇ of the bending, spectrin and actin energies, summed: `elastic[d][i]`.
+    pub elastic: [Vec<f64>; 3],
+    /// Σ_{f∋i} ∇_i A_f, unscaled: `area_gradient[d][i]`.
+    pub area_gradient: [Vec<f64>; 3],
+    /// −(k_AE/A0)(A/A0 − 1), the factor of the area gradient in the force.
+    pub area_factor: f64,
+    pub energy: MembraneEnergies,
+    /// Total current area A = Σ_f A_f.
+    pub total_area: f64,
+}
+
+impl StepForces {
+    /// Total membrane force on node `i`.
+    #[inline]
+    pub fn force(&self, i: usize) -> DVec3 {
+        let [ex, ey, ez] = &self.elastic;
+        let [ax, ay, az] = &self.area_gradient;
+        let c = self.area_factor;
+        DVec3::new(ex[i] + c * ax[i], ey[i] + c * ay[i], ez[i] + c * az[i])
+    }
+
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        self.elastic[0].len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    fn resize(&mut self, n: usize) {
+        for v in self.elastic.iter_mut().chain(&mut self.area_gradient) {
+            v.resize(n, 0.0);
         }
     }
 }
@@ -378,7 +420,10 @@ impl MembraneEvaluator {
         } = out;
         let terms = [&mut bending[..], area, spectrin, actin];
         let total = match (self.method, self.columns.as_mut()) {
-            (Method::Columns, Some(columns)) => columns.evaluate(pos, params, self.parallel, terms),
+            (Method::Columns, Some(columns)) => {
+                let out = terms.into_iter().map(NodeOut::Vectors).collect();
+                columns.evaluate(pos, params, self.parallel, Sums::PerTerm, out)
+            }
             _ => self.evaluate_blocks(pos, params, terms),
         };
         out.total_area = total.area;
@@ -390,6 +435,57 @@ impl MembraneEvaluator {
         };
         let c = area::force_factor(params.k_ae, self.area0, total.area);
         out.area.iter_mut().for_each(|g| *g *= c);
+    }
+
+    /// Evaluates the membrane at `pos` for a time step: the same terms as
+    /// [`evaluate_positions`](Self::evaluate_positions), with bending, spectrin and actin summed
+    /// per node and the area gradient left unscaled, so that the integrator reads two arrays
+    /// instead of four and no pass scales the area term ([`StepForces`]).
+    pub fn evaluate_for_step(&mut self, pos: &[DVec3], params: &ForceParams, out: &mut StepForces) {
+        assert_eq!(pos.len(), self.n_nodes, "node count");
+        out.resize(self.n_nodes);
+        let total = match (self.method, self.columns.as_mut()) {
+            (Method::Columns, Some(columns)) => {
+                let StepForces {
+                    elastic: [ex, ey, ez],
+                    area_gradient: [ax, ay, az],
+                    ..
+                } = out;
+                let out = vec![
+                    NodeOut::Coordinates([ex, ey, ez]),
+                    NodeOut::Coordinates([ax, ay, az]),
+                ];
+                columns.evaluate(pos, params, self.parallel, Sums::ElasticAndArea, out)
+            }
+            _ => {
+                // Per term (any mesh), then the elastic sum ((bending + spectrin) + actin).
+                let mut f = MembraneForces::zeros(self.n_nodes);
+                let MembraneForces {
+                    bending,
+                    area,
+                    spectrin,
+                    actin,
+                    ..
+                } = &mut f;
+                let total = self.evaluate_blocks(pos, params, [bending, area, spectrin, actin]);
+                for i in 0..self.n_nodes {
+                    let e = f.bending[i] + f.spectrin[i] + f.actin[i];
+                    for d in 0..3 {
+                        out.elastic[d][i] = e[d];
+                        out.area_gradient[d][i] = f.area[i][d];
+                    }
+                }
+                total
+            }
+        };
+        out.total_area = total.area;
+        out.energy = MembraneEnergies {
+            bending: total.bending,
+            area: area::energy_of_area(params.k_ae, self.area0, total.area),
+            spectrin: total.spectrin,
+            actin: total.actin,
+        };
+        out.area_factor = area::force_factor(params.k_ae, self.area0, total.area);
     }
 
     /// The block path: every node block in parallel (or in order), then the block sums in order.
@@ -775,6 +871,95 @@ mod tests {
                 bits(&f) == bits(&reference),
                 "{isa:?} differs from the baseline"
             );
+        }
+    }
+
+    /// The bits of a step evaluation: both sums, the factor, energies and area.
+    fn step_bits(f: &StepForces) -> Vec<u64> {
+        f.elastic
+            .iter()
+            .chain(&f.area_gradient)
+            .flatten()
+            .copied()
+            .chain([
+                f.area_factor,
+                f.energy.bending,
+                f.energy.area,
+                f.energy.spectrin,
+                f.energy.actin,
+                f.total_area,
+            ])
+            .map(f64::to_bits)
+            .collect()
+    }
+
+    fn step_forces(ev: &mut MembraneEvaluator, m: &Mesh, p: &ForceParams) -> StepForces {
+        let mut f = StepForces::default();
+        ev.evaluate_for_step(&m.nodes, p, &mut f);
+        f
+    }
+
+    /// The step evaluation (two sums, area gradient unscaled) is the per-term evaluation summed:
+    /// the same force on every node to rounding, with either method, on the paper mesh and on a
+    /// mesh the column path refuses; the same energies and area bit for bit.
+    #[test]
+    fn step_forces_are_the_per_term_forces_summed() {
+        let p = ForceParams::paper();
+        let mut paper = perturbed_paper_mesh(true);
+        paper.area0 *= 0.97;
+        let mut odd = perturbed_cylinder(3, 0.05, false);
+        odd.area0 *= 1.04;
+        odd.hinges.pop(); // one ring no longer full: blocks only
+        assert_eq!(MembraneEvaluator::new(&odd).method(), Method::Blocks);
+        let mut checked = 0;
+        for m in [paper, odd] {
+            for method in [Method::Columns, Method::Blocks] {
+                let mut ev = MembraneEvaluator::new(&m).with_method(method);
+                let terms = ev.compute(&m, &p);
+                let step = step_forces(&mut ev, &m, &p);
+                assert_eq!(step.len(), m.nodes.len());
+                let scale = (0..m.nodes.len())
+                    .map(|i| terms.total(i).length())
+                    .fold(0.0, f64::max);
+                assert!(scale > 0.0);
+                for i in 0..m.nodes.len() {
+                    let (a, b) = (step.force(i), terms.total(i));
+                    assert!(
+                        (a - b).length() <= 1e-12 * scale,
+                        "{method:?}, node {i}: {a} vs {b}"
+                    );
+                }
+                assert_eq!(step.energy, terms.energy, "{method:?}");
+                assert_eq!(step.total_area, terms.total_area, "{method:?}");
+                let c = area::force_factor(p.k_ae, m.area0, terms.total_area);
+                assert_eq!(step.area_factor, c);
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 4);
+    }
+
+    #[test]
+    fn step_forces_have_the_same_bits_for_any_thread_count_and_instruction_set() {
+        let m = perturbed_paper_mesh(true);
+        let p = ForceParams::paper();
+        let mut serial = MembraneEvaluator::new(&m)
+            .with_isa(Isa::Baseline)
+            .with_parallel(false);
+        let reference = step_bits(&step_forces(&mut serial, &m, &p));
+        for isa in Isa::available() {
+            for threads in [1, 2, 3] {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                let mut ev = MembraneEvaluator::new(&m).with_isa(isa);
+                let f = pool.install(|| step_forces(&mut ev, &m, &p));
+                assert!(
+                    step_bits(&f) == reference,
+                    "{isa:?} on {threads} threads differs"
+                );
+            }
         }
     }
 
@@ -1174,6 +1359,9 @@ mod tests {
         let mut ev = MembraneEvaluator::new(&m).with_parallel(false);
         let serial = best_time_us(|| ev.evaluate(&m, &p, &mut f));
         println!("membrane evaluation, 9,648 nodes, serial: {serial:.1} µs");
+        let mut step = StepForces::default();
+        let t = best_time_us(|| ev.evaluate_for_step(&m.nodes, &p, &mut step));
+        println!("membrane evaluation for a step (two sums), serial: {t:.1} µs");
         for threads in [1, 2] {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)

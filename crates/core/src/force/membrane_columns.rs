@@ -22,12 +22,19 @@
 //!   operation for operation, [`membrane_bending::hinge_forces_energy`],
 //!   [`crate::force::area::triangle_area_gradient`] and `membrane::bond_force_energy`,
 //!   so every element contribution is the same bits as the block path's (tested lane by lane).
-//! - Node forces: for every term a fixed *recipe* lists (type, slot) pairs, sorted by lane
-//!   shift; a node's sum runs over the recipe in order, starting from zero (the entries of one
-//!   shift summed first, then each shift's sum added). So each node's force has one fixed
-//!   summation order, independent of the number of threads or of how the rings are split among
-//!   them. The order differs from the block path's (ascending element index), so the two agree
-//!   to rounding, not bitwise.
+//! - Node forces: every node sum has a fixed *recipe*, a list of (type, slot) pairs; a node's
+//!   sum starts from zero and adds the entries in recipe order (types in order, slots in order,
+//!   the subtracted second nodes of bonds last). So each node's force has one fixed summation
+//!   order, independent of the number of threads or of how the rings are split among them. The
+//!   order differs from the block path's (ascending element index), so the two agree to
+//!   rounding, not bitwise. [`Sums::PerTerm`] has one recipe per term (for `axonjam forces`);
+//!   [`Sums::ElasticAndArea`], what a time step uses, has two: bending + spectrin + actin, and
+//!   the area gradient, whose factor is known only once every triangle is done.
+//! - The gather reads the kernels' outputs in place: an output some node reads with a lane shift
+//!   Δk is stored with its lanes doubled, so the rotated read is a contiguous load, and one pass
+//!   sums 16 lanes of all three coordinates in six vector registers, one load and one add per
+//!   recipe entry (the earlier version summed each shift into a temporary array and rotated it:
+//!   ≈ 40 % more memory traffic, and its `+=` into memory waited on the previous store).
 //! - Rings are processed in increasing order with a sliding window of the anchor rings a node ring
 //!   needs (Δc spans −1…2 on the paper mesh: 4 rings, ~100 kB, cache resident); threads take
 //!   contiguous ranges of node rings and recompute the few anchor rings at their edges.
@@ -61,6 +68,54 @@ use std::collections::BTreeMap;
 const LANES: usize = 8;
 /// One group of lanes.
 type Lane = [f64; LANES];
+/// Lane groups one gather pass sums at once: 2 groups × 3 coordinates = 6 independent chains of
+/// adds, enough to hide the add latency, few enough to stay in registers with AVX2.
+const GATHER_GROUPS: usize = 2;
+
+/// Where the node sums of one recipe go: one vector per node, or one array per coordinate.
+pub(crate) enum NodeOut<'a> {
+    Vectors(&'a mut [DVec3]),
+    Coordinates([&'a mut [f64]; 3]),
+}
+
+impl<'a> NodeOut<'a> {
+    /// The first `nodes` nodes and the rest.
+    fn split_at(self, nodes: usize) -> (Self, Self) {
+        match self {
+            NodeOut::Vectors(v) => {
+                let (a, b) = v.split_at_mut(nodes);
+                (NodeOut::Vectors(a), NodeOut::Vectors(b))
+            }
+            NodeOut::Coordinates([x, y, z]) => {
+                let (x1, x2) = x.split_at_mut(nodes);
+                let (y1, y2) = y.split_at_mut(nodes);
+                let (z1, z2) = z.split_at_mut(nodes);
+                (
+                    NodeOut::Coordinates([x1, y1, z1]),
+                    NodeOut::Coordinates([x2, y2, z2]),
+                )
+            }
+        }
+    }
+
+    fn len(&self) -> usize {
+        match self {
+            NodeOut::Vectors(v) => v.len(),
+            NodeOut::Coordinates(c) => c[0].len(),
+        }
+    }
+}
+
+/// Which node sums an evaluation produces.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Sums {
+    /// Four: bending, area gradient, spectrin, actin (for `axonjam forces` and the tests).
+    PerTerm,
+    /// Two: bending + spectrin + actin in one sum, the area gradient in the other (what the
+    /// integrator needs: the area gradient is scaled by a factor known only once every triangle
+    /// is done).
+    ElasticAndArea,
+}
 
 /// The instruction set the lane kernels run with, from the narrowest to the widest (the order
 /// [`Isa::available`] relies on).
@@ -163,14 +218,18 @@ struct Scratch {
     /// Positions of the window's rings, structure of arrays, each ring's lanes repeated:
     /// `window[d][(c − lo)·(2n + n_pad) + j]` is coordinate d of node (c, j mod n).
     window: [Vec<f64>; 3],
-    /// Kernel outputs per window slot and type: `ring[slot][ty][(o·3 + d)·n_pad + k]`.
-    ring: Vec<Vec<Vec<f64>>>,
+    /// Kernel outputs of the window's anchor rings, one array per coordinate: output o of type
+    /// `ty` in window slot `slot` is the block of `stride` lanes at `slot·slot_len +
+    /// type_base[ty] + o·stride`. The kernel writes lanes 0..n_pad; an output some node reads
+    /// with a lane shift also has lanes n..n + n_pad, a copy of 0..n_pad, so that a rotated read
+    /// of any n lanes is one contiguous slice.
+    ring: [Vec<f64>; 3],
     /// The anchor ring each window slot holds.
     ring_anchor: Vec<isize>,
     energy: Vec<f64>,
-    acc: [Vec<f64>; 3],
-    /// One lane shift's unrotated sum, `shifted[d·n_pad + k]`.
-    shifted: Vec<f64>,
+    /// The gather's sources for one node ring: offsets into `ring`, added and subtracted.
+    plus: Vec<usize>,
+    minus: Vec<usize>,
     sums: Vec<TermSums>,
 }
 
@@ -181,7 +240,18 @@ pub(crate) struct ColumnEvaluator {
     n_pad: usize,
     rings: usize,
     types: Vec<ElementType>,
-    recipes: [Vec<RecipeEntry>; 4],
+    /// The recipes of [`Sums::PerTerm`] (4) and of [`Sums::ElasticAndArea`] (2).
+    per_term: Vec<Vec<RecipeEntry>>,
+    elastic_and_area: Vec<Vec<RecipeEntry>>,
+    /// Lanes of one output block in `Scratch::ring` (n + n_gather), `n_gather` being n_pad
+    /// rounded up to whole gather passes.
+    stride: usize,
+    n_gather: usize,
+    /// Offset of each type's outputs within a slot, and the length of a slot.
+    type_base: Vec<usize>,
+    slot_len: usize,
+    /// Per type and output: read with a lane shift by some recipe (so its lanes are doubled).
+    doubled: Vec<Vec<bool>>,
     dc_lo: isize,
     dc_hi: isize,
     isa: Isa,
@@ -288,7 +358,9 @@ impl ColumnEvaluator {
                 dc_hi = dc_hi.max(dc);
             }
         }
-        let recipes = TERMS.map(|term| {
+        // A node's sum runs over its recipe in this order: types in order, slots in order, the
+        // subtracted entries (second nodes of bonds) after the added ones.
+        let entries_of = |term: Term| -> Vec<RecipeEntry> {
             let mut r = Vec::new();
             for (t, ty) in types.iter().enumerate().filter(|(_, ty)| ty.term == term) {
                 for (slot, &(dc, dk)) in ty.offsets.iter().enumerate() {
@@ -302,15 +374,43 @@ impl ColumnEvaluator {
                     });
                 }
             }
-            r.sort_by_key(|e: &RecipeEntry| e.dk);
             r
-        });
+        };
+        let per_term: Vec<Vec<RecipeEntry>> = TERMS.iter().map(|&t| entries_of(t)).collect();
+        let elastic_and_area = vec![
+            [Term::Bending, Term::Spectrin, Term::Actin]
+                .into_iter()
+                .flat_map(entries_of)
+                .collect(),
+            entries_of(Term::Area),
+        ];
+        let mut doubled: Vec<Vec<bool>> = types
+            .iter()
+            .map(|t| vec![false; t.term.outputs()])
+            .collect();
+        for e in per_term.iter().chain(&elastic_and_area).flatten() {
+            doubled[e.ty][e.output] |= e.dk != 0;
+        }
+        let n_gather = n_pad.div_ceil(GATHER_GROUPS * LANES) * GATHER_GROUPS * LANES;
+        let stride = n + n_gather;
+        let mut type_base = Vec::with_capacity(types.len());
+        let mut slot_len = 0;
+        for t in &types {
+            type_base.push(slot_len);
+            slot_len += t.term.outputs() * stride;
+        }
         Some(Self {
             n,
             n_pad,
             rings,
             types,
-            recipes,
+            per_term,
+            elastic_and_area,
+            stride,
+            n_gather,
+            type_base,
+            slot_len,
+            doubled,
             dc_lo,
             dc_hi,
             isa: Isa::detect(),
@@ -322,16 +422,23 @@ impl ColumnEvaluator {
         self.isa = isa;
     }
 
-    /// Evaluates every term at `pos` into the four arrays bending, area (Σ_f ∇A_f, unscaled),
-    /// spectrin, actin; returns the sums over all rings. `parallel` splits the rings among rayon's
-    /// threads (same bits).
+    /// Evaluates every term at `pos` into `out`, one destination per sum of `sums` ([`Sums`];
+    /// the area sum is Σ_f ∇A_f, unscaled); returns the sums of the energies and areas over all
+    /// rings. `parallel` splits the rings among rayon's threads (same bits).
     pub(crate) fn evaluate(
         &mut self,
         pos: &[DVec3],
         params: &ForceParams,
         parallel: bool,
-        [bending, area_grad, spectrin, actin]: [&mut [DVec3]; 4],
+        sums: Sums,
+        out: Vec<NodeOut<'_>>,
     ) -> TermSums {
+        let recipes = match sums {
+            Sums::PerTerm => &self.per_term,
+            Sums::ElasticAndArea => &self.elastic_and_area,
+        };
+        assert_eq!(out.len(), recipes.len(), "one destination per sum");
+        assert!(out.iter().all(|o| o.len() == pos.len()), "node count");
         // Two ranges per thread (one thread may start late, busy with the beads); one range on a
         // single thread, as in a sweep, where a split would only recompute its edge rings.
         let threads = rayon::current_num_threads();
@@ -345,20 +452,17 @@ impl ColumnEvaluator {
         // Node-ring ranges of equal size (the last ones one ring shorter).
         let bounds: Vec<usize> = (0..=parts).map(|p| p * self.rings / parts).collect();
         let mut jobs = Vec::with_capacity(parts);
-        let n = self.n;
-        let (mut b, mut a, mut s, mut ac) = (bending, area_grad, spectrin, actin);
+        let mut rest = out;
         for (p, sc) in scratch.iter_mut().enumerate() {
-            let len = (bounds[p + 1] - bounds[p]) * n;
-            let (b1, b2) = std::mem::take(&mut b).split_at_mut(len);
-            let (a1, a2) = std::mem::take(&mut a).split_at_mut(len);
-            let (s1, s2) = std::mem::take(&mut s).split_at_mut(len);
-            let (c1, c2) = std::mem::take(&mut ac).split_at_mut(len);
-            (b, a, s, ac) = (b2, a2, s2, c2);
-            jobs.push((bounds[p], bounds[p + 1], sc, [b1, a1, s1, c1]));
+            let len = (bounds[p + 1] - bounds[p]) * self.n;
+            let (mine, others): (Vec<_>, Vec<_>) =
+                rest.into_iter().map(|o| o.split_at(len)).unzip();
+            rest = others;
+            jobs.push((bounds[p], bounds[p + 1], sc, mine));
         }
         let this = &*self;
-        let run = |(m0, m1, sc, out): (usize, usize, &mut Scratch, [&mut [DVec3]; 4])| {
-            this.dispatch(pos, params, m0, m1, sc, out);
+        let run = |(m0, m1, sc, mut out): (usize, usize, &mut Scratch, Vec<NodeOut<'_>>)| {
+            this.dispatch(pos, params, m0, m1, recipes, sc, &mut out);
         };
         if parallel {
             jobs.into_par_iter().for_each(run);
@@ -381,22 +485,23 @@ impl ColumnEvaluator {
         params: &ForceParams,
         m0: usize,
         m1: usize,
+        recipes: &[Vec<RecipeEntry>],
         sc: &mut Scratch,
-        out: [&mut [DVec3]; 4],
+        out: &mut [NodeOut<'_>],
     ) {
         match self.isa {
             #[cfg(target_arch = "x86_64")]
             Isa::Avx512 => {
                 // SAFETY: `Isa::Avx512` is only set when `Isa::detect` found AVX-512F on this
                 // CPU (or by a test that checked `Isa::available`).
-                unsafe { self.rings_avx512(pos, params, m0, m1, sc, out) }
+                unsafe { self.rings_avx512(pos, params, m0, m1, recipes, sc, out) }
             }
             #[cfg(target_arch = "x86_64")]
             Isa::Avx2 => {
                 // SAFETY: as above, for AVX2.
-                unsafe { self.rings_avx2(pos, params, m0, m1, sc, out) }
+                unsafe { self.rings_avx2(pos, params, m0, m1, recipes, sc, out) }
             }
-            _ => self.rings(pos, params, m0, m1, sc, out),
+            _ => self.rings(pos, params, m0, m1, recipes, sc, out),
         }
     }
 
@@ -408,10 +513,11 @@ impl ColumnEvaluator {
         params: &ForceParams,
         m0: usize,
         m1: usize,
+        recipes: &[Vec<RecipeEntry>],
         sc: &mut Scratch,
-        out: [&mut [DVec3]; 4],
+        out: &mut [NodeOut<'_>],
     ) {
-        self.rings(pos, params, m0, m1, sc, out)
+        self.rings(pos, params, m0, m1, recipes, sc, out)
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -422,10 +528,11 @@ impl ColumnEvaluator {
         params: &ForceParams,
         m0: usize,
         m1: usize,
+        recipes: &[Vec<RecipeEntry>],
         sc: &mut Scratch,
-        out: [&mut [DVec3]; 4],
+        out: &mut [NodeOut<'_>],
     ) {
-        self.rings(pos, params, m0, m1, sc, out)
+        self.rings(pos, params, m0, m1, recipes, sc, out)
     }
 
     /// Node rings `m0..m1`: their forces into `out` (indexed from node `m0·n`), and the sums of
@@ -437,8 +544,9 @@ impl ColumnEvaluator {
         params: &ForceParams,
         m0: usize,
         m1: usize,
+        recipes: &[Vec<RecipeEntry>],
         sc: &mut Scratch,
-        out: [&mut [DVec3]; 4],
+        out: &mut [NodeOut<'_>],
     ) {
         let (n, n_pad) = (self.n, self.n_pad);
         let rings = self.rings as isize;
@@ -450,34 +558,25 @@ impl ColumnEvaluator {
         let w_hi = (a_hi + self.dc_hi).min(rings - 1);
         // Each ring's lanes repeated (stride 2n + n_pad), so that a rotation by any Δk ∈ [0, n)
         // is one contiguous slice of n_pad lanes, read by the kernels in place.
-        let stride = 2 * n + n_pad;
+        let wstride = 2 * n + n_pad;
         let window_rings = (w_hi - w_lo + 1) as usize;
         for (d, w) in sc.window.iter_mut().enumerate() {
             w.clear();
             for r in 0..window_rings {
                 let ring = &pos[(w_lo as usize + r) * n..][..n];
                 w.extend(ring.iter().map(|p| p.to_array()[d]));
-                let start = r * stride;
+                let start = r * wstride;
                 w.extend_from_within(start..start + n);
                 w.extend_from_within(start..start + n_pad);
             }
         }
         let slots = (self.dc_hi - self.dc_lo + 1) as usize;
-        if sc.ring.len() != slots || sc.ring.first().is_some_and(|r| r.len() != self.types.len()) {
-            sc.ring = vec![
-                self.types
-                    .iter()
-                    .map(|t| vec![0.0; t.term.outputs() * 3 * n_pad])
-                    .collect();
-                slots
-            ];
+        for r in &mut sc.ring {
+            r.resize(slots * self.slot_len, 0.0);
         }
         sc.ring_anchor.clear();
         sc.ring_anchor.resize(slots, isize::MIN);
         sc.energy.resize(n_pad, 0.0);
-        for acc in &mut sc.acc {
-            acc.resize(n_pad, 0.0);
-        }
         sc.sums.clear();
         let (k_b, k_s, k_a) = (params.k_b, params.k_s, params.k_a);
         // Anchor ring c, then node ring c + dc_lo once every anchor it needs is done.
@@ -500,17 +599,33 @@ impl ColumnEvaluator {
                     let x: [&[Lane]; 12] = std::array::from_fn(|i| {
                         let (q, d) = (i / 3, i % 3);
                         let (dc, dk) = ty.offsets.get(q).copied().unwrap_or((0, 0));
-                        let base = ((c + dc - w_lo) as usize) * stride + dk;
+                        let base = ((c + dc - w_lo) as usize) * wstride + dk;
                         lane_groups(&window[d][base..base + n_pad])
                     });
                     let p = |i: usize| &ty.params[i][block * n_pad..(block + 1) * n_pad];
-                    let outbuf = &mut sc.ring[slot][t];
-                    let e = &mut sc.energy;
+                    let base = slot * self.slot_len + self.type_base[t];
+                    let (ring, e) = (&mut sc.ring, &mut sc.energy);
+                    let stride = self.stride;
                     match ty.term {
-                        Term::Bending => hinge_lanes(k_b, [p(0), p(1), p(2)], &x, outbuf, e),
-                        Term::Area => triangle_lanes(&x, outbuf, e),
-                        Term::Spectrin => bond_lanes(k_s, p(0), &x, outbuf, e),
-                        Term::Actin => bond_lanes(k_a, p(0), &x, outbuf, e),
+                        Term::Bending => {
+                            let out = output_arrays(ring, base, stride, n_pad);
+                            hinge_lanes(k_b, [p(0), p(1), p(2)], &x, out, e)
+                        }
+                        Term::Area => {
+                            triangle_lanes(&x, output_arrays(ring, base, stride, n_pad), e)
+                        }
+                        Term::Spectrin => {
+                            bond_lanes(k_s, p(0), &x, output_arrays(ring, base, stride, n_pad), e)
+                        }
+                        Term::Actin => {
+                            bond_lanes(k_a, p(0), &x, output_arrays(ring, base, stride, n_pad), e)
+                        }
+                    }
+                    for (o, _) in self.doubled[t].iter().enumerate().filter(|d| *d.1) {
+                        let start = base + o * stride;
+                        for r in ring.iter_mut() {
+                            double_lanes(&mut r[start..start + n + n_pad], n);
+                        }
                     }
                     let acc = &mut partial[ty.term as usize];
                     let (whole, rest) = e[..n].as_chunks::<LANES>();
@@ -538,97 +653,158 @@ impl ColumnEvaluator {
             }
             let m = c + self.dc_lo;
             if (m0i..m1i).contains(&m) {
-                for (term_index, recipe) in self.recipes.iter().enumerate() {
-                    let o = &mut out[term_index][(m - m0i) as usize * n..][..n];
-                    self.gather_ring(m, recipe, sc, o);
+                for (recipe, o) in recipes.iter().zip(out.iter_mut()) {
+                    self.gather_ring(m, recipe, sc, o, (m - m0i) as usize * n);
                 }
             }
         }
     }
 
-    /// Sums the recipe's contributions for node ring `m` into `out` (n nodes). The recipe is
-    /// sorted by lane shift; the entries of one shift are summed unrotated (one contiguous loop
-    /// over the three coordinates each), and each shift's sum is then rotated onto the node
-    /// lanes once. The order is fixed by the recipe, so every node's sum is the same whatever the
-    /// split of rings among threads.
+    /// Sums the recipe's contributions for node ring `m` into nodes `at..at + n` of `out`. Each
+    /// node's sum starts from zero and runs over the recipe in its order (the subtracted entries
+    /// last), so it is the same bits whatever the split of rings among threads. A pass sums
+    /// GATHER_GROUPS lane groups of all three coordinates in registers: one load and one add per
+    /// entry and lane group, the rotation by Δk folded into the load offset (the doubled lanes of
+    /// `Scratch::ring`).
     #[inline(always)]
-    fn gather_ring(&self, m: isize, recipe: &[RecipeEntry], sc: &mut Scratch, out: &mut [DVec3]) {
-        let (n, n_pad) = (self.n, self.n_pad);
-        let slots = sc.ring.len() as isize;
+    fn gather_ring(
+        &self,
+        m: isize,
+        recipe: &[RecipeEntry],
+        sc: &mut Scratch,
+        out: &mut NodeOut<'_>,
+        at: usize,
+    ) {
+        let n = self.n;
+        let slots = sc.ring_anchor.len() as isize;
         let Scratch {
             ring,
             ring_anchor,
-            acc,
-            shifted,
+            plus,
+            minus,
             ..
         } = sc;
-        let [ax, ay, az] = acc;
-        ax[..n].fill(0.0);
-        ay[..n].fill(0.0);
-        az[..n].fill(0.0);
-        shifted.resize(3 * n_pad, 0.0);
-        let mut i = 0;
-        while i < recipe.len() {
-            let dk = recipe[i].dk;
-            let group_end = recipe[i..]
-                .iter()
-                .position(|e| e.dk != dk)
-                .map_or(recipe.len(), |p| i + p);
-            shifted.fill(0.0);
-            let mut any = false;
-            for e in &recipe[i..group_end] {
-                let c = m - e.dc;
-                if !(0..self.rings as isize).contains(&c)
-                    || self.types[e.ty].block_of_ring[c as usize] == ABSENT
-                {
-                    continue;
-                }
-                let slot = c.rem_euclid(slots) as usize;
-                debug_assert_eq!(ring_anchor[slot], c);
-                let src = &ring[slot][e.ty][e.output * 3 * n_pad..][..3 * n_pad];
-                if e.negate {
-                    sub_assign(shifted, src);
-                } else {
-                    add_assign(shifted, src);
-                }
-                any = true;
-            }
-            i = group_end;
-            if !any {
+        plus.clear();
+        minus.clear();
+        for e in recipe {
+            let c = m - e.dc;
+            if !(0..self.rings as isize).contains(&c)
+                || self.types[e.ty].block_of_ring[c as usize] == ABSENT
+            {
                 continue;
             }
-            // Node lane k takes the element of lane (k − dk) mod n = (k + sh) mod n.
-            let sh = (n - dk) % n;
-            for (d, a) in [&mut *ax, &mut *ay, &mut *az].into_iter().enumerate() {
-                let src = &shifted[d * n_pad..d * n_pad + n];
-                let (a1, a2) = a[..n].split_at_mut(n - sh);
-                add_assign(a1, &src[sh..]);
-                add_assign(a2, &src[..sh]);
+            let slot = c.rem_euclid(slots) as usize;
+            debug_assert_eq!(ring_anchor[slot], c);
+            // Node lane k takes the element of lane (k − dk) mod n, stored at lane k + (n − dk).
+            let shift = (n - e.dk) % n;
+            let offset =
+                slot * self.slot_len + self.type_base[e.ty] + e.output * self.stride + shift;
+            if e.negate {
+                minus.push(offset);
+            } else {
+                plus.push(offset);
             }
         }
-        for (k, o) in out.iter_mut().enumerate() {
-            *o = DVec3::new(ax[k], ay[k], az[k]);
+        let [rx, ry, rz] = &*ring;
+        let ring = [&rx[..], &ry[..], &rz[..]];
+        for j in (0..self.n_gather).step_by(PASS) {
+            let mut acc: PassSums = [[0.0; LANES]; 3 * GATHER_GROUPS];
+            for &s in plus.iter() {
+                add_pass(&mut acc, ring, s + j);
+            }
+            for &s in minus.iter() {
+                sub_pass(&mut acc, ring, s + j);
+            }
+            let lanes = n.saturating_sub(j).min(PASS);
+            let coordinate = |d: usize| -> [f64; PASS] {
+                std::array::from_fn(|l| acc[d * GATHER_GROUPS + l / LANES][l % LANES])
+            };
+            let (x, y, z) = (coordinate(0), coordinate(1), coordinate(2));
+            let (x, y, z) = (&x[..lanes], &y[..lanes], &z[..lanes]);
+            match out {
+                NodeOut::Vectors(v) => {
+                    for (l, o) in v[at + j..at + j + lanes].iter_mut().enumerate() {
+                        *o = DVec3::new(x[l], y[l], z[l]);
+                    }
+                }
+                // Whole passes as fixed-size copies (vector stores; a copy of a run-time length
+                // is a call to memmove).
+                NodeOut::Coordinates([ox, oy, oz]) if lanes == PASS => {
+                    ox[at + j..][..PASS].copy_from_slice(x);
+                    oy[at + j..][..PASS].copy_from_slice(y);
+                    oz[at + j..][..PASS].copy_from_slice(z);
+                }
+                NodeOut::Coordinates([ox, oy, oz]) => {
+                    ox[at + j..at + j + lanes].copy_from_slice(x);
+                    oy[at + j..at + j + lanes].copy_from_slice(y);
+                    oz[at + j..at + j + lanes].copy_from_slice(z);
+                }
+            }
         }
     }
 }
 
-/// `a[i] += s[i]`. A function of its own so that its `&mut`/`&` arguments tell LLVM that the two
-/// do not overlap (inlined, the guarantee stays as alias metadata), and the loop vectorises
-/// without run-time overlap checks; written inline in `gather_ring`, where both come from one
-/// scratch struct, it did not.
+/// `block[n + i] = block[i]` for i < block.len() − n, one lane group at a time (a copy of a
+/// run-time length is a call to memmove, and this runs for every shifted output of every ring).
+/// Where the two ranges overlap (n < n_pad) the lanes written are the values already there:
+/// padded lane n + i holds element i mod n too.
 #[inline(always)]
-fn add_assign(a: &mut [f64], s: &[f64]) {
-    for (x, y) in a.iter_mut().zip(s) {
-        *x += *y;
+fn double_lanes(block: &mut [f64], n: usize) {
+    let len = block.len() - n;
+    for g in 0..len / LANES {
+        let v: Lane = block[g * LANES..][..LANES].try_into().expect("lane group");
+        block[n + g * LANES..][..LANES].copy_from_slice(&v);
+    }
+    for i in len / LANES * LANES..len {
+        block[n + i] = block[i];
     }
 }
 
-/// `a[i] -= s[i]` (see [`add_assign`]).
+/// Lanes one gather pass sums.
+const PASS: usize = GATHER_GROUPS * LANES;
+
+/// The PASS lanes at `s` of each coordinate. All bounds are checked before any add, which is
+/// what lets LLVM keep the accumulators in vector registers (checked between the adds, it kept
+/// them in memory, one scalar add at a time, for the panic path's sake).
 #[inline(always)]
-fn sub_assign(a: &mut [f64], s: &[f64]) {
-    for (x, y) in a.iter_mut().zip(s) {
-        *x -= *y;
+fn pass_sources<'r>(ring: [&'r [f64]; 3], s: usize) -> [&'r [f64; PASS]; 3] {
+    let [x, y, z] = ring;
+    let get = |r: &'r [f64]| -> &'r [f64; PASS] { r[s..s + PASS].try_into().expect("gather pass") };
+    [get(x), get(y), get(z)]
+}
+
+/// One gather pass's accumulators: lane group g of coordinate d is `acc[d·GATHER_GROUPS + g]`.
+type PassSums = [Lane; 3 * GATHER_GROUPS];
+
+/// `acc += ring[.][s ..]` for one gather pass. Each group is a value (`a + b` lane by lane, a
+/// new array) rather than an in-place `+=` on an array the caller later slices: that shape keeps
+/// the accumulators in vector registers across the loop over sources; the in-place one was
+/// scalarised, with every lane stored to the stack after every add.
+#[inline(always)]
+fn add_pass(acc: &mut PassSums, ring: [&[f64]; 3], s: usize) {
+    let src = pass_sources(ring, s);
+    for (i, a) in acc.iter_mut().enumerate() {
+        let b = lane_group(src[i / GATHER_GROUPS], i % GATHER_GROUPS);
+        *a = std::array::from_fn(|h| a[h] + b[h]);
     }
+}
+
+/// `acc −= ring[.][s ..]` (see [`add_pass`]).
+#[inline(always)]
+fn sub_pass(acc: &mut PassSums, ring: [&[f64]; 3], s: usize) {
+    let src = pass_sources(ring, s);
+    for (i, a) in acc.iter_mut().enumerate() {
+        let b = lane_group(src[i / GATHER_GROUPS], i % GATHER_GROUPS);
+        *a = std::array::from_fn(|h| a[h] - b[h]);
+    }
+}
+
+/// Lane group g of a pass's lanes.
+#[inline(always)]
+fn lane_group(pass: &[f64; PASS], g: usize) -> &Lane {
+    pass[g * LANES..(g + 1) * LANES]
+        .try_into()
+        .expect("lane group")
 }
 
 /// `v` as groups of LANES lanes (its length is a multiple of LANES). The kernels read inputs
@@ -655,11 +831,19 @@ fn store_group<const K: usize>(
     e[lanes].copy_from_slice(en);
 }
 
-/// The first K arrays of `len` lanes of `out`.
+/// The K = 3·outputs kernel output arrays of one type's block at `base` in `ring`: array
+/// `o·3 + d` is lanes 0..len of output o's block in coordinate d.
 #[inline(always)]
-fn split_arrays<const K: usize>(out: &mut [f64], len: usize) -> [&mut [f64]; K] {
-    let mut arrays = out.chunks_mut(len);
-    std::array::from_fn(|_| &mut arrays.next().expect("output array")[..len])
+fn output_arrays<const K: usize>(
+    ring: &mut [Vec<f64>; 3],
+    base: usize,
+    stride: usize,
+    len: usize,
+) -> [&mut [f64]; K] {
+    let mut blocks = ring
+        .each_mut()
+        .map(|r| r[base..base + K / 3 * stride].chunks_mut(stride));
+    std::array::from_fn(|i| &mut blocks[i % 3].next().expect("output block")[..len])
 }
 
 // The lane kernels spell out, component by component, the glam expressions of the scalar
@@ -672,14 +856,21 @@ fn split_arrays<const K: usize>(out: &mut [f64], len: usize) -> [&mut [f64]; K] 
 /// [`membrane_bending::hinge_forces_energy`] in lanes: `x[q·3 + d]` is coordinate d of slot q
 /// (i, j, k, l); writes the force on slot q to `out[(q·3 + d)·len + h]` and the energy to `e[h]`.
 #[inline(always)]
-fn hinge_lanes(k_b: f64, p: [&[f64]; 3], x: &[&[Lane]; 12], out: &mut [f64], e: &mut [f64]) {
+fn hinge_lanes(
+    k_b: f64,
+    p: [&[f64]; 3],
+    x: &[&[Lane]; 12],
+    mut outs: [&mut [f64]; 12],
+    e: &mut [f64],
+) {
     let len = e.len();
-    let mut outs = split_arrays::<12>(out, len);
     let (w, cp0, sp0) = (lane_groups(p[0]), lane_groups(p[1]), lane_groups(p[2]));
     let [ix, iy, iz, jx, jy, jz, kx, ky, kz, lx, ly, lz] = *x;
+    // Initialised once, overwritten by every group (zeroed per group, they cost a memset call
+    // each).
+    let mut o = [[0.0; LANES]; 12];
+    let mut en = [0.0; LANES];
     for g in 0..len / LANES {
-        let mut o = [[0.0; LANES]; 12];
-        let mut en = [0.0; LANES];
         let [fix, fiy, fiz, fjx, fjy, fjz, fkx, fky, fkz, flx, fly, flz] = &mut o;
         for h in 0..LANES {
             let c = k_b * w[g][h];
@@ -757,13 +948,14 @@ fn hinge_lanes(k_b: f64, p: [&[f64]; 3], x: &[&[Lane]; 12], out: &mut [f64], e: 
 
 /// [`crate::force::area::triangle_area_gradient`] in lanes: gradients on slots 0–2 and the areas.
 #[inline(always)]
-fn triangle_lanes(x: &[&[Lane]; 12], out: &mut [f64], e: &mut [f64]) {
+fn triangle_lanes(x: &[&[Lane]; 12], mut outs: [&mut [f64]; 9], e: &mut [f64]) {
     let len = e.len();
-    let mut outs = split_arrays::<9>(out, len);
     let [ix, iy, iz, jx, jy, jz, kx, ky, kz, ..] = *x;
+    // Initialised once, overwritten by every group (zeroed per group, they cost a memset call
+    // each).
+    let mut o = [[0.0; LANES]; 9];
+    let mut en = [0.0; LANES];
     for g in 0..len / LANES {
-        let mut o = [[0.0; LANES]; 9];
-        let mut en = [0.0; LANES];
         let [gix, giy, giz, gjx, gjy, gjz, gkx, gky, gkz] = &mut o;
         for h in 0..LANES {
             // n = (rj − ri) × (rk − ri)
@@ -807,17 +999,19 @@ fn triangle_lanes(x: &[&[Lane]; 12], out: &mut [f64], e: &mut [f64]) {
 
 /// [`super::membrane::bond_force_energy`] in lanes: the force on node 0 and the energy.
 #[inline(always)]
-fn bond_lanes(k: f64, rest: &[f64], x: &[&[Lane]; 12], out: &mut [f64], e: &mut [f64]) {
+fn bond_lanes(k: f64, rest: &[f64], x: &[&[Lane]; 12], mut outs: [&mut [f64]; 3], e: &mut [f64]) {
     let len = e.len();
-    let mut outs = split_arrays::<3>(out, len);
     let rest = lane_groups(rest);
     let [ix, iy, iz, jx, jy, jz, ..] = *x;
+    // Initialised once, overwritten by every group (zeroed per group, they cost a memset call
+    // each).
+    let mut o = [[0.0; LANES]; 3];
+    let mut en = [0.0; LANES];
+    let mut rr = [0.0; LANES];
+    let mut s = [0.0; LANES];
     for g in 0..len / LANES {
-        let mut o = [[0.0; LANES]; 3];
-        let mut en = [0.0; LANES];
         let [fx, fy, fz] = &mut o;
-        let mut rr = [0.0; LANES];
-        let mut s = [0.0; LANES];
+
         for h in 0..LANES {
             let (rx, ry, rz) = (
                 ix[g][h] - jx[g][h],
@@ -850,6 +1044,12 @@ mod tests {
     use crate::force::area;
     use crate::force::testing::random_points;
 
+    /// The first K arrays of `len` lanes of `out`.
+    fn arrays<const K: usize>(out: &mut [f64], len: usize) -> [&mut [f64]; K] {
+        let mut chunks = out.chunks_mut(len);
+        std::array::from_fn(|_| chunks.next().unwrap())
+    }
+
     /// Bits of the lane kernels against the scalar functions, including degenerate elements
     /// (coincident nodes) in some lanes.
     #[test]
@@ -876,7 +1076,7 @@ mod tests {
         let (cp, sp): (Vec<f64>, Vec<f64>) = phi0.iter().map(|p| (p.cos(), p.sin())).unzip();
         let mut out = vec![f64::NAN; 12 * len];
         let mut e = vec![f64::NAN; len];
-        hinge_lanes(1.7, [&w, &cp, &sp], &x, &mut out, &mut e);
+        hinge_lanes(1.7, [&w, &cp, &sp], &x, arrays(&mut out, len), &mut e);
         let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
         for h in 0..len {
             let (f, en) = membrane_bending::hinge_forces_energy(
@@ -898,7 +1098,7 @@ mod tests {
                 }
             }
         }
-        triangle_lanes(&x, &mut out, &mut e);
+        triangle_lanes(&x, arrays(&mut out, len), &mut e);
         for h in 0..len {
             let (g, a) = area::triangle_area_gradient(node(0, h), node(1, h), node(2, h));
             assert!(same(e[h], a), "triangle area, lane {h}");
@@ -911,7 +1111,7 @@ mod tests {
                 }
             }
         }
-        bond_lanes(2.3, &w, &x, &mut out, &mut e);
+        bond_lanes(2.3, &w, &x, arrays(&mut out, len), &mut e);
         for h in 0..len {
             let (f, en) =
                 super::super::membrane::bond_force_energy(2.3, w[h], node(0, h), node(1, h));
