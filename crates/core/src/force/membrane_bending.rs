@@ -80,12 +80,17 @@ fn hinge_geometry(ri: DVec3, rj: DVec3, rk: DVec3, rl: DVec3) -> HingeGeometry {
     let n1sq = n1.dot(n1);
     let n2sq = n2.dot(n2);
     let p = n1sq * n2sq;
-    let inv_e2 = 1.0 / e2;
     let elen = e2.sqrt();
-    let inv_n1n2 = 1.0 / p.sqrt(); // 1/(|n1||n2|)
+    let n1n2 = p.sqrt(); // |n1||n2|
+                         // One division for the three reciprocals (a packed division costs as much as a dozen
+                         // multiplications, and the hinges are most of the membrane's arithmetic).
+    let r = 1.0 / (elen * n1n2); // 1/(|e||n1||n2|)
+    let inv_n1n2 = r * elen;
+    let inv_elen = r * n1n2;
+    let inv_e2 = inv_elen * inv_elen;
     let inv_p = inv_n1n2 * inv_n1n2;
     // sin φ = (n1×n2)·ê/(|n1||n2|), cos φ = n1·n2/(|n1||n2|).
-    let sin_phi = n1.cross(n2).dot(e) * (elen * inv_e2) * inv_n1n2;
+    let sin_phi = n1.cross(n2).dot(e) * r;
     let cos_phi = n1.dot(n2) * inv_n1n2;
     let ck = elen * n2sq * inv_p; // |e|/|n1|²
     let cl = elen * n1sq * inv_p; // |e|/|n2|²

@@ -560,14 +560,25 @@ impl ColumnEvaluator {
         // is one contiguous slice of n_pad lanes, read by the kernels in place.
         let wstride = 2 * n + n_pad;
         let window_rings = (w_hi - w_lo + 1) as usize;
+        // Every coordinate written to its three places in one loop (extending the rows and
+        // copying within them took two memmove calls per ring and coordinate).
         for (d, w) in sc.window.iter_mut().enumerate() {
-            w.clear();
-            for r in 0..window_rings {
+            w.resize(window_rings * wstride, 0.0);
+            for (r, row) in w.chunks_exact_mut(wstride).enumerate() {
                 let ring = &pos[(w_lo as usize + r) * n..][..n];
-                w.extend(ring.iter().map(|p| p.to_array()[d]));
-                let start = r * wstride;
-                w.extend_from_within(start..start + n);
-                w.extend_from_within(start..start + n_pad);
+                let (first, rest) = row.split_at_mut(n);
+                let (second, third) = rest.split_at_mut(n);
+                for (((a, b), c), p) in first
+                    .iter_mut()
+                    .zip(&mut *second)
+                    .zip(&mut *third)
+                    .zip(ring)
+                {
+                    let v = p[d];
+                    (*a, *b, *c) = (v, v, v);
+                }
+                // Padded lanes (none on the paper mesh, whose n = 48 is whole groups).
+                third[n..n_pad].copy_from_slice(&first[..n_pad - n]);
             }
         }
         let slots = (self.dc_hi - self.dc_lo + 1) as usize;
@@ -902,16 +913,19 @@ fn hinge_lanes(
             let n2sq = n2x * n2x + n2y * n2y + n2z * n2z;
             let pp = n1sq * n2sq;
             let degenerate = e2 == 0.0 || pp == 0.0;
-            let inv_e2 = 1.0 / e2;
             let elen = e2.sqrt();
-            let inv_n1n2 = 1.0 / pp.sqrt();
+            let n1n2 = pp.sqrt();
+            let r = 1.0 / (elen * n1n2);
+            let inv_n1n2 = r * elen;
+            let inv_elen = r * n1n2;
+            let inv_e2 = inv_elen * inv_elen;
             let inv_p = inv_n1n2 * inv_n1n2;
             let (cx, cy, cz) = (
                 n1y * n2z - n2y * n1z,
                 n1z * n2x - n2z * n1x,
                 n1x * n2y - n2x * n1y,
             );
-            let s = (cx * ex + cy * ey + cz * ez) * (elen * inv_e2) * inv_n1n2;
+            let s = (cx * ex + cy * ey + cz * ez) * r;
             let co = (n1x * n2x + n1y * n2y + n1z * n2z) * inv_n1n2;
             let ck = elen * n2sq * inv_p;
             let cl = elen * n1sq * inv_p;
