@@ -131,8 +131,8 @@ pub struct StepForces {
     pub area_gradient: [Vec<f64>; 3],
     /// −(k_AE/A0)(A/A0 − 1), the factor of the area gradient in the force.
     pub area_factor: f64,
-    pub energy: MembraneEnergies,
-    /// Total current area A = Σ_f A_f.
+    /// Total current area A = Σ_f A_f. (No energies: a step needs none, and the hinge energy
+    /// costs a division per hinge; [`MembraneEvaluator::evaluate_positions`] has them.)
     pub total_area: f64,
 }
 
@@ -479,12 +479,6 @@ impl MembraneEvaluator {
             }
         };
         out.total_area = total.area;
-        out.energy = MembraneEnergies {
-            bending: total.bending,
-            area: area::energy_of_area(params.k_ae, self.area0, total.area),
-            spectrin: total.spectrin,
-            actin: total.actin,
-        };
         out.area_factor = area::force_factor(params.k_ae, self.area0, total.area);
     }
 
@@ -881,14 +875,7 @@ mod tests {
             .chain(&f.area_gradient)
             .flatten()
             .copied()
-            .chain([
-                f.area_factor,
-                f.energy.bending,
-                f.energy.area,
-                f.energy.spectrin,
-                f.energy.actin,
-                f.total_area,
-            ])
+            .chain([f.area_factor, f.total_area])
             .map(f64::to_bits)
             .collect()
     }
@@ -901,7 +888,7 @@ mod tests {
 
     /// The step evaluation (two sums, area gradient unscaled) is the per-term evaluation summed:
     /// the same force on every node to rounding, with either method, on the paper mesh and on a
-    /// mesh the column path refuses; the same energies and area bit for bit.
+    /// mesh the column path refuses; the same total area and area factor bit for bit.
     #[test]
     fn step_forces_are_the_per_term_forces_summed() {
         let p = ForceParams::paper();
@@ -929,7 +916,6 @@ mod tests {
                         "{method:?}, node {i}: {a} vs {b}"
                     );
                 }
-                assert_eq!(step.energy, terms.energy, "{method:?}");
                 assert_eq!(step.total_area, terms.total_area, "{method:?}");
                 let c = area::force_factor(p.k_ae, m.area0, terms.total_area);
                 assert_eq!(step.area_factor, c);

@@ -49,11 +49,15 @@
 //! shape, and small changes have silently turned one back into scalar code (reading lane groups
 //! through `[..].map`, building the input slice array with a loop instead of
 //! `std::array::from_fn`, the bond kernel as one loop). After touching this file, check the
-//! square roots of the AVX-512 path, `objdump -d target/release/axonjam | awk
-//! '/rings_avx512.*>:$/{f=1} f&&/^$/{f=0} f' | grep -E 'vsqrt[ps]d' | awk '{print $2}' | sort |
-//! uniq -c`: packed `vsqrtpd` 5 times (hinge 2, triangle 1, spectrin and actin bonds 1 each)
-//! and no scalar `vsqrtsd` (a scalarised kernel shows 8 or 16 of those), and compare the ignored
-//! test `membrane_timing` (≈ 550 µs serial with AVX-512 on the development VM).
+//! square roots and divisions of the AVX-512 path, `objdump -d target/release/axonjam | awk
+//! '/rings_avx512.*>:$/{f=1} f&&/^$/{f=0} f' | grep -cE 'vsqrtpd'` (and `vdivpd`): packed
+//! `vsqrtpd` 7 times (the hinge kernel with and without energy 2 each, triangle 1, bond kernel
+//! with and without energy 1 each), packed `vdivpd` 6 times (hinge with energy 2, without 1,
+//! triangle 1, bonds 1 each), and no scalar `vsqrtsd`/`vdivsd` (a scalarised kernel shows 8 or
+//! 16 of those), and no scalar `vaddsd` at all (the gather's adds are packed; written as an
+//! in-place `+=` on an array it was scalarised, 48 `vaddsd` and as many stack stores). Then
+//! compare the ignored test `membrane_timing` (serial AVX-512 evaluation for a step: ≈ 470 µs
+//! on the development VM in session 4).
 
 use crate::force::membrane::TermSums;
 use crate::force::membrane_bending;
@@ -418,6 +422,13 @@ impl ColumnEvaluator {
         })
     }
 
+    fn recipes(&self, sums: Sums) -> &[Vec<RecipeEntry>] {
+        match sums {
+            Sums::PerTerm => &self.per_term,
+            Sums::ElasticAndArea => &self.elastic_and_area,
+        }
+    }
+
     pub(crate) fn set_isa(&mut self, isa: Isa) {
         self.isa = isa;
     }
@@ -433,11 +444,11 @@ impl ColumnEvaluator {
         sums: Sums,
         out: Vec<NodeOut<'_>>,
     ) -> TermSums {
-        let recipes = match sums {
-            Sums::PerTerm => &self.per_term,
-            Sums::ElasticAndArea => &self.elastic_and_area,
-        };
-        assert_eq!(out.len(), recipes.len(), "one destination per sum");
+        assert_eq!(
+            out.len(),
+            self.recipes(sums).len(),
+            "one destination per sum"
+        );
         assert!(out.iter().all(|o| o.len() == pos.len()), "node count");
         // Two ranges per thread (one thread may start late, busy with the beads); one range on a
         // single thread, as in a sweep, where a split would only recompute its edge rings.
@@ -462,7 +473,7 @@ impl ColumnEvaluator {
         }
         let this = &*self;
         let run = |(m0, m1, sc, mut out): (usize, usize, &mut Scratch, Vec<NodeOut<'_>>)| {
-            this.dispatch(pos, params, m0, m1, recipes, sc, &mut out);
+            this.dispatch(pos, params, m0, m1, sums, sc, &mut out);
         };
         if parallel {
             jobs.into_par_iter().for_each(run);
@@ -485,7 +496,7 @@ impl ColumnEvaluator {
         params: &ForceParams,
         m0: usize,
         m1: usize,
-        recipes: &[Vec<RecipeEntry>],
+        sums: Sums,
         sc: &mut Scratch,
         out: &mut [NodeOut<'_>],
     ) {
@@ -494,14 +505,14 @@ impl ColumnEvaluator {
             Isa::Avx512 => {
                 // SAFETY: `Isa::Avx512` is only set when `Isa::detect` found AVX-512F on this
                 // CPU (or by a test that checked `Isa::available`).
-                unsafe { self.rings_avx512(pos, params, m0, m1, recipes, sc, out) }
+                unsafe { self.rings_avx512(pos, params, m0, m1, sums, sc, out) }
             }
             #[cfg(target_arch = "x86_64")]
             Isa::Avx2 => {
                 // SAFETY: as above, for AVX2.
-                unsafe { self.rings_avx2(pos, params, m0, m1, recipes, sc, out) }
+                unsafe { self.rings_avx2(pos, params, m0, m1, sums, sc, out) }
             }
-            _ => self.rings(pos, params, m0, m1, recipes, sc, out),
+            _ => self.rings(pos, params, m0, m1, sums, sc, out),
         }
     }
 
@@ -513,11 +524,11 @@ impl ColumnEvaluator {
         params: &ForceParams,
         m0: usize,
         m1: usize,
-        recipes: &[Vec<RecipeEntry>],
+        sums: Sums,
         sc: &mut Scratch,
         out: &mut [NodeOut<'_>],
     ) {
-        self.rings(pos, params, m0, m1, recipes, sc, out)
+        self.rings(pos, params, m0, m1, sums, sc, out)
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -528,11 +539,11 @@ impl ColumnEvaluator {
         params: &ForceParams,
         m0: usize,
         m1: usize,
-        recipes: &[Vec<RecipeEntry>],
+        sums: Sums,
         sc: &mut Scratch,
         out: &mut [NodeOut<'_>],
     ) {
-        self.rings(pos, params, m0, m1, recipes, sc, out)
+        self.rings(pos, params, m0, m1, sums, sc, out)
     }
 
     /// Node rings `m0..m1`: their forces into `out` (indexed from node `m0·n`), and the sums of
@@ -544,13 +555,17 @@ impl ColumnEvaluator {
         params: &ForceParams,
         m0: usize,
         m1: usize,
-        recipes: &[Vec<RecipeEntry>],
+        sums: Sums,
         sc: &mut Scratch,
         out: &mut [NodeOut<'_>],
     ) {
         let (n, n_pad) = (self.n, self.n_pad);
         let rings = self.rings as isize;
         let (m0i, m1i) = (m0 as isize, m1 as isize);
+        let recipes = self.recipes(sums);
+        // A step needs the total area but no energy: its kernels skip them (the hinge energy
+        // costs a division).
+        let energies = sums == Sums::PerTerm;
         // Anchor rings whose elements touch node rings m0..m1, and the node rings they read.
         let a_lo = (m0i - self.dc_hi).max(0);
         let a_hi = (m1i - 1 - self.dc_lo).min(rings - 1);
@@ -620,16 +635,24 @@ impl ColumnEvaluator {
                     match ty.term {
                         Term::Bending => {
                             let out = output_arrays(ring, base, stride, n_pad);
-                            hinge_lanes(k_b, [p(0), p(1), p(2)], &x, out, e)
+                            let p = [p(0), p(1), p(2)];
+                            if energies {
+                                hinge_lanes::<true>(k_b, p, &x, out, e)
+                            } else {
+                                hinge_lanes::<false>(k_b, p, &x, out, e)
+                            }
                         }
                         Term::Area => {
                             triangle_lanes(&x, output_arrays(ring, base, stride, n_pad), e)
                         }
-                        Term::Spectrin => {
-                            bond_lanes(k_s, p(0), &x, output_arrays(ring, base, stride, n_pad), e)
-                        }
-                        Term::Actin => {
-                            bond_lanes(k_a, p(0), &x, output_arrays(ring, base, stride, n_pad), e)
+                        Term::Spectrin | Term::Actin => {
+                            let k = if ty.term == Term::Spectrin { k_s } else { k_a };
+                            let out = output_arrays(ring, base, stride, n_pad);
+                            if energies {
+                                bond_lanes::<true>(k, p(0), &x, out, e)
+                            } else {
+                                bond_lanes::<false>(k, p(0), &x, out, e)
+                            }
                         }
                     }
                     for (o, _) in self.doubled[t].iter().enumerate().filter(|d| *d.1) {
@@ -637,6 +660,9 @@ impl ColumnEvaluator {
                         for r in ring.iter_mut() {
                             double_lanes(&mut r[start..start + n + n_pad], n);
                         }
+                    }
+                    if !energies && ty.term != Term::Area {
+                        continue;
                     }
                     let acc = &mut partial[ty.term as usize];
                     let (whole, rest) = e[..n].as_chunks::<LANES>();
@@ -867,7 +893,7 @@ fn output_arrays<const K: usize>(
 /// [`membrane_bending::hinge_forces_energy`] in lanes: `x[q·3 + d]` is coordinate d of slot q
 /// (i, j, k, l); writes the force on slot q to `out[(q·3 + d)·len + h]` and the energy to `e[h]`.
 #[inline(always)]
-fn hinge_lanes(
+fn hinge_lanes<const ENERGY: bool>(
     k_b: f64,
     p: [&[f64]; 3],
     x: &[&[Lane]; 12],
@@ -948,13 +974,14 @@ fn hinge_lanes(
                 -(kfz * ak + lfz * al),
             );
             let (ifx, ify, ifz) = (-(kfx + lfx + jfx), -(kfy + lfy + jfy), -(kfz + lfz + jfz));
-            let energy = c * membrane_bending::one_minus_cos(sin_d, cos_d);
             let keep = |v: f64| if degenerate { 0.0 } else { v };
             (fix[h], fiy[h], fiz[h]) = (keep(ifx), keep(ify), keep(ifz));
             (fjx[h], fjy[h], fjz[h]) = (keep(jfx), keep(jfy), keep(jfz));
             (fkx[h], fky[h], fkz[h]) = (keep(kfx), keep(kfy), keep(kfz));
             (flx[h], fly[h], flz[h]) = (keep(lfx), keep(lfy), keep(lfz));
-            en[h] = keep(energy);
+            if ENERGY {
+                en[h] = keep(c * membrane_bending::one_minus_cos(sin_d, cos_d));
+            }
         }
         store_group(&mut outs, &o, e, &en, g);
     }
@@ -1013,7 +1040,13 @@ fn triangle_lanes(x: &[&[Lane]; 12], mut outs: [&mut [f64]; 9], e: &mut [f64]) {
 
 /// [`super::membrane::bond_force_energy`] in lanes: the force on node 0 and the energy.
 #[inline(always)]
-fn bond_lanes(k: f64, rest: &[f64], x: &[&[Lane]; 12], mut outs: [&mut [f64]; 3], e: &mut [f64]) {
+fn bond_lanes<const ENERGY: bool>(
+    k: f64,
+    rest: &[f64],
+    x: &[&[Lane]; 12],
+    mut outs: [&mut [f64]; 3],
+    e: &mut [f64],
+) {
     let len = e.len();
     let rest = lane_groups(rest);
     let [ix, iy, iz, jx, jy, jz, ..] = *x;
@@ -1037,7 +1070,9 @@ fn bond_lanes(k: f64, rest: &[f64], x: &[&[Lane]; 12], mut outs: [&mut [f64]; 3]
         for h in 0..LANES {
             let d = rr[h] - rest[g][h];
             s[h] = -k * d / rr[h];
-            en[h] = 0.5 * k * d * d;
+            if ENERGY {
+                en[h] = 0.5 * k * d * d;
+            }
         }
         for h in 0..LANES {
             let (rx, ry, rz) = (
@@ -1090,7 +1125,7 @@ mod tests {
         let (cp, sp): (Vec<f64>, Vec<f64>) = phi0.iter().map(|p| (p.cos(), p.sin())).unzip();
         let mut out = vec![f64::NAN; 12 * len];
         let mut e = vec![f64::NAN; len];
-        hinge_lanes(1.7, [&w, &cp, &sp], &x, arrays(&mut out, len), &mut e);
+        hinge_lanes::<true>(1.7, [&w, &cp, &sp], &x, arrays(&mut out, len), &mut e);
         let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
         for h in 0..len {
             let (f, en) = membrane_bending::hinge_forces_energy(
@@ -1125,7 +1160,7 @@ mod tests {
                 }
             }
         }
-        bond_lanes(2.3, &w, &x, arrays(&mut out, len), &mut e);
+        bond_lanes::<true>(2.3, &w, &x, arrays(&mut out, len), &mut e);
         for h in 0..len {
             let (f, en) =
                 super::super::membrane::bond_force_energy(2.3, w[h], node(0, h), node(1, h));
