@@ -213,6 +213,8 @@ struct RecipeEntry {
     output: usize,
     dc: isize,
     dk: usize,
+    /// (n − dk) mod n: node lane k reads the element stored at lane k + shift.
+    shift: usize,
     negate: bool,
 }
 
@@ -258,6 +260,10 @@ pub(crate) struct ColumnEvaluator {
     doubled: Vec<Vec<bool>>,
     dc_lo: isize,
     dc_hi: isize,
+    /// Window slots − 1: the anchor rings a node ring needs (dc_hi − dc_lo + 1) rounded up to
+    /// a power of two, so that ring c's slot is `c & slot_mask` (`rem_euclid` is an integer
+    /// division, and the gather needs a slot for every recipe entry of every ring).
+    slot_mask: isize,
     isa: Isa,
     scratch: Vec<Scratch>,
 }
@@ -374,6 +380,7 @@ impl ColumnEvaluator {
                         output: if bond { 0 } else { slot },
                         dc,
                         dk,
+                        shift: (n - dk) % n,
                         negate: bond && slot == 1,
                     });
                 }
@@ -417,6 +424,7 @@ impl ColumnEvaluator {
             doubled,
             dc_lo,
             dc_hi,
+            slot_mask: ((dc_hi - dc_lo + 1) as usize).next_power_of_two() as isize - 1,
             isa: Isa::detect(),
             scratch: Vec::new(),
         })
@@ -596,7 +604,7 @@ impl ColumnEvaluator {
                 third[n..n_pad].copy_from_slice(&first[..n_pad - n]);
             }
         }
-        let slots = (self.dc_hi - self.dc_lo + 1) as usize;
+        let slots = (self.slot_mask + 1) as usize;
         for r in &mut sc.ring {
             r.resize(slots * self.slot_len, 0.0);
         }
@@ -607,7 +615,7 @@ impl ColumnEvaluator {
         let (k_b, k_s, k_a) = (params.k_b, params.k_s, params.k_a);
         // Anchor ring c, then node ring c + dc_lo once every anchor it needs is done.
         for c in (m0i - self.dc_hi)..=(m1i - 1 - self.dc_lo) {
-            let slot = c.rem_euclid(slots as isize) as usize;
+            let slot = (c & self.slot_mask) as usize;
             sc.ring_anchor[slot] = c;
             // Per term, LANES partial sums (lane k into k mod LANES, in type order), reduced
             // pairwise at the end of the ring: a fixed order that vectorises, unlike one
@@ -713,7 +721,6 @@ impl ColumnEvaluator {
         at: usize,
     ) {
         let n = self.n;
-        let slots = sc.ring_anchor.len() as isize;
         let Scratch {
             ring,
             ring_anchor,
@@ -730,12 +737,11 @@ impl ColumnEvaluator {
             {
                 continue;
             }
-            let slot = c.rem_euclid(slots) as usize;
+            let slot = (c & self.slot_mask) as usize;
             debug_assert_eq!(ring_anchor[slot], c);
-            // Node lane k takes the element of lane (k − dk) mod n, stored at lane k + (n − dk).
-            let shift = (n - e.dk) % n;
+            // Node lane k takes the element of lane (k − dk) mod n, stored at lane k + shift.
             let offset =
-                slot * self.slot_len + self.type_base[e.ty] + e.output * self.stride + shift;
+                slot * self.slot_len + self.type_base[e.ty] + e.output * self.stride + e.shift;
             if e.negate {
                 minus.push(offset);
             } else {
