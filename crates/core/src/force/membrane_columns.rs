@@ -748,8 +748,11 @@ impl ColumnEvaluator {
                 plus.push(offset);
             }
         }
+        // Three slices of one length, so that the three bounds checks of a pass's loads are
+        // one comparison.
         let [rx, ry, rz] = &*ring;
-        let ring = [&rx[..], &ry[..], &rz[..]];
+        let len = rx.len();
+        let ring = [&rx[..], &ry[..len], &rz[..len]];
         for j in (0..self.n_gather).step_by(PASS) {
             let mut acc: PassSums = [[0.0; LANES]; 3 * GATHER_GROUPS];
             for &s in plus.iter() {
