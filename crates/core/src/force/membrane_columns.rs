@@ -35,6 +35,10 @@
 //!   sums 16 lanes of all three coordinates in six vector registers, one load and one add per
 //!   recipe entry (the earlier version summed each shift into a temporary array and rotated it:
 //!   ≈ 40 % more memory traffic, and its `+=` into memory waited on the previous store).
+//! - A spectrin bond on a hinge's edge (every one on the paper mesh but those of the two end
+//!   rings) is computed by that hinge's kernel, which already has r_i − r_j and |r_j − r_i|:
+//!   the bond's loads and square root are saved (≈ 7 % of a step's evaluation), and its bits are
+//!   still those of `bond_force_energy` (tested lane by lane).
 //! - Rings are processed in increasing order with a sliding window of the anchor rings a node ring
 //!   needs (Δc spans −1…2 on the paper mesh: 4 rings, ~100 kB, cache resident); threads take
 //!   contiguous ranges of node rings and recompute the few anchor rings at their edges.
@@ -51,13 +55,15 @@
 //! `std::array::from_fn`, the bond kernel as one loop). After touching this file, check the
 //! square roots and divisions of the AVX-512 path, `objdump -d target/release/axonjam | awk
 //! '/rings_avx512.*>:$/{f=1} f&&/^$/{f=0} f' | grep -cE 'vsqrtpd'` (and `vdivpd`): packed
-//! `vsqrtpd` 7 times (the hinge kernel with and without energy 2 each, triangle 1, bond kernel
-//! with and without energy 1 each), packed `vdivpd` 6 times (hinge with energy 2, without 1,
-//! triangle 1, bonds 1 each), and no scalar `vsqrtsd`/`vdivsd` (a scalarised kernel shows 8 or
-//! 16 of those), and no scalar `vaddsd` at all (the gather's adds are packed; written as an
-//! in-place `+=` on an array it was scalarised, 48 `vaddsd` and as many stack stores). Then
-//! compare the ignored test `membrane_timing` (serial AVX-512 evaluation for a step: ≈ 470 µs
-//! on the development VM in session 4).
+//! `vsqrtpd` 11 times and packed `vdivpd` 11 times (the four hinge kernels, with and without
+//! energy and with and without their edge's bond, 2 square roots each and 2, 1, 3, 2
+//! divisions; triangle 1 and 1; the bond kernel with and without energy 1 and 1 each), no
+//! scalar `vsqrtsd`/`vdivsd` (a scalarised kernel shows 8 or 16 of those), and no scalar
+//! `vaddsd` but the 14 of the energy sums' remainder lanes (which do not run on the paper mesh;
+//! the gather's adds are packed, and written as an in-place `+=` on an array they were
+//! scalarised, 48 `vaddsd` and as many stack stores). Then
+//! compare the ignored test `membrane_timing` (serial AVX-512 evaluation for a step, session 4:
+//! 446–484 µs best of 40 on the development VM, whose speed varied by ±30 % that day).
 
 use crate::force::membrane::TermSums;
 use crate::force::membrane_bending;
@@ -195,7 +201,12 @@ impl Term {
 #[derive(Clone, Debug)]
 struct ElementType {
     term: Term,
+    parity: usize,
     offsets: Vec<(isize, usize)>,
+    /// A hinge type: the spectrin type on its edge (same parity, nodes i, j), computed by the
+    /// hinge kernel where both are present (it shares |r_j − r_i| and skips the bond's loads
+    /// and square root). A spectrin type: the hinge type that computes it there.
+    edge_partner: Option<usize>,
     /// For each ring: the index of its block in `params`, or `ABSENT`.
     block_of_ring: Vec<u32>,
     /// `params[p][block · n_pad + k]`; padded lanes k ≥ n hold lane k − n's (they compute a copy
@@ -233,6 +244,8 @@ struct Scratch {
     /// The anchor ring each window slot holds.
     ring_anchor: Vec<isize>,
     energy: Vec<f64>,
+    /// The energies of the spectrin bonds a hinge kernel computes alongside.
+    bond_energy: Vec<f64>,
     /// The gather's sources for one node ring: offsets into `ring`, added and subtracted.
     plus: Vec<usize>,
     minus: Vec<usize>,
@@ -339,10 +352,12 @@ impl ColumnEvaluator {
             return None;
         }
         let mut types = Vec::new();
-        for ((term, _parity, offsets), per_ring) in builders {
+        for ((term, parity, offsets), per_ring) in builders {
             let mut ty = ElementType {
                 term,
+                parity,
                 offsets,
+                edge_partner: None,
                 block_of_ring: vec![ABSENT; rings],
                 params: vec![Vec::new(); term.params()],
             };
@@ -360,6 +375,22 @@ impl ColumnEvaluator {
                 }
             }
             types.push(ty);
+        }
+        for h in 0..types.len() {
+            if types[h].term != Term::Bending {
+                continue;
+            }
+            let edge = &types[h].offsets[..2];
+            let partner = (0..types.len()).find(|&b| {
+                types[b].term == Term::Spectrin
+                    && types[b].edge_partner.is_none()
+                    && types[b].parity == types[h].parity
+                    && types[b].offsets == edge
+            });
+            if let Some(b) = partner {
+                types[h].edge_partner = Some(b);
+                types[b].edge_partner = Some(h);
+            }
         }
         let (mut dc_lo, mut dc_hi) = (0isize, 0isize);
         for ty in &types {
@@ -611,6 +642,7 @@ impl ColumnEvaluator {
         sc.ring_anchor.clear();
         sc.ring_anchor.resize(slots, isize::MIN);
         sc.energy.resize(n_pad, 0.0);
+        sc.bond_energy.resize(n_pad, 0.0);
         sc.sums.clear();
         let (k_b, k_s, k_a) = (params.k_b, params.k_s, params.k_a);
         // Anchor ring c, then node ring c + dc_lo once every anchor it needs is done.
@@ -628,6 +660,17 @@ impl ColumnEvaluator {
                         continue;
                     }
                     let block = block as usize;
+                    // The spectrin bond on a hinge's edge, where both are present, is computed by
+                    // the hinge kernel (`edge_partner`).
+                    let partner_block = |other: usize| {
+                        let b = self.types[other].block_of_ring[c as usize];
+                        (b != ABSENT).then_some(b as usize)
+                    };
+                    let fused = match (ty.term, ty.edge_partner) {
+                        (Term::Bending, Some(b)) => partner_block(b).map(|block_b| (b, block_b)),
+                        (Term::Spectrin, Some(h)) if partner_block(h).is_some() => continue,
+                        _ => None,
+                    };
                     // Lane k of slot q is node (c + dc, (k + dk) mod n).
                     let window = &sc.window;
                     let x: [&[Lane]; 12] = std::array::from_fn(|i| {
@@ -640,20 +683,39 @@ impl ColumnEvaluator {
                     let base = slot * self.slot_len + self.type_base[t];
                     let (ring, e) = (&mut sc.ring, &mut sc.energy);
                     let stride = self.stride;
-                    match ty.term {
-                        Term::Bending => {
-                            let out = output_arrays(ring, base, stride, n_pad);
+                    match (ty.term, fused) {
+                        (Term::Bending, Some((b, block_b))) => {
+                            let base_b = slot * self.slot_len + self.type_base[b];
+                            let (out, bond_out) =
+                                hinge_and_bond_arrays(ring, base, base_b, stride, n_pad);
+                            let rest = &self.types[b].params[0][block_b * n_pad..][..n_pad];
+                            let bond = EdgeBond {
+                                k: k_s,
+                                rest,
+                                outs: bond_out,
+                                e: &mut sc.bond_energy,
+                            };
                             let p = [p(0), p(1), p(2)];
                             if energies {
-                                hinge_lanes::<true>(k_b, p, &x, out, e)
+                                hinge_lanes::<true, true>(k_b, p, &x, out, e, bond)
                             } else {
-                                hinge_lanes::<false>(k_b, p, &x, out, e)
+                                hinge_lanes::<false, true>(k_b, p, &x, out, e, bond)
                             }
                         }
-                        Term::Area => {
+                        (Term::Bending, _) => {
+                            let out = output_arrays(ring, base, stride, n_pad);
+                            let p = [p(0), p(1), p(2)];
+                            let bond = EdgeBond::none();
+                            if energies {
+                                hinge_lanes::<true, false>(k_b, p, &x, out, e, bond)
+                            } else {
+                                hinge_lanes::<false, false>(k_b, p, &x, out, e, bond)
+                            }
+                        }
+                        (Term::Area, _) => {
                             triangle_lanes(&x, output_arrays(ring, base, stride, n_pad), e)
                         }
-                        Term::Spectrin | Term::Actin => {
+                        (Term::Spectrin | Term::Actin, _) => {
                             let k = if ty.term == Term::Spectrin { k_s } else { k_a };
                             let out = output_arrays(ring, base, stride, n_pad);
                             if energies {
@@ -663,25 +725,25 @@ impl ColumnEvaluator {
                             }
                         }
                     }
-                    for (o, _) in self.doubled[t].iter().enumerate().filter(|d| *d.1) {
-                        let start = base + o * stride;
-                        for r in ring.iter_mut() {
-                            double_lanes(&mut r[start..start + n + n_pad], n);
+                    let mut computed = [(t, base), (t, base)];
+                    if let Some((b, _)) = fused {
+                        computed[1] = (b, slot * self.slot_len + self.type_base[b]);
+                    }
+                    for &(u, start_u) in &computed[..1 + fused.is_some() as usize] {
+                        for (o, _) in self.doubled[u].iter().enumerate().filter(|d| *d.1) {
+                            let start = start_u + o * stride;
+                            for r in ring.iter_mut() {
+                                double_lanes(&mut r[start..start + n + n_pad], n);
+                            }
                         }
                     }
                     if !energies && ty.term != Term::Area {
                         continue;
                     }
-                    let acc = &mut partial[ty.term as usize];
-                    let (whole, rest) = e[..n].as_chunks::<LANES>();
-                    for g in whole {
-                        for (a, x) in acc.iter_mut().zip(g) {
-                            *a += x;
-                        }
+                    if fused.is_some() {
+                        add_partial(&mut partial[Term::Spectrin as usize], &sc.bond_energy[..n]);
                     }
-                    for (a, x) in acc.iter_mut().zip(rest) {
-                        *a += x;
-                    }
+                    add_partial(&mut partial[ty.term as usize], &sc.energy[..n]);
                 }
             }
             let reduce = |l: &[f64; LANES]| {
@@ -877,6 +939,67 @@ fn store_group<const K: usize>(
     e[lanes].copy_from_slice(en);
 }
 
+/// Lane k of `e` into partial sum k mod LANES.
+#[inline(always)]
+fn add_partial(acc: &mut Lane, e: &[f64]) {
+    let (whole, rest) = e.as_chunks::<LANES>();
+    for g in whole {
+        for (a, x) in acc.iter_mut().zip(g) {
+            *a += x;
+        }
+    }
+    for (a, x) in acc.iter_mut().zip(rest) {
+        *a += x;
+    }
+}
+
+/// The 12 output arrays of a hinge type's block at `base` and the 3 of its edge's spectrin
+/// type's block at `base_b` (after it: types are ordered by term, bending first).
+#[inline(always)]
+fn hinge_and_bond_arrays<'r>(
+    ring: &'r mut [Vec<f64>; 3],
+    base: usize,
+    base_b: usize,
+    stride: usize,
+    len: usize,
+) -> ([&'r mut [f64]; 12], [&'r mut [f64]; 3]) {
+    assert!(
+        base + 4 * stride <= base_b,
+        "spectrin block after the hinge block"
+    );
+    let [rx, ry, rz] = ring;
+    let (lx, hx) = rx.split_at_mut(base_b);
+    let (ly, hy) = ry.split_at_mut(base_b);
+    let (lz, hz) = rz.split_at_mut(base_b);
+    let mut hinge = [lx, ly, lz].map(|r| r[base..base + 4 * stride].chunks_mut(stride));
+    let mut bond = [hx, hy, hz].map(|r| r[..stride].chunks_mut(stride));
+    (
+        std::array::from_fn(|i| &mut hinge[i % 3].next().expect("hinge block")[..len]),
+        std::array::from_fn(|i| &mut bond[i % 3].next().expect("bond block")[..len]),
+    )
+}
+
+/// The spectrin bond on a hinge's edge, for [`hinge_lanes`] with `BOND`: its constant, rest
+/// lengths, force on node i (the hinge's i; j gets the negative) and energies.
+struct EdgeBond<'a> {
+    k: f64,
+    rest: &'a [f64],
+    outs: [&'a mut [f64]; 3],
+    e: &'a mut [f64],
+}
+
+impl EdgeBond<'_> {
+    /// For a hinge kernel without its bond (never read).
+    fn none() -> Self {
+        EdgeBond {
+            k: 0.0,
+            rest: &[],
+            outs: [&mut [], &mut [], &mut []],
+            e: &mut [],
+        }
+    }
+}
+
 /// The K = 3·outputs kernel output arrays of one type's block at `base` in `ring`: array
 /// `o·3 + d` is lanes 0..len of output o's block in coordinate d.
 #[inline(always)]
@@ -902,22 +1025,33 @@ fn output_arrays<const K: usize>(
 /// [`membrane_bending::hinge_forces_energy`] in lanes: `x[q·3 + d]` is coordinate d of slot q
 /// (i, j, k, l); writes the force on slot q to `out[(q·3 + d)·len + h]` and the energy to `e[h]`.
 #[inline(always)]
-fn hinge_lanes<const ENERGY: bool>(
+fn hinge_lanes<const ENERGY: bool, const BOND: bool>(
     k_b: f64,
     p: [&[f64]; 3],
     x: &[&[Lane]; 12],
     mut outs: [&mut [f64]; 12],
     e: &mut [f64],
+    bond: EdgeBond<'_>,
 ) {
     let len = e.len();
     let (w, cp0, sp0) = (lane_groups(p[0]), lane_groups(p[1]), lane_groups(p[2]));
     let [ix, iy, iz, jx, jy, jz, kx, ky, kz, lx, ly, lz] = *x;
+    let EdgeBond {
+        k: k_s,
+        rest,
+        outs: mut bond_outs,
+        e: bond_e,
+    } = bond;
+    let rest = lane_groups(rest);
     // Initialised once, overwritten by every group (zeroed per group, they cost a memset call
     // each).
     let mut o = [[0.0; LANES]; 12];
     let mut en = [0.0; LANES];
+    let mut bo = [[0.0; LANES]; 3];
+    let mut ben = [0.0; LANES];
     for g in 0..len / LANES {
         let [fix, fiy, fiz, fjx, fjy, fjz, fkx, fky, fkz, flx, fly, flz] = &mut o;
+        let [bfx, bfy, bfz] = &mut bo;
         for h in 0..LANES {
             let c = k_b * w[g][h];
             // e = rj − ri, n1 = e × (rk − ri), n2 = (ri − rj) × (rl − rj)
@@ -991,8 +1125,22 @@ fn hinge_lanes<const ENERGY: bool>(
             if ENERGY {
                 en[h] = keep(c * membrane_bending::one_minus_cos(sin_d, cos_d));
             }
+            if BOND {
+                // `bond_force_energy` on (i, j): r = ri − rj = b, |r| = √e2 = elen (the same
+                // bits: (ri − rj)² = (rj − ri)² exactly), so only its division is left.
+                let d = elen - rest[g][h];
+                let sb = -k_s * d / elen;
+                let keep_b = |v: f64| if elen == 0.0 { 0.0 } else { v };
+                (bfx[h], bfy[h], bfz[h]) = (keep_b(bx * sb), keep_b(by * sb), keep_b(bz * sb));
+                if ENERGY {
+                    ben[h] = 0.5 * k_s * d * d;
+                }
+            }
         }
         store_group(&mut outs, &o, e, &en, g);
+        if BOND {
+            store_group(&mut bond_outs, &bo, bond_e, &ben, g);
+        }
     }
 }
 
@@ -1102,6 +1250,26 @@ mod tests {
     use crate::force::area;
     use crate::force::testing::random_points;
 
+    /// On the paper mesh every spectrin bond lies on a hinge's edge (except at the two end
+    /// rings, which have no hinge): all six spectrin types have a hinge partner of their
+    /// parity, and the pairs are mutual. (That the paired evaluation gives the right forces is
+    /// `column_path_agrees_with_the_block_path`.)
+    #[test]
+    fn every_spectrin_type_of_the_paper_mesh_rides_on_a_hinge() {
+        let mesh = Mesh::cylinder(&crate::model::AxonSpec::paper());
+        let ev = ColumnEvaluator::new(&mesh).expect("the cylinder is made of rings");
+        let spectrin: Vec<usize> = (0..ev.types.len())
+            .filter(|&t| ev.types[t].term == Term::Spectrin)
+            .collect();
+        assert_eq!(spectrin.len(), 6);
+        for &b in &spectrin {
+            let h = ev.types[b].edge_partner.expect("a hinge partner");
+            assert_eq!(ev.types[h].term, Term::Bending);
+            assert_eq!(ev.types[h].edge_partner, Some(b));
+            assert_eq!(ev.types[h].offsets[..2], ev.types[b].offsets[..]);
+        }
+    }
+
     /// The first K arrays of `len` lanes of `out`.
     fn arrays<const K: usize>(out: &mut [f64], len: usize) -> [&mut [f64]; K] {
         let mut chunks = out.chunks_mut(len);
@@ -1134,7 +1302,14 @@ mod tests {
         let (cp, sp): (Vec<f64>, Vec<f64>) = phi0.iter().map(|p| (p.cos(), p.sin())).unzip();
         let mut out = vec![f64::NAN; 12 * len];
         let mut e = vec![f64::NAN; len];
-        hinge_lanes::<true>(1.7, [&w, &cp, &sp], &x, arrays(&mut out, len), &mut e);
+        hinge_lanes::<true, false>(
+            1.7,
+            [&w, &cp, &sp],
+            &x,
+            arrays(&mut out, len),
+            &mut e,
+            EdgeBond::none(),
+        );
         let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
         for h in 0..len {
             let (f, en) = membrane_bending::hinge_forces_energy(
@@ -1154,6 +1329,31 @@ mod tests {
                         "hinge {h} {q} {d}"
                     );
                 }
+            }
+        }
+        // With the edge's spectrin bond: the same hinge bits, and the bond's bits are
+        // `bond_force_energy`'s on (i, j).
+        let (mut hinge_out, mut bond_out) = (vec![f64::NAN; 12 * len], vec![f64::NAN; 3 * len]);
+        let (mut hinge_e, mut bond_e) = (vec![f64::NAN; len], vec![f64::NAN; len]);
+        let bond = EdgeBond {
+            k: 2.3,
+            rest: &w,
+            outs: arrays(&mut bond_out, len),
+            e: &mut bond_e,
+        };
+        let hinge_arrays = arrays(&mut hinge_out, len);
+        hinge_lanes::<true, true>(1.7, [&w, &cp, &sp], &x, hinge_arrays, &mut hinge_e, bond);
+        assert!(hinge_out.iter().zip(&out).all(|(a, b)| same(*a, *b)));
+        assert!(hinge_e.iter().zip(&e).all(|(a, b)| same(*a, *b)));
+        for h in 0..len {
+            let (f, en) =
+                super::super::membrane::bond_force_energy(2.3, w[h], node(0, h), node(1, h));
+            assert!(same(bond_e[h], en), "edge bond energy, lane {h}");
+            for d in 0..3 {
+                assert!(
+                    same(bond_out[d * len + h], f.to_array()[d]),
+                    "edge bond {h}"
+                );
             }
         }
         triangle_lanes(&x, arrays(&mut out, len), &mut e);
