@@ -956,13 +956,13 @@ fn add_partial(acc: &mut Lane, e: &[f64]) {
 /// The 12 output arrays of a hinge type's block at `base` and the 3 of its edge's spectrin
 /// type's block at `base_b` (after it: types are ordered by term, bending first).
 #[inline(always)]
-fn hinge_and_bond_arrays<'r>(
-    ring: &'r mut [Vec<f64>; 3],
+fn hinge_and_bond_arrays(
+    ring: &mut [Vec<f64>; 3],
     base: usize,
     base_b: usize,
     stride: usize,
     len: usize,
-) -> ([&'r mut [f64]; 12], [&'r mut [f64]; 3]) {
+) -> ([&mut [f64]; 12], [&mut [f64]; 3]) {
     assert!(
         base + 4 * stride <= base_b,
         "spectrin block after the hinge block"
