@@ -8,7 +8,8 @@
 //! fixed lane offsets instead of element lists. The generic block path spends most of its time
 //! gathering four positions per hinge and scattering four forces; here those become contiguous
 //! loads. Serial evaluation of the paper mesh on the development VM: 1,132 µs (block path) →
-//! ≈ 950 µs (baseline SSE2), ≈ 700 µs (AVX2), ≈ 570 µs (AVX-512).
+//! ≈ 950 µs (baseline SSE2), ≈ 700 µs (AVX2), ≈ 570 µs (AVX-512) for the four per-term sums
+//! (session 3); a step's two sums with AVX-512, 446–484 µs (session 4).
 //!
 //! How:
 //! - Node `c·n + k` is node `k` of ring (column) `c`. An element with nodes `q_0 … q_{M−1}` is
