@@ -230,6 +230,24 @@ struct RecipeEntry {
     negate: bool,
 }
 
+/// The gather's sources, precomputed per recipe and node ring: offsets into `Scratch::ring`, the
+/// added ones then the subtracted ones. They depend on the node ring only (ring c's window slot
+/// is `c & slot_mask` whatever range a thread has), and computing them per ring and evaluation
+/// cost ≈ 1,000 instructions per ring.
+#[derive(Clone, Debug, Default)]
+struct GatherSources {
+    offsets: Vec<u32>,
+    /// `[start, end of the added, end]` into `offsets`, at `recipe · rings + m`.
+    ranges: Vec<[u32; 3]>,
+}
+
+impl GatherSources {
+    fn of(&self, recipe: usize, rings: usize, m: usize) -> (&[u32], &[u32]) {
+        let [a, b, c] = self.ranges[recipe * rings + m].map(|x| x as usize);
+        (&self.offsets[a..b], &self.offsets[b..c])
+    }
+}
+
 /// Work arrays of one thread's range of rings.
 #[derive(Clone, Debug, Default)]
 struct Scratch {
@@ -247,9 +265,6 @@ struct Scratch {
     energy: Vec<f64>,
     /// The energies of the spectrin bonds a hinge kernel computes alongside.
     bond_energy: Vec<f64>,
-    /// The gather's sources for one node ring: offsets into `ring`, added and subtracted.
-    plus: Vec<usize>,
-    minus: Vec<usize>,
     sums: Vec<TermSums>,
 }
 
@@ -263,6 +278,9 @@ pub(crate) struct ColumnEvaluator {
     /// The recipes of [`Sums::PerTerm`] (4) and of [`Sums::ElasticAndArea`] (2).
     per_term: Vec<Vec<RecipeEntry>>,
     elastic_and_area: Vec<Vec<RecipeEntry>>,
+    /// Their gather sources.
+    per_term_sources: GatherSources,
+    elastic_and_area_sources: GatherSources,
     /// Lanes of one output block in `Scratch::ring` (n + n_gather), `n_gather` being n_pad
     /// rounded up to whole gather passes.
     stride: usize,
@@ -442,13 +460,15 @@ impl ColumnEvaluator {
             type_base.push(slot_len);
             slot_len += t.term.outputs() * stride;
         }
-        Some(Self {
+        let mut ev = Self {
             n,
             n_pad,
             rings,
             types,
             per_term,
             elastic_and_area,
+            per_term_sources: GatherSources::default(),
+            elastic_and_area_sources: GatherSources::default(),
             stride,
             n_gather,
             type_base,
@@ -459,13 +479,53 @@ impl ColumnEvaluator {
             slot_mask: ((dc_hi - dc_lo + 1) as usize).next_power_of_two() as isize - 1,
             isa: Isa::detect(),
             scratch: Vec::new(),
-        })
+        };
+        ev.per_term_sources = ev.gather_sources(&ev.per_term);
+        ev.elastic_and_area_sources = ev.gather_sources(&ev.elastic_and_area);
+        Some(ev)
+    }
+
+    /// The gather sources of `recipes` for every node ring (see [`GatherSources`]).
+    fn gather_sources(&self, recipes: &[Vec<RecipeEntry>]) -> GatherSources {
+        let mut g = GatherSources::default();
+        let offset = |e: &RecipeEntry, c: isize| -> u32 {
+            let slot = (c & self.slot_mask) as usize;
+            // Node lane k takes the element of lane (k − dk) mod n, stored at lane k + shift.
+            let o = slot * self.slot_len + self.type_base[e.ty] + e.output * self.stride + e.shift;
+            u32::try_from(o).expect("ring buffer offsets fit in 32 bits")
+        };
+        for recipe in recipes {
+            for m in 0..self.rings as isize {
+                let present = |e: &&RecipeEntry| {
+                    let c = m - e.dc;
+                    (0..self.rings as isize).contains(&c)
+                        && self.types[e.ty].block_of_ring[c as usize] != ABSENT
+                };
+                let start = g.offsets.len() as u32;
+                for negate in [false, true] {
+                    let entries = recipe.iter().filter(|e| e.negate == negate).filter(present);
+                    g.offsets.extend(entries.map(|e| offset(e, m - e.dc)));
+                    if !negate {
+                        g.ranges.push([start, g.offsets.len() as u32, 0]);
+                    }
+                }
+                g.ranges.last_mut().expect("just pushed")[2] = g.offsets.len() as u32;
+            }
+        }
+        g
     }
 
     fn recipes(&self, sums: Sums) -> &[Vec<RecipeEntry>] {
         match sums {
             Sums::PerTerm => &self.per_term,
             Sums::ElasticAndArea => &self.elastic_and_area,
+        }
+    }
+
+    fn sources(&self, sums: Sums) -> &GatherSources {
+        match sums {
+            Sums::PerTerm => &self.per_term_sources,
+            Sums::ElasticAndArea => &self.elastic_and_area_sources,
         }
     }
 
@@ -603,6 +663,7 @@ impl ColumnEvaluator {
         let rings = self.rings as isize;
         let (m0i, m1i) = (m0 as isize, m1 as isize);
         let recipes = self.recipes(sums);
+        let sources = self.sources(sums);
         // A step needs the total area but no energy: its kernels skip them (the hinge energy
         // costs a division).
         let energies = sums == Sums::PerTerm;
@@ -761,8 +822,14 @@ impl ColumnEvaluator {
             }
             let m = c + self.dc_lo;
             if (m0i..m1i).contains(&m) {
-                for (recipe, o) in recipes.iter().zip(out.iter_mut()) {
-                    self.gather_ring(m, recipe, sc, o, (m - m0i) as usize * n);
+                // The sources assume every anchor ring m needs sits in its slot.
+                debug_assert!((self.dc_lo..=self.dc_hi).all(|dc| {
+                    let c = m - dc;
+                    !(0..rings).contains(&c) || sc.ring_anchor[(c & self.slot_mask) as usize] == c
+                }));
+                for (r, o) in out.iter_mut().enumerate().take(recipes.len()) {
+                    let (plus, minus) = sources.of(r, self.rings, m as usize);
+                    self.gather_ring(plus, minus, &sc.ring, o, (m - m0i) as usize * n);
                 }
             }
         }
@@ -777,52 +844,25 @@ impl ColumnEvaluator {
     #[inline(always)]
     fn gather_ring(
         &self,
-        m: isize,
-        recipe: &[RecipeEntry],
-        sc: &mut Scratch,
+        plus: &[u32],
+        minus: &[u32],
+        ring: &[Vec<f64>; 3],
         out: &mut NodeOut<'_>,
         at: usize,
     ) {
         let n = self.n;
-        let Scratch {
-            ring,
-            ring_anchor,
-            plus,
-            minus,
-            ..
-        } = sc;
-        plus.clear();
-        minus.clear();
-        for e in recipe {
-            let c = m - e.dc;
-            if !(0..self.rings as isize).contains(&c)
-                || self.types[e.ty].block_of_ring[c as usize] == ABSENT
-            {
-                continue;
-            }
-            let slot = (c & self.slot_mask) as usize;
-            debug_assert_eq!(ring_anchor[slot], c);
-            // Node lane k takes the element of lane (k − dk) mod n, stored at lane k + shift.
-            let offset =
-                slot * self.slot_len + self.type_base[e.ty] + e.output * self.stride + e.shift;
-            if e.negate {
-                minus.push(offset);
-            } else {
-                plus.push(offset);
-            }
-        }
         // Three slices of one length, so that the three bounds checks of a pass's loads are
         // one comparison.
-        let [rx, ry, rz] = &*ring;
+        let [rx, ry, rz] = ring;
         let len = rx.len();
         let ring = [&rx[..], &ry[..len], &rz[..len]];
         for j in (0..self.n_gather).step_by(PASS) {
             let mut acc: PassSums = [[0.0; LANES]; 3 * GATHER_GROUPS];
-            for &s in plus.iter() {
-                add_pass(&mut acc, ring, s + j);
+            for &s in plus {
+                add_pass(&mut acc, ring, s as usize + j);
             }
-            for &s in minus.iter() {
-                sub_pass(&mut acc, ring, s + j);
+            for &s in minus {
+                sub_pass(&mut acc, ring, s as usize + j);
             }
             let lanes = n.saturating_sub(j).min(PASS);
             let coordinate = |d: usize| -> [f64; PASS] {
