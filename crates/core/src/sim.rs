@@ -419,38 +419,38 @@ impl Simulation {
             let move_chunk = |(c, next): (usize, &mut [DVec3])| -> (Option<(usize, DVec3)>, f64) {
                 let range = c * INTEGRATE_CHUNK..c * INTEGRATE_CHUNK + next.len();
                 let len = next.len();
-                let [ex, ey, ez] = forces.elastic.each_ref().map(|v| &v[range.clone()]);
-                let [ax, ay, az] = forces.area_gradient.each_ref().map(|v| &v[range.clone()]);
+                let membrane = forces.nodes(range.clone());
                 let (wca, old, clamped) = (
                     &wca[range.clone()],
                     &nodes[range.clone()],
                     &clamped[range.clone()],
                 );
-                assert!([ex, ey, ez, ax, ay, az].iter().all(|v| v.len() == len));
-                assert!(wca.len() == len && old.len() == len && clamped.len() == len);
-                let a = forces.area_factor;
-                // `StepForces::force`, on slices whose bounds are checked once above.
-                let step = |k: usize| -> DVec3 {
-                    let f = DVec3::new(ex[k] + a * ax[k], ey[k] + a * ay[k], ez[k] + a * az[k]);
-                    (f + wca[k]) * inv_gamma
+                // Zipped below (no bounds checks), so a length mismatch would drop nodes.
+                assert!(membrane.len() == len && wca.len() == len);
+                assert!(old.len() == len && clamped.len() == len);
+                // Each node's step and whether it is clamped.
+                let steps = || {
+                    membrane
+                        .iter()
+                        .zip(wca)
+                        .map(|(f, w)| (f + *w) * inv_gamma)
+                        .zip(clamped)
                 };
                 let mut largest2 = 0.0f64;
                 let mut runaway = false;
-                for (k, new) in next.iter_mut().enumerate() {
-                    let dx = step(k);
-                    let moved2 = if clamped[k] { 0.0 } else { dx.length_squared() };
+                for ((new, &old), (dx, &clamped)) in next.iter_mut().zip(old).zip(steps()) {
+                    let moved2 = if clamped { 0.0 } else { dx.length_squared() };
                     runaway |= runs_away(moved2, limit2);
                     largest2 = largest2.max(moved2);
-                    *new = if clamped[k] { old[k] } else { old[k] + dx };
+                    *new = if clamped { old } else { old + dx };
                 }
                 if !runaway {
                     return (None, largest2);
                 }
-                let first = (0..len).find(|&k| {
-                    let moved2 = step(k).length_squared();
-                    !clamped[k] && runs_away(moved2, limit2)
+                let first = steps().enumerate().find(|(_, (dx, clamped))| {
+                    !**clamped && runs_away(dx.length_squared(), limit2)
                 });
-                (first.map(|k| (range.start + k, step(k))), largest2)
+                (first.map(|(k, (dx, _))| (range.start + k, dx)), largest2)
             };
             let chunks: Vec<(Option<(usize, DVec3)>, f64)> = m
                 .next_nodes

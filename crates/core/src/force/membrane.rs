@@ -140,10 +140,22 @@ impl StepForces {
     /// Total membrane force on node `i`.
     #[inline]
     pub fn force(&self, i: usize) -> DVec3 {
-        let [ex, ey, ez] = &self.elastic;
-        let [ax, ay, az] = &self.area_gradient;
-        let c = self.area_factor;
-        DVec3::new(ex[i] + c * ax[i], ey[i] + c * ay[i], ez[i] + c * az[i])
+        self.nodes(i..i + 1).iter().next().expect("one node")
+    }
+
+    /// The forces of nodes `range`, for a loop over them ([`StepForcesOf::iter`]).
+    #[inline]
+    pub fn nodes(&self, range: std::ops::Range<usize>) -> StepForcesOf<'_> {
+        let (start, len) = (range.start, range.len());
+        fn cut(v: &[Vec<f64>; 3], start: usize, len: usize) -> [&[f64]; 3] {
+            let [x, y, z] = v;
+            [&x[start..][..len], &y[start..][..len], &z[start..][..len]]
+        }
+        StepForcesOf {
+            elastic: cut(&self.elastic, start, len),
+            area_gradient: cut(&self.area_gradient, start, len),
+            area_factor: self.area_factor,
+        }
     }
 
     /// Number of nodes.
@@ -159,6 +171,40 @@ impl StepForces {
         for v in self.elastic.iter_mut().chain(&mut self.area_gradient) {
             v.resize(n, 0.0);
         }
+    }
+}
+
+/// The step forces of a range of nodes ([`StepForces::nodes`]).
+#[derive(Clone, Copy, Debug)]
+pub struct StepForcesOf<'a> {
+    elastic: [&'a [f64]; 3],
+    area_gradient: [&'a [f64]; 3],
+    area_factor: f64,
+}
+
+impl<'a> StepForcesOf<'a> {
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        self.elastic[0].len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The total membrane force on each node of the range in turn: elastic + area_factor ·
+    /// area_gradient. An iterator over zipped slices, so a loop over it has no bounds checks
+    /// (indexed, six slices per node, the integrator ran ≈ 30 % more instructions).
+    #[inline(always)]
+    pub fn iter(&self) -> impl Iterator<Item = DVec3> + 'a {
+        let [ex, ey, ez] = self.elastic;
+        let [ax, ay, az] = self.area_gradient;
+        let c = self.area_factor;
+        ex.iter()
+            .zip(ey)
+            .zip(ez)
+            .zip(ax.iter().zip(ay).zip(az))
+            .map(move |(((x, y), z), ((a, b), d))| DVec3::new(x + c * a, y + c * b, z + c * d))
     }
 }
 
@@ -252,6 +298,8 @@ pub struct MembraneEvaluator {
     blocks: Vec<Block>,
     area0: f64,
     sums: Vec<TermSums>,
+    /// Per-term forces of a step evaluation on the block path, before they are summed.
+    step_terms: MembraneForces,
     parallel: bool,
     /// The column fast path, when the mesh is made of complete rings (the paper's cylinder).
     columns: Option<ColumnEvaluator>,
@@ -336,6 +384,7 @@ impl MembraneEvaluator {
             blocks,
             area0: mesh.area0,
             sums: Vec::new(),
+            step_terms: MembraneForces::default(),
             parallel: true,
             columns: ColumnEvaluator::new(mesh),
             method: Method::Columns,
@@ -459,7 +508,8 @@ impl MembraneEvaluator {
             }
             _ => {
                 // Per term (any mesh), then the elastic sum ((bending + spectrin) + actin).
-                let mut f = MembraneForces::zeros(self.n_nodes);
+                let mut f = std::mem::take(&mut self.step_terms);
+                f.resize(self.n_nodes);
                 let MembraneForces {
                     bending,
                     area,
@@ -475,6 +525,7 @@ impl MembraneEvaluator {
                         out.area_gradient[d][i] = f.area[i][d];
                     }
                 }
+                self.step_terms = f;
                 total
             }
         };
@@ -813,6 +864,22 @@ mod tests {
         }
     }
 
+    /// A perturbed cylinder of `n` nodes per ring, for the padded lanes of the column path
+    /// (n not a multiple of 8: n_pad > n, and for n = 20 a gather pass beyond n_pad).
+    fn perturbed_ring_cylinder(n: usize, seed: u64) -> Mesh {
+        let mut m = Mesh::cylinder(&AxonSpec {
+            columns: 11,
+            nodes_per_column: n,
+            ..AxonSpec::paper()
+        });
+        let d = random_points(seed, m.nodes.len(), 1.0);
+        for (r, d) in m.nodes.iter_mut().zip(d) {
+            *r += (d - DVec3::splat(0.5)) * 0.01;
+        }
+        m.area0 *= 0.98;
+        m
+    }
+
     #[test]
     fn column_path_agrees_with_the_block_path() {
         let p = ForceParams::paper();
@@ -820,7 +887,11 @@ mod tests {
         small.area0 *= 1.05;
         let mut paper = perturbed_paper_mesh(true);
         paper.area0 *= 0.97;
-        for m in [small, paper] {
+        let padded = [
+            perturbed_ring_cylinder(12, 3),
+            perturbed_ring_cylinder(20, 4),
+        ];
+        for m in [small, paper].into_iter().chain(padded) {
             let ev = MembraneEvaluator::new(&m);
             assert_eq!(ev.method(), Method::Columns);
             let (c, b) = (eval(&m, &p), eval_blocks(&m, &p));
@@ -888,7 +959,8 @@ mod tests {
 
     /// The step evaluation (two sums, area gradient unscaled) is the per-term evaluation summed:
     /// the same force on every node to rounding, with either method, on the paper mesh and on a
-    /// mesh the column path refuses; the same total area and area factor bit for bit.
+    /// mesh the column path refuses and on one with padded lanes (20 nodes per ring); the same
+    /// total area and area factor bit for bit.
     #[test]
     fn step_forces_are_the_per_term_forces_summed() {
         let p = ForceParams::paper();
@@ -899,7 +971,7 @@ mod tests {
         odd.hinges.pop(); // one ring no longer full: blocks only
         assert_eq!(MembraneEvaluator::new(&odd).method(), Method::Blocks);
         let mut checked = 0;
-        for m in [paper, odd] {
+        for m in [paper, odd, perturbed_ring_cylinder(20, 5)] {
             for method in [Method::Columns, Method::Blocks] {
                 let mut ev = MembraneEvaluator::new(&m).with_method(method);
                 let terms = ev.compute(&m, &p);
@@ -922,7 +994,7 @@ mod tests {
                 checked += 1;
             }
         }
-        assert_eq!(checked, 4);
+        assert_eq!(checked, 6);
     }
 
     #[test]

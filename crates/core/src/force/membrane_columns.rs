@@ -53,7 +53,10 @@
 //! Maintenance: that LLVM vectorises the lane kernels is not guaranteed by anything but their
 //! shape, and small changes have silently turned one back into scalar code (reading lane groups
 //! through `[..].map`, building the input slice array with a loop instead of
-//! `std::array::from_fn`, the bond kernel as one loop). After touching this file, check the
+//! `std::array::from_fn`, the bond kernel as one loop, a helper indexing the 12 inputs for the
+//! coordinate differences instead of the spelled-out `jx[g][h] - ix[g][h]`: every kernel went
+//! scalar, 24 `vsqrtsd`; even a closure for the doubling after the kernels in `rings`, which
+//! scalarised the bond kernel). After touching this file, check the
 //! square roots and divisions of the AVX-512 path, `objdump -d target/release/axonjam | awk
 //! '/rings_avx512.*>:$/{f=1} f&&/^$/{f=0} f' | grep -cE 'vsqrtpd'` (and `vdivpd`): packed
 //! `vsqrtpd` 11 times and packed `vdivpd` 11 times (the four hinge kernels, with and without
@@ -224,8 +227,7 @@ struct RecipeEntry {
     ty: usize,
     output: usize,
     dc: isize,
-    dk: usize,
-    /// (n − dk) mod n: node lane k reads the element stored at lane k + shift.
+    /// (n − Δk) mod n: node lane k reads the element stored at lane k + shift.
     shift: usize,
     negate: bool,
 }
@@ -429,7 +431,6 @@ impl ColumnEvaluator {
                         ty: t,
                         output: if bond { 0 } else { slot },
                         dc,
-                        dk,
                         shift: (n - dk) % n,
                         negate: bond && slot == 1,
                     });
@@ -450,7 +451,7 @@ impl ColumnEvaluator {
             .map(|t| vec![false; t.term.outputs()])
             .collect();
         for e in per_term.iter().chain(&elastic_and_area).flatten() {
-            doubled[e.ty][e.output] |= e.dk != 0;
+            doubled[e.ty][e.output] |= e.shift != 0;
         }
         let n_gather = n_pad.div_ceil(GATHER_GROUPS * LANES) * GATHER_GROUPS * LANES;
         let stride = n + n_gather;
