@@ -41,8 +41,11 @@
 //!   the bond's loads and square root are saved (≈ 7 % of a step's evaluation), and its bits are
 //!   still those of `bond_force_energy` (tested lane by lane).
 //! - Rings are processed in increasing order with a sliding window of the anchor rings a node ring
-//!   needs (Δc spans −1…2 on the paper mesh: 4 rings, ~100 kB, cache resident); threads take
-//!   contiguous ranges of node rings and recompute the few anchor rings at their edges.
+//!   needs (Δc spans −1…2 on the paper mesh: 4 rings, ~200 kB of outputs, in the level-2 cache)
+//!   and one of the node rings an anchor ring reads (4 rings, 14 kB, in the level-1 cache; until
+//!   session 5 the positions of a thread's whole range were copied up front, 3 × 231 kB for the
+//!   paper mesh, read back four times: −5 % of a step's serial evaluation, same bits); threads
+//!   take contiguous ranges of node rings and recompute the few anchor rings at their edges.
 //! - Energies and the total area are summed per anchor ring (lane k into partial sum k mod 8,
 //!   types in order; the 8 partial sums pairwise), then over rings in order.
 //! - The lane kernels are compiled three times: baseline, AVX2 and AVX-512F, chosen at run time
@@ -56,7 +59,9 @@
 //! `std::array::from_fn`, the bond kernel as one loop, a helper indexing the 12 inputs for the
 //! coordinate differences instead of the spelled-out `jx[g][h] - ix[g][h]`: every kernel went
 //! scalar, 24 `vsqrtsd`; even a closure for the doubling after the kernels in `rings`, which
-//! scalarised the bond kernel). After touching this file, check the
+//! scalarised the bond kernel, and one for filling a window row, which scalarised two kernels,
+//! 4 `vsqrtsd`, 5 `vdivsd`, and made the evaluation 2.7 times slower). After touching this
+//! file, check the
 //! square roots and divisions of the AVX-512 path, `objdump -d target/release/axonjam | awk
 //! '/rings_avx512.*>:$/{f=1} f&&/^$/{f=0} f' | grep -cE 'vsqrtpd'` (and `vdivpd`): packed
 //! `vsqrtpd` 11 times and packed `vdivpd` 11 times (the four hinge kernels, with and without
@@ -67,7 +72,9 @@
 //! the gather's adds are packed, and written as an in-place `+=` on an array they were
 //! scalarised, 48 `vaddsd` and as many stack stores). Then
 //! compare the ignored test `membrane_timing` (serial AVX-512 evaluation for a step, session 4:
-//! 446–484 µs best of 40 on the development VM, whose speed varied by ±30 % that day).
+//! 446–484 µs best of 40 on the development VM, whose speed varied by ±30 % that day; session 5,
+//! with the sliding position window: 425–437 µs against 451–466 µs for session 4's code,
+//! interleaved).
 
 use crate::force::membrane::TermSums;
 use crate::force::membrane_bending;
@@ -253,8 +260,9 @@ impl GatherSources {
 /// Work arrays of one thread's range of rings.
 #[derive(Clone, Debug, Default)]
 struct Scratch {
-    /// Positions of the window's rings, structure of arrays, each ring's lanes repeated:
-    /// `window[d][(c − lo)·(2n + n_pad) + j]` is coordinate d of node (c, j mod n).
+    /// Positions of the node rings the current anchor ring reads, structure of arrays, each
+    /// ring's lanes repeated: `window[d][(c & slot_mask)·(2n + n_pad) + j]` is coordinate d of
+    /// node (c, j mod n).
     window: [Vec<f64>; 3],
     /// Kernel outputs of the window's anchor rings, one array per coordinate: output o of type
     /// `ty` in window slot `slot` is the block of `stride` lanes at `slot·slot_len +
@@ -668,37 +676,22 @@ impl ColumnEvaluator {
         // A step needs the total area but no energy: its kernels skip them (the hinge energy
         // costs a division).
         let energies = sums == Sums::PerTerm;
-        // Anchor rings whose elements touch node rings m0..m1, and the node rings they read.
-        let a_lo = (m0i - self.dc_hi).max(0);
-        let a_hi = (m1i - 1 - self.dc_lo).min(rings - 1);
-        let w_lo = (a_lo + self.dc_lo).max(0);
-        let w_hi = (a_hi + self.dc_hi).min(rings - 1);
         // Each ring's lanes repeated (stride 2n + n_pad), so that a rotation by any Δk ∈ [0, n)
-        // is one contiguous slice of n_pad lanes, read by the kernels in place.
+        // is one contiguous slice of n_pad lanes, read by the kernels in place. A sliding window:
+        // anchor ring c reads node rings c + dc_lo ..= c + dc_hi, ring r in slot r & slot_mask
+        // (as many slots as a node ring has anchor rings), so the window stays in the level-1
+        // cache (a copy of the whole range, 3 × 231 kB for the paper mesh, streamed through
+        // the level-2 cache and was read back from it four times).
         let wstride = 2 * n + n_pad;
-        let window_rings = (w_hi - w_lo + 1) as usize;
-        // Every coordinate written to its three places in one loop (extending the rows and
-        // copying within them took two memmove calls per ring and coordinate).
-        for (d, w) in sc.window.iter_mut().enumerate() {
-            w.resize(window_rings * wstride, 0.0);
-            for (r, row) in w.chunks_exact_mut(wstride).enumerate() {
-                let ring = &pos[(w_lo as usize + r) * n..][..n];
-                let (first, rest) = row.split_at_mut(n);
-                let (second, third) = rest.split_at_mut(n);
-                for (((a, b), c), p) in first
-                    .iter_mut()
-                    .zip(&mut *second)
-                    .zip(&mut *third)
-                    .zip(ring)
-                {
-                    let v = p[d];
-                    (*a, *b, *c) = (v, v, v);
-                }
-                // Padded lanes (none on the paper mesh, whose n = 48 is whole groups).
-                third[n..n_pad].copy_from_slice(&first[..n_pad - n]);
-            }
-        }
         let slots = (self.slot_mask + 1) as usize;
+        for w in &mut sc.window {
+            w.resize(slots * wstride, 0.0);
+        }
+        let c_first = m0i - self.dc_hi;
+        for r in (c_first + self.dc_lo..c_first + self.dc_hi).filter(|r| (0..rings).contains(r)) {
+            let at = (r & self.slot_mask) as usize * wstride;
+            fill_window_row(&mut sc.window, at, &pos[r as usize * n..][..n], n_pad);
+        }
         for r in &mut sc.ring {
             r.resize(slots * self.slot_len, 0.0);
         }
@@ -710,6 +703,11 @@ impl ColumnEvaluator {
         let (k_b, k_s, k_a) = (params.k_b, params.k_s, params.k_a);
         // Anchor ring c, then node ring c + dc_lo once every anchor it needs is done.
         for c in (m0i - self.dc_hi)..=(m1i - 1 - self.dc_lo) {
+            let r = c + self.dc_hi;
+            if (0..rings).contains(&r) {
+                let at = (r & self.slot_mask) as usize * wstride;
+                fill_window_row(&mut sc.window, at, &pos[r as usize * n..][..n], n_pad);
+            }
             let slot = (c & self.slot_mask) as usize;
             sc.ring_anchor[slot] = c;
             // Per term, LANES partial sums (lane k into k mod LANES, in type order), reduced
@@ -739,7 +737,7 @@ impl ColumnEvaluator {
                     let x: [&[Lane]; 12] = std::array::from_fn(|i| {
                         let (q, d) = (i / 3, i % 3);
                         let (dc, dk) = ty.offsets.get(q).copied().unwrap_or((0, 0));
-                        let base = ((c + dc - w_lo) as usize) * wstride + dk;
+                        let base = ((c + dc) & self.slot_mask) as usize * wstride + dk;
                         lane_groups(&window[d][base..base + n_pad])
                     });
                     let p = |i: usize| &ty.params[i][block * n_pad..(block + 1) * n_pad];
@@ -891,6 +889,31 @@ impl ColumnEvaluator {
                 }
             }
         }
+    }
+}
+
+/// Writes node ring `ring` (n nodes) into the window row at `at` of each coordinate: its lanes
+/// three times (lanes 0..n, n..2n, 2n..2n + n_pad), so that every rotation is one contiguous
+/// slice. Every coordinate goes to its three places in one loop (extending the rows and copying
+/// within them took two memmove calls per ring and coordinate).
+#[inline(always)]
+fn fill_window_row(window: &mut [Vec<f64>; 3], at: usize, ring: &[DVec3], n_pad: usize) {
+    let n = ring.len();
+    for (d, w) in window.iter_mut().enumerate() {
+        let row = &mut w[at..at + 2 * n + n_pad];
+        let (first, rest) = row.split_at_mut(n);
+        let (second, third) = rest.split_at_mut(n);
+        for (((a, b), c), p) in first
+            .iter_mut()
+            .zip(&mut *second)
+            .zip(&mut *third)
+            .zip(ring)
+        {
+            let v = p[d];
+            (*a, *b, *c) = (v, v, v);
+        }
+        // Padded lanes (none on the paper mesh, whose n = 48 is whole groups).
+        third[n..n_pad].copy_from_slice(&first[..n_pad - n]);
     }
 }
 
