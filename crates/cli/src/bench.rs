@@ -1,7 +1,10 @@
 //! `axonjam bench`: steps per second of the standard systems, one line each. Each system steps
 //! inside a rayon pool of `--threads` threads (default all cores): the bead engine is serial, the
 //! membrane of a deformable axon uses the pool. `--repeat N` runs each system N times and prints
-//! the median and the best, the figures the README and the notes report.
+//! the median and the best, the figures the README and the notes report. A second line gives the
+//! distribution of the single steps' wall times over all runs (10th percentile, median, 90th,
+//! longest): on a shared machine the rate is pulled down by steps that waited for the host (a
+//! descheduled vCPU stalls every thread at the next join), and the percentiles show how much.
 
 use anyhow::Result;
 use axonjam_core::model::Model;
@@ -54,6 +57,7 @@ pub fn bench(seconds: f64, only: Option<&str>, repeat: usize, threads: usize) ->
         let mut model = sys.model;
         model.run.t_max = seconds;
         let mut rates = Vec::with_capacity(repeat);
+        let mut step_times = Vec::new();
         let mut steps = 0;
         for _ in 0..repeat {
             let mut sim = match Simulation::new(model.clone()) {
@@ -68,7 +72,9 @@ pub fn bench(seconds: f64, only: Option<&str>, repeat: usize, threads: usize) ->
             let start = std::time::Instant::now();
             pool.install(|| -> Result<()> {
                 while !sim.finished() {
+                    let t = std::time::Instant::now();
                     sim.step().map_err(|e| anyhow::anyhow!("{e}"))?;
+                    step_times.push(t.elapsed().as_secs_f64());
                 }
                 Ok(())
             })?;
@@ -93,8 +99,32 @@ pub fn bench(seconds: f64, only: Option<&str>, repeat: usize, threads: usize) ->
         if !crate::emit(&line)? {
             return Ok(());
         }
+        if step_times.is_empty() {
+            continue;
+        }
+        step_times.sort_by(f64::total_cmp);
+        let us = |q: f64| 1e6 * percentile(&step_times, q);
+        let spread = format!(
+            "{:<22} per step: {:.1} µs at the 10th percentile, {:.1} median, {:.1} at the 90th, longest {:.1} ({} steps)",
+            "",
+            us(0.1),
+            us(0.5),
+            us(0.9),
+            us(1.0),
+            step_times.len()
+        );
+        if !crate::emit(&spread)? {
+            return Ok(());
+        }
     }
     Ok(())
+}
+
+/// The nearest-rank `q`-quantile of `sorted` (ascending, not empty): the smallest value with at
+/// least a fraction `q` of the values at or below it.
+fn percentile(sorted: &[f64], q: f64) -> f64 {
+    let rank = (q * sorted.len() as f64).ceil() as usize;
+    sorted[rank.clamp(1, sorted.len()) - 1]
 }
 
 /// The median (mean of the middle two for an even count) and the largest value.
@@ -111,12 +141,24 @@ fn median_and_best(rates: &mut [f64]) -> (f64, f64) {
 
 #[cfg(test)]
 mod tests {
-    use super::median_and_best;
+    use super::{median_and_best, percentile};
 
     #[test]
     fn median_and_best_of_odd_and_even_counts() {
         assert_eq!(median_and_best(&mut [3.0, 1.0, 2.0]), (2.0, 3.0));
         assert_eq!(median_and_best(&mut [4.0, 1.0, 3.0, 2.0]), (2.5, 4.0));
         assert_eq!(median_and_best(&mut [7.0]), (7.0, 7.0));
+    }
+
+    #[test]
+    fn nearest_rank_percentiles() {
+        let v: Vec<f64> = (1..=10).map(f64::from).collect();
+        assert_eq!(percentile(&v, 0.1), 1.0);
+        assert_eq!(percentile(&v, 0.5), 5.0);
+        assert_eq!(percentile(&v, 0.9), 9.0);
+        assert_eq!(percentile(&v, 0.95), 10.0);
+        assert_eq!(percentile(&v, 1.0), 10.0);
+        assert_eq!(percentile(&v, 0.0), 1.0);
+        assert_eq!(percentile(&[4.0], 0.5), 4.0);
     }
 }

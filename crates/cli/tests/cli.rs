@@ -397,13 +397,29 @@ fn bench_repeats_and_reports_median_and_best() {
     );
     let text = String::from_utf8(out.stdout).unwrap();
     let lines: Vec<&str> = text.lines().collect();
-    // dense-fixed and dense-fixed-granular match "dense-fixed".
-    assert_eq!(lines.len(), 2, "{text}");
-    for line in lines {
-        assert!(line.contains("steps/s median"), "{line}");
-        assert!(line.contains("best of 3"), "{line}");
-        assert!(line.contains("(20 steps"), "{line}");
-        assert!(line.contains("1 thread(s)"), "{line}");
+    // dense-fixed and dense-fixed-granular match "dense-fixed": a rate line and a per-step line
+    // each.
+    assert_eq!(lines.len(), 4, "{text}");
+    for pair in lines.chunks(2) {
+        let (rate, spread) = (pair[0], pair[1]);
+        assert!(rate.contains("steps/s median"), "{rate}");
+        assert!(rate.contains("best of 3"), "{rate}");
+        assert!(rate.contains("(20 steps"), "{rate}");
+        assert!(rate.contains("1 thread(s)"), "{rate}");
+        // Three runs of 20 steps; the percentiles in ascending order.
+        assert!(
+            spread.contains("per step:") && spread.contains("(60 steps)"),
+            "{spread}"
+        );
+        let numbers: Vec<f64> = spread
+            .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+            .filter_map(|w| w.parse().ok())
+            .collect();
+        // "p10 µs at the 10th percentile, p50 median, p90 at the 90th, longest L (60 steps)"
+        let [p10, 10.0, p50, p90, 90.0, longest, 60.0] = numbers[..] else {
+            panic!("{spread}: {numbers:?}")
+        };
+        assert!(p10 <= p50 && p50 <= p90 && p90 <= longest, "{spread}");
     }
     let out = axonjam(&["bench", "--repeat", "0"]);
     assert!(!out.status.success());
