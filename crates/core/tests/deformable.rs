@@ -204,6 +204,7 @@ fn membrane_runaway_names_the_lowest_index_node() {
         expected < 3000,
         "a neighbour of node 3000 comes first ({expected})"
     );
+    let before = sim.mesh.nodes.clone();
     match sim.step() {
         Err(SimError::Runaway {
             object,
@@ -230,4 +231,7 @@ fn membrane_runaway_names_the_lowest_index_node() {
         }
         other => panic!("expected a runaway, got {other:?}"),
     }
+    // The failed step left every node where it was evaluated (the new positions go to a second
+    // buffer, swapped in only after a step without a runaway).
+    assert!(sim.mesh.nodes == before, "a failed step moved the membrane");
 }

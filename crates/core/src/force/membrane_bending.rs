@@ -81,9 +81,9 @@ fn hinge_geometry(ri: DVec3, rj: DVec3, rk: DVec3, rl: DVec3) -> HingeGeometry {
     let n2sq = n2.dot(n2);
     let p = n1sq * n2sq;
     let elen = e2.sqrt();
-    let n1n2 = p.sqrt(); // |n1||n2|
-                         // One division for the three reciprocals (a packed division costs as much as a dozen
-                         // multiplications, and the hinges are most of the membrane's arithmetic).
+    // |n1||n2|, then one division for the three reciprocals (a packed division costs as much
+    // as a dozen multiplications, and the hinges are most of the membrane's arithmetic).
+    let n1n2 = p.sqrt();
     let r = 1.0 / (elen * n1n2); // 1/(|e||n1||n2|)
     let inv_n1n2 = r * elen;
     let inv_elen = r * n1n2;

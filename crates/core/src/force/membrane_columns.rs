@@ -687,10 +687,10 @@ impl ColumnEvaluator {
         for w in &mut sc.window {
             w.resize(slots * wstride, 0.0);
         }
+        // The rings the first anchor ring reads but its own iteration does not load.
         let c_first = m0i - self.dc_hi;
-        for r in (c_first + self.dc_lo..c_first + self.dc_hi).filter(|r| (0..rings).contains(r)) {
-            let at = (r & self.slot_mask) as usize * wstride;
-            fill_window_row(&mut sc.window, at, &pos[r as usize * n..][..n], n_pad);
+        for r in c_first + self.dc_lo..c_first + self.dc_hi {
+            self.load_window_row(&mut sc.window, pos, r);
         }
         for r in &mut sc.ring {
             r.resize(slots * self.slot_len, 0.0);
@@ -703,11 +703,7 @@ impl ColumnEvaluator {
         let (k_b, k_s, k_a) = (params.k_b, params.k_s, params.k_a);
         // Anchor ring c, then node ring c + dc_lo once every anchor it needs is done.
         for c in (m0i - self.dc_hi)..=(m1i - 1 - self.dc_lo) {
-            let r = c + self.dc_hi;
-            if (0..rings).contains(&r) {
-                let at = (r & self.slot_mask) as usize * wstride;
-                fill_window_row(&mut sc.window, at, &pos[r as usize * n..][..n], n_pad);
-            }
+            self.load_window_row(&mut sc.window, pos, c + self.dc_hi);
             let slot = (c & self.slot_mask) as usize;
             sc.ring_anchor[slot] = c;
             // Per term, LANES partial sums (lane k into k mod LANES, in type order), reduced
@@ -832,6 +828,18 @@ impl ColumnEvaluator {
                 }
             }
         }
+    }
+
+    /// Node ring `r`'s positions into its window slot (`r & slot_mask`), if the mesh has it.
+    /// A method, not a closure in `rings`: as a closure it scalarised two kernels.
+    #[inline(always)]
+    fn load_window_row(&self, window: &mut [Vec<f64>; 3], pos: &[DVec3], r: isize) {
+        if !(0..self.rings as isize).contains(&r) {
+            return;
+        }
+        let (n, n_pad) = (self.n, self.n_pad);
+        let at = (r & self.slot_mask) as usize * (2 * n + n_pad);
+        fill_window_row(window, at, &pos[r as usize * n..][..n], n_pad);
     }
 
     /// Sums the recipe's contributions for node ring `m` into nodes `at..at + n` of `out`. Each
