@@ -163,23 +163,6 @@ pub fn leaked_beads(pos: &[DVec3], mesh: &Mesh) -> usize {
         .count()
 }
 
-/// Mean and max ρ of the nodes of each column.
-pub fn column_radius(mesh: &Mesh) -> Vec<(f64, f64)> {
-    let n_cols = mesh.column_x.len();
-    let mut sum = vec![0.0; n_cols];
-    let mut max = vec![0.0f64; n_cols];
-    let mut count = vec![0usize; n_cols];
-    for (p, &c) in mesh.nodes.iter().zip(&mesh.column_of) {
-        let r = radial(*p);
-        sum[c as usize] += r;
-        max[c as usize] = max[c as usize].max(r);
-        count[c as usize] += 1;
-    }
-    (0..n_cols)
-        .map(|c| (sum[c] / count[c].max(1) as f64, max[c]))
-        .collect()
-}
-
 /// Radius profile along the axon: for each segment of `columns_per_bin` columns (an actin period),
 /// (x of the segment centre, mean ρ, max ρ) over its nodes.
 pub fn radius_profile(mesh: &Mesh, columns_per_bin: usize) -> Vec<(f64, f64, f64)> {

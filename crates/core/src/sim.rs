@@ -43,8 +43,40 @@ pub struct BeadForces {
     pub wca: Vec<DVec3>,
 }
 
+/// A bead force term, in the order of [`BeadForces::TERMS`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BeadTerm {
+    Spring,
+    Bend,
+    Steric,
+    Wca,
+}
+
+impl BeadTerm {
+    /// The term's name in messages and in the force-check JSON.
+    pub const fn name(self) -> &'static str {
+        match self {
+            BeadTerm::Spring => "spring",
+            BeadTerm::Bend => "bend",
+            BeadTerm::Steric => "steric",
+            BeadTerm::Wca => "wca",
+        }
+    }
+}
+
+impl std::fmt::Display for BeadTerm {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 impl BeadForces {
-    pub const TERMS: [&'static str; 4] = ["spring", "bend", "steric", "wca"];
+    pub const TERMS: [BeadTerm; 4] = [
+        BeadTerm::Spring,
+        BeadTerm::Bend,
+        BeadTerm::Steric,
+        BeadTerm::Wca,
+    ];
 
     fn reset(&mut self, n: usize) {
         for v in [
@@ -58,12 +90,12 @@ impl BeadForces {
         }
     }
 
-    pub fn term(&self, name: &str) -> &[DVec3] {
-        match name {
-            "spring" => &self.spring,
-            "bend" => &self.bend,
-            "steric" => &self.steric,
-            _ => &self.wca,
+    pub fn term(&self, term: BeadTerm) -> &[DVec3] {
+        match term {
+            BeadTerm::Spring => &self.spring,
+            BeadTerm::Bend => &self.bend,
+            BeadTerm::Steric => &self.steric,
+            BeadTerm::Wca => &self.wca,
         }
     }
 
@@ -472,21 +504,21 @@ impl Simulation {
 
     /// Names the term with the largest (or non-finite) force on bead `i`.
     fn runaway(&self, i: usize, dx: DVec3) -> SimError {
-        let (mut term, mut magnitude) = ("spring", -1.0);
-        for name in BeadForces::TERMS {
-            let f = self.forces.term(name)[i].length();
+        let (mut term, mut magnitude) = (BeadTerm::Spring, -1.0);
+        for t in BeadForces::TERMS {
+            let f = self.forces.term(t)[i].length();
             if !f.is_finite() {
-                (term, magnitude) = (name, f);
+                (term, magnitude) = (t, f);
                 break;
             }
             if f > magnitude {
-                (term, magnitude) = (name, f);
+                (term, magnitude) = (t, f);
             }
         }
         SimError::Runaway {
             step: self.step + 1,
             time_s: self.time + self.model.run.dt,
-            term,
+            term: term.name(),
             object: "bead",
             index: i,
             magnitude,

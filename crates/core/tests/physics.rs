@@ -3,7 +3,7 @@
 use axonjam_core::check::{evaluate, CheckState};
 use axonjam_core::model::Model;
 use axonjam_core::neighbor::{brute_force_cross, brute_force_pairs, VerletLists};
-use axonjam_core::sim::{bead_forces, BeadForces, Simulation};
+use axonjam_core::sim::{bead_forces, BeadForces, BeadTerm, Simulation};
 use axonjam_core::state::{Direction, Mitochondria};
 use axonjam_core::DVec3;
 
@@ -81,7 +81,7 @@ fn dense_state_third_law_and_lists_equal_brute_force() {
             assert_eq!(a[i], b[i], "{term} on bead {i}");
         }
     }
-    for term in ["spring", "bend", "steric"] {
+    for term in [BeadTerm::Spring, BeadTerm::Bend, BeadTerm::Steric] {
         let total: DVec3 = fb.term(term).iter().sum();
         let scale: f64 = fb.term(term).iter().map(|f| f.length()).sum();
         assert!(total.length() <= 1e-12 * scale, "{term}: net {total}");

@@ -53,19 +53,6 @@ pub fn draw_text(
     pen - x
 }
 
-/// Draws `text` centred horizontally on `cx`.
-pub fn draw_text_centered(
-    pixmap: &mut Pixmap,
-    text: &str,
-    cx: f32,
-    baseline: f32,
-    px: f32,
-    rgba: [u8; 4],
-) -> f32 {
-    let w = text_width(text, px);
-    draw_text(pixmap, text, cx - 0.5 * w, baseline, px, rgba)
-}
-
 /// Blends a coverage bitmap (`w × h`, row-major, top row first) with its top-left at
 /// `(left, top)`, clipped to the pixmap.
 fn blend_coverage(

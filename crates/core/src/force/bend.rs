@@ -35,12 +35,6 @@ pub fn energy_one(kappa: f64, rj: DVec3, ri: DVec3, rk: DVec3) -> f64 {
     0.5 * kappa * th * th
 }
 
-/// Forces (on j, i, k) of one triple.
-#[inline]
-pub fn forces_one(kappa: f64, rj: DVec3, ri: DVec3, rk: DVec3) -> [DVec3; 3] {
-    eval_one(kappa, rj, ri, rk).1
-}
-
 /// Energy and forces (on j, i, k) of one triple, sharing one atan2.
 #[inline]
 pub fn eval_one(kappa: f64, rj: DVec3, ri: DVec3, rk: DVec3) -> (f64, [DVec3; 3]) {
