@@ -3,8 +3,7 @@
 //! serial, and on rayon pools of 1 and 2 threads (bitwise identical results); the column path with
 //! each instruction set this CPU has, and the block path.
 
-use axonjam_core::force::membrane::{MembraneEvaluator, MembraneForces, Method};
-use axonjam_core::force::membrane_columns::Isa;
+use axonjam_core::force::membrane::{Isa, MembraneEvaluator, MembraneForces, Method};
 use axonjam_core::mesh::Mesh;
 use axonjam_core::model::{AxonSpec, ForceParams};
 use axonjam_core::DVec3;

@@ -21,7 +21,7 @@ pub struct MeshBond {
 }
 
 /// An interior edge i–j shared by triangles (i, j, k) and (j, i, l), with its constant weight and
-/// rest dihedral angle (see `force::membrane_bending`).
+/// rest dihedral angle (see `force::membrane::bending`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hinge {
     pub i: u32,

@@ -28,7 +28,7 @@ pub fn triangle_area(ri: DVec3, rj: DVec3, rk: DVec3) -> f64 {
 #[inline(always)]
 pub fn triangle_area_gradient(ri: DVec3, rj: DVec3, rk: DVec3) -> ([DVec3; 3], f64) {
     // Branch-free (a degenerate triangle's NaNs are discarded by the final select), so that the
-    // lane kernel of `membrane_columns` vectorises it.
+    // lane kernel of `membrane::lanes` vectorises it.
     let n = (rj - ri).cross(rk - ri);
     let len = n.length();
     let half_nhat = n * (0.5 / len);

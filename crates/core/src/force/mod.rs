@@ -5,8 +5,6 @@ pub mod area;
 pub mod bend;
 pub mod bond;
 pub mod membrane;
-pub mod membrane_bending;
-pub mod membrane_columns;
 pub mod pair;
 pub mod spring;
 pub mod steric;

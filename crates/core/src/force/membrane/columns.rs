@@ -1,100 +1,56 @@
-//! The column fast path of [`MembraneEvaluator`](super::membrane::MembraneEvaluator): the same
-//! four membrane terms (bending, area gradient, spectrin, actin) and the same per-element
-//! formulas, evaluated as a stencil on a mesh made of rings.
+//! The column path of [`MembraneEvaluator`](super::MembraneEvaluator): the four membrane terms
+//! (bending, area gradient, spectrin, actin) with the block path's per-element formulas, evaluated
+//! as a stencil on a mesh made of rings (the paper's cylinder: 201 rings of 48 nodes). Every
+//! element type repeats around each ring, so the n elements of one type anchored on one ring are
+//! computed side by side in SIMD lanes ([`super::lanes`]) and every node collects its
+//! contributions from fixed lane offsets instead of element lists.
 //!
-//! Why: on the paper mesh (201 rings of 48 nodes) every element type repeats around each ring, so
-//! the 48 elements of one type anchored on one ring read 48 consecutive nodes of a few rings and
-//! can be computed side by side in SIMD lanes, and every node collects its contributions from
-//! fixed lane offsets instead of element lists. The generic block path spends most of its time
-//! gathering four positions per hinge and scattering four forces; here those become contiguous
-//! loads. Serial evaluation of the paper mesh on the development VM: 1,132 µs (block path) →
-//! ≈ 950 µs (baseline SSE2), ≈ 700 µs (AVX2), ≈ 570 µs (AVX-512) for the four per-term sums
-//! (session 3); a step's two sums with AVX-512, 446–484 µs (session 4).
-//!
-//! How:
-//! - Node `c·n + k` is node `k` of ring (column) `c`. An element with nodes `q_0 … q_{M−1}` is
-//!   anchored at the ring and lane of `q_0`; its *type* is the parity of the anchor ring and the
-//!   offsets (Δc, Δk mod n) of every node from `q_0`. `ColumnEvaluator::new` classifies every
-//!   element and accepts the mesh only if each type fills whole rings (all n lanes of an anchor
-//!   ring, once each); otherwise the caller keeps the block path.
-//! - Per anchor ring and type, a lane kernel computes all n elements, reading its inputs in place
-//!   from a structure-of-arrays copy of the window's positions in which each ring's lanes are
-//!   repeated (so the rotation by Δk of any slot is one contiguous slice). The kernels repeat,
-//!   operation for operation, [`membrane_bending::hinge_forces_energy`],
-//!   [`crate::force::area::triangle_area_gradient`] and `membrane::bond_force_energy`,
-//!   so every element contribution is the same bits as the block path's (tested lane by lane).
-//! - Node forces: every node sum has a fixed *recipe*, a list of (type, slot) pairs; a node's
-//!   sum starts from zero and adds the entries in recipe order (types in order, slots in order,
-//!   the subtracted second nodes of bonds last). So each node's force has one fixed summation
-//!   order, independent of the number of threads or of how the rings are split among them. The
-//!   order differs from the block path's (ascending element index), so the two agree to
-//!   rounding, not bitwise. [`Sums::PerTerm`] has one recipe per term (for `axonjam forces`);
-//!   [`Sums::ElasticAndArea`], what a time step uses, has two: bending + spectrin + actin, and
-//!   the area gradient, whose factor is known only once every triangle is done.
-//! - The gather reads the kernels' outputs in place: an output some node reads with a lane shift
-//!   Δk is stored with its lanes doubled, so the rotated read is a contiguous load, and one pass
-//!   sums 16 lanes of all three coordinates in six vector registers, one load and one add per
-//!   recipe entry (the earlier version summed each shift into a temporary array and rotated it:
-//!   ≈ 40 % more memory traffic, and its `+=` into memory waited on the previous store).
-//! - A spectrin bond on a hinge's edge (every one on the paper mesh but those of the two end
-//!   rings) is computed by that hinge's kernel, which already has r_i − r_j and |r_j − r_i|:
-//!   the bond's loads and square root are saved (≈ 7 % of a step's evaluation), and its bits are
-//!   still those of `bond_force_energy` (tested lane by lane).
-//! - Rings are processed in increasing order with a sliding window of the anchor rings a node ring
-//!   needs (Δc spans −1…2 on the paper mesh: 4 rings, ~200 kB of outputs, in the level-2 cache)
-//!   and one of the node rings an anchor ring reads (4 rings, 14 kB, in the level-1 cache; until
-//!   session 5 the positions of a thread's whole range were copied up front, 3 × 231 kB for the
-//!   paper mesh, read back four times: −5 % of a step's serial evaluation, same bits); threads
-//!   take contiguous ranges of node rings and recompute the few anchor rings at their edges.
-//! - Energies and the total area are summed per anchor ring (lane k into partial sum k mod 8,
-//!   types in order; the 8 partial sums pairwise), then over rings in order.
-//! - The lane kernels are compiled three times: baseline, AVX2 and AVX-512F, chosen at run time
-//!   ([`Isa::detect`]). Rust never contracts a multiply and an add into an FMA, and IEEE add,
-//!   multiply, divide and square root are exactly rounded in every instruction set, so all three
-//!   give the same bits (tested).
-//!
-//! Maintenance: that LLVM vectorises the lane kernels is not guaranteed by anything but their
-//! shape, and small changes have silently turned one back into scalar code (reading lane groups
-//! through `[..].map`, building the input slice array with a loop instead of
-//! `std::array::from_fn`, the bond kernel as one loop, a helper indexing the 12 inputs for the
-//! coordinate differences instead of the spelled-out `jx[g][h] - ix[g][h]`: every kernel went
-//! scalar, 24 `vsqrtsd`; even a closure for the doubling after the kernels in `rings`, which
-//! scalarised the bond kernel, and one for filling a window row, which scalarised two kernels,
-//! 4 `vsqrtsd`, 5 `vdivsd`, and made the evaluation 2.7 times slower). After touching this
-//! file, check the
-//! square roots and divisions of the AVX-512 path, `objdump -d target/release/axonjam | awk
-//! '/rings_avx512.*>:$/{f=1} f&&/^$/{f=0} f' | grep -cE 'vsqrtpd'` (and `vdivpd`): packed
-//! `vsqrtpd` 11 times and packed `vdivpd` 11 times (the four hinge kernels, with and without
-//! energy and with and without their edge's bond, 2 square roots each and 2, 1, 3, 2
-//! divisions; triangle 1 and 1; the bond kernel with and without energy 1 and 1 each), no
-//! scalar `vsqrtsd`/`vdivsd` (a scalarised kernel shows 8 or 16 of those), and no scalar
-//! `vaddsd` but the 14 of the energy sums' remainder lanes (which do not run on the paper mesh;
-//! the gather's adds are packed, and written as an in-place `+=` on an array they were
-//! scalarised, 48 `vaddsd` and as many stack stores). Then
-//! compare the ignored test `membrane_timing` (serial AVX-512 evaluation for a step, session 4:
-//! 446–484 µs best of 40 on the development VM, whose speed varied by ±30 % that day; session 5,
-//! with the sliding position window: 425–437 µs against 451–466 µs for session 4's code,
-//! interleaved).
+//! - Types. Node `c·n + k` is node `k` of ring (column) `c`. An element with nodes
+//!   `q_0 … q_{M−1}` is anchored at the ring and lane of `q_0`; its *type* is the parity of the
+//!   anchor ring and the offsets (Δc, Δk mod n) of every node from `q_0`.
+//!   [`ColumnEvaluator::new`] classifies every element and accepts the mesh only if each type
+//!   fills whole rings (all n lanes of an anchor ring, once each); otherwise it returns `None`
+//!   and the evaluator keeps the block path.
+//! - Kernels. Per anchor ring and type, a lane kernel computes all n elements, reading its inputs
+//!   in place from a window of node rings stored one array per coordinate, each ring's lanes
+//!   repeated, so that the rotation by Δk of any slot is one contiguous slice. The kernels repeat
+//!   the scalar functions operation for operation: every element contribution has the block
+//!   path's bits. A spectrin bond on a hinge's edge (on the paper mesh every one but those of the
+//!   two end rings) is computed by that hinge's kernel, which already has the edge and its length.
+//! - Node sums. Every node sum has a fixed *recipe*, a list of (type, slot) entries; a node's sum
+//!   starts from zero and adds the entries in recipe order (types in order, slots in order, the
+//!   subtracted second nodes of bonds last). So each node's force has one summation order,
+//!   whatever the number of threads or the split of rings among them. That order differs from
+//!   the block path's (ascending element index): the two paths agree to rounding, not bitwise.
+//!   [`Sums::PerTerm`] has one recipe per term; [`Sums::ElasticAndArea`], what a time step uses,
+//!   has two: bending + spectrin + actin, and the unscaled area gradient. A kernel output that
+//!   some node reads with a lane shift is stored with its lanes doubled, so that the gather reads
+//!   every entry with one contiguous load.
+//! - Order of work. Anchor rings are processed in increasing order with a sliding window of the
+//!   node rings an anchor ring reads and of the anchor rings a node ring needs (Δc spans −1…2 on
+//!   the paper mesh: 4 slots each, so the positions stay in the level-1 cache and the outputs in
+//!   the level-2 cache); a node ring is gathered once its last anchor ring is done. Threads take
+//!   contiguous ranges of node rings and recompute the few anchor rings at their edges. Energies
+//!   and the total area are summed per anchor ring (lane k into partial sum k mod 8, types in
+//!   order, then the 8 partial sums pairwise), then over rings in order.
+//! - Instruction sets. The kernels are compiled three times, baseline, AVX2 and AVX-512F, and
+//!   chosen at run time ([`Isa::detect`]). Rust never contracts a multiply and an add into an
+//!   FMA, and IEEE add, multiply, divide and square root are exactly rounded in every instruction
+//!   set, so all three give the same bits (tested).
 
-use crate::force::membrane::TermSums;
-use crate::force::membrane_bending;
+use super::forces::TermSums;
+use super::lanes::{
+    add_partial, add_pass, bond_lanes, double_lanes, fill_window_row, hinge_lanes, lane_groups,
+    sub_pass, triangle_lanes, EdgeBond, Lane, PassSums, GATHER_GROUPS, LANES, PASS,
+};
 use crate::mesh::Mesh;
 use crate::model::ForceParams;
 use glam::DVec3;
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 
-/// Lane arrays are padded to a multiple of this (one AVX-512 register of f64). The energy
-/// reduction below is written for 8.
-const LANES: usize = 8;
-/// One group of lanes.
-type Lane = [f64; LANES];
-/// Lane groups one gather pass sums at once: 2 groups × 3 coordinates = 6 independent chains of
-/// adds, enough to hide the add latency, few enough to stay in registers with AVX2.
-const GATHER_GROUPS: usize = 2;
-
 /// Where the node sums of one recipe go: one vector per node, or one array per coordinate.
-pub(crate) enum NodeOut<'a> {
+pub(super) enum NodeOut<'a> {
     Vectors(&'a mut [DVec3]),
     Coordinates([&'a mut [f64]; 3]),
 }
@@ -129,7 +85,7 @@ impl<'a> NodeOut<'a> {
 
 /// Which node sums an evaluation produces.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Sums {
+pub(super) enum Sums {
     /// Four: bending, area gradient, spectrin, actin (for `axonjam forces` and the tests).
     PerTerm,
     /// Two: bending + spectrin + actin in one sum, the area gradient in the other (what the
@@ -241,8 +197,8 @@ struct RecipeEntry {
 
 /// The gather's sources, precomputed per recipe and node ring: offsets into `Scratch::ring`, the
 /// added ones then the subtracted ones. They depend on the node ring only (ring c's window slot
-/// is `c & slot_mask` whatever range a thread has), and computing them per ring and evaluation
-/// cost ≈ 1,000 instructions per ring.
+/// is `c & slot_mask` whatever range a thread has); computed per evaluation, they would cost
+/// ≈ 1,000 instructions per ring.
 #[derive(Clone, Debug, Default)]
 struct GatherSources {
     offsets: Vec<u32>,
@@ -280,7 +236,7 @@ struct Scratch {
 
 /// The column fast path (see the module doc).
 #[derive(Clone, Debug)]
-pub(crate) struct ColumnEvaluator {
+pub(super) struct ColumnEvaluator {
     n: usize,
     n_pad: usize,
     rings: usize,
@@ -323,7 +279,7 @@ type RingLanes = Vec<Option<Vec<Option<Vec<f64>>>>>;
 
 impl ColumnEvaluator {
     /// Classifies the elements of `mesh`; `None` when the mesh is not made of complete rings.
-    pub(crate) fn new(mesh: &Mesh) -> Option<Self> {
+    pub(super) fn new(mesh: &Mesh) -> Option<Self> {
         let rings = mesh.column_x.len();
         let n_nodes = mesh.nodes.len();
         if rings == 0 || n_nodes == 0 || !n_nodes.is_multiple_of(rings) {
@@ -538,14 +494,14 @@ impl ColumnEvaluator {
         }
     }
 
-    pub(crate) fn set_isa(&mut self, isa: Isa) {
+    pub(super) fn set_isa(&mut self, isa: Isa) {
         self.isa = isa;
     }
 
     /// Evaluates every term at `pos` into `out`, one destination per sum of `sums` ([`Sums`];
     /// the area sum is Σ_f ∇A_f, unscaled); returns the sums of the energies and areas over all
     /// rings. `parallel` splits the rings among rayon's threads (same bits).
-    pub(crate) fn evaluate(
+    pub(super) fn evaluate(
         &mut self,
         pos: &[DVec3],
         params: &ForceParams,
@@ -680,8 +636,8 @@ impl ColumnEvaluator {
         // is one contiguous slice of n_pad lanes, read by the kernels in place. A sliding window:
         // anchor ring c reads node rings c + dc_lo ..= c + dc_hi, ring r in slot r & slot_mask
         // (as many slots as a node ring has anchor rings), so the window stays in the level-1
-        // cache (a copy of the whole range, 3 × 231 kB for the paper mesh, streamed through
-        // the level-2 cache and was read back from it four times).
+        // cache (a copy of a thread's whole range, 3 × 231 kB for the paper mesh, would stream
+        // through the level-2 cache and be read back from it four times).
         let wstride = 2 * n + n_pad;
         let slots = (self.slot_mask + 1) as usize;
         for w in &mut sc.window {
@@ -831,7 +787,7 @@ impl ColumnEvaluator {
     }
 
     /// Node ring `r`'s positions into its window slot (`r & slot_mask`), if the mesh has it.
-    /// A method, not a closure in `rings`: as a closure it scalarised two kernels.
+    /// A method, not a closure in `rings`: as a closure it scalarises two kernels.
     #[inline(always)]
     fn load_window_row(&self, window: &mut [Vec<f64>; 3], pos: &[DVec3], r: isize) {
         if !(0..self.rings as isize).contains(&r) {
@@ -900,132 +856,6 @@ impl ColumnEvaluator {
     }
 }
 
-/// Writes node ring `ring` (n nodes) into the window row at `at` of each coordinate: its lanes
-/// three times (lanes 0..n, n..2n, 2n..2n + n_pad), so that every rotation is one contiguous
-/// slice. Every coordinate goes to its three places in one loop (extending the rows and copying
-/// within them took two memmove calls per ring and coordinate).
-#[inline(always)]
-fn fill_window_row(window: &mut [Vec<f64>; 3], at: usize, ring: &[DVec3], n_pad: usize) {
-    let n = ring.len();
-    for (d, w) in window.iter_mut().enumerate() {
-        let row = &mut w[at..at + 2 * n + n_pad];
-        let (first, rest) = row.split_at_mut(n);
-        let (second, third) = rest.split_at_mut(n);
-        for (((a, b), c), p) in first
-            .iter_mut()
-            .zip(&mut *second)
-            .zip(&mut *third)
-            .zip(ring)
-        {
-            let v = p[d];
-            (*a, *b, *c) = (v, v, v);
-        }
-        // Padded lanes (none on the paper mesh, whose n = 48 is whole groups).
-        third[n..n_pad].copy_from_slice(&first[..n_pad - n]);
-    }
-}
-
-/// `block[n + i] = block[i]` for i < block.len() − n, one lane group at a time (a copy of a
-/// run-time length is a call to memmove, and this runs for every shifted output of every ring).
-/// Where the two ranges overlap (n < n_pad) the lanes written are the values already there:
-/// padded lane n + i holds element i mod n too.
-#[inline(always)]
-fn double_lanes(block: &mut [f64], n: usize) {
-    let len = block.len() - n;
-    for g in 0..len / LANES {
-        let v: Lane = block[g * LANES..][..LANES].try_into().expect("lane group");
-        block[n + g * LANES..][..LANES].copy_from_slice(&v);
-    }
-    for i in len / LANES * LANES..len {
-        block[n + i] = block[i];
-    }
-}
-
-/// Lanes one gather pass sums.
-const PASS: usize = GATHER_GROUPS * LANES;
-
-/// The PASS lanes at `s` of each coordinate. All bounds are checked before any add, which is
-/// what lets LLVM keep the accumulators in vector registers (checked between the adds, it kept
-/// them in memory, one scalar add at a time, for the panic path's sake).
-#[inline(always)]
-fn pass_sources<'r>(ring: [&'r [f64]; 3], s: usize) -> [&'r [f64; PASS]; 3] {
-    let [x, y, z] = ring;
-    let get = |r: &'r [f64]| -> &'r [f64; PASS] { r[s..s + PASS].try_into().expect("gather pass") };
-    [get(x), get(y), get(z)]
-}
-
-/// One gather pass's accumulators: lane group g of coordinate d is `acc[d·GATHER_GROUPS + g]`.
-type PassSums = [Lane; 3 * GATHER_GROUPS];
-
-/// `acc += ring[.][s ..]` for one gather pass. Each group is a value (`a + b` lane by lane, a
-/// new array) rather than an in-place `+=` on an array the caller later slices: that shape keeps
-/// the accumulators in vector registers across the loop over sources; the in-place one was
-/// scalarised, with every lane stored to the stack after every add.
-#[inline(always)]
-fn add_pass(acc: &mut PassSums, ring: [&[f64]; 3], s: usize) {
-    let src = pass_sources(ring, s);
-    for (i, a) in acc.iter_mut().enumerate() {
-        let b = lane_group(src[i / GATHER_GROUPS], i % GATHER_GROUPS);
-        *a = std::array::from_fn(|h| a[h] + b[h]);
-    }
-}
-
-/// `acc −= ring[.][s ..]` (see [`add_pass`]).
-#[inline(always)]
-fn sub_pass(acc: &mut PassSums, ring: [&[f64]; 3], s: usize) {
-    let src = pass_sources(ring, s);
-    for (i, a) in acc.iter_mut().enumerate() {
-        let b = lane_group(src[i / GATHER_GROUPS], i % GATHER_GROUPS);
-        *a = std::array::from_fn(|h| a[h] - b[h]);
-    }
-}
-
-/// Lane group g of a pass's lanes.
-#[inline(always)]
-fn lane_group(pass: &[f64; PASS], g: usize) -> &Lane {
-    pass[g * LANES..(g + 1) * LANES]
-        .try_into()
-        .expect("lane group")
-}
-
-/// `v` as groups of LANES lanes (its length is a multiple of LANES). The kernels read inputs
-/// through these and compute into local arrays, which LLVM vectorises without alias checks
-/// between a dozen input and output slices.
-#[inline(always)]
-fn lane_groups(v: &[f64]) -> &[Lane] {
-    v.as_chunks::<LANES>().0
-}
-
-/// Writes lane group g of a kernel's K outputs and of its energies.
-#[inline(always)]
-fn store_group<const K: usize>(
-    outs: &mut [&mut [f64]; K],
-    o: &[Lane; K],
-    e: &mut [f64],
-    en: &Lane,
-    g: usize,
-) {
-    let lanes = g * LANES..(g + 1) * LANES;
-    for (dst, src) in outs.iter_mut().zip(o) {
-        dst[lanes.clone()].copy_from_slice(src);
-    }
-    e[lanes].copy_from_slice(en);
-}
-
-/// Lane k of `e` into partial sum k mod LANES.
-#[inline(always)]
-fn add_partial(acc: &mut Lane, e: &[f64]) {
-    let (whole, rest) = e.as_chunks::<LANES>();
-    for g in whole {
-        for (a, x) in acc.iter_mut().zip(g) {
-            *a += x;
-        }
-    }
-    for (a, x) in acc.iter_mut().zip(rest) {
-        *a += x;
-    }
-}
-
 /// The 12 output arrays of a hinge type's block at `base` and the 3 of its edge's spectrin
 /// type's block at `base_b` (after it: types are ordered by term, bending first).
 #[inline(always)]
@@ -1052,27 +882,6 @@ fn hinge_and_bond_arrays(
     )
 }
 
-/// The spectrin bond on a hinge's edge, for [`hinge_lanes`] with `BOND`: its constant, rest
-/// lengths, force on node i (the hinge's i; j gets the negative) and energies.
-struct EdgeBond<'a> {
-    k: f64,
-    rest: &'a [f64],
-    outs: [&'a mut [f64]; 3],
-    e: &'a mut [f64],
-}
-
-impl EdgeBond<'_> {
-    /// For a hinge kernel without its bond (never read).
-    fn none() -> Self {
-        EdgeBond {
-            k: 0.0,
-            rest: &[],
-            outs: [&mut [], &mut [], &mut []],
-            e: &mut [],
-        }
-    }
-}
-
 /// The K = 3·outputs kernel output arrays of one type's block at `base` in `ring`: array
 /// `o·3 + d` is lanes 0..len of output o's block in coordinate d.
 #[inline(always)]
@@ -1088,240 +897,9 @@ fn output_arrays<const K: usize>(
     std::array::from_fn(|i| &mut blocks[i % 3].next().expect("output block")[..len])
 }
 
-// The lane kernels spell out, component by component, the glam expressions of the scalar
-// functions they copy (dot = (x·x + y·y) + z·z; cross = (a_y b_z − b_y a_z, …); vector times
-// scalar per component), so that each lane is the same bits as the scalar function (tested by
-// `lane_kernels_are_the_scalar_functions_bit_for_bit`). Each reads its inputs as lane groups
-// (`x[i][g]`), computes a group into local arrays and stores it with `store_group`: with no
-// aliasing between a dozen inputs and outputs to prove, LLVM vectorises the loop over the lanes.
-
-/// [`membrane_bending::hinge_forces_energy`] in lanes: `x[q·3 + d]` is coordinate d of slot q
-/// (i, j, k, l); writes the force on slot q to `out[(q·3 + d)·len + h]` and the energy to `e[h]`.
-#[inline(always)]
-fn hinge_lanes<const ENERGY: bool, const BOND: bool>(
-    k_b: f64,
-    p: [&[f64]; 3],
-    x: &[&[Lane]; 12],
-    mut outs: [&mut [f64]; 12],
-    e: &mut [f64],
-    bond: EdgeBond<'_>,
-) {
-    let len = e.len();
-    let (w, cp0, sp0) = (lane_groups(p[0]), lane_groups(p[1]), lane_groups(p[2]));
-    let [ix, iy, iz, jx, jy, jz, kx, ky, kz, lx, ly, lz] = *x;
-    let EdgeBond {
-        k: k_s,
-        rest,
-        outs: mut bond_outs,
-        e: bond_e,
-    } = bond;
-    let rest = lane_groups(rest);
-    // Initialised once, overwritten by every group (zeroed per group, they cost a memset call
-    // each).
-    let mut o = [[0.0; LANES]; 12];
-    let mut en = [0.0; LANES];
-    let mut bo = [[0.0; LANES]; 3];
-    let mut ben = [0.0; LANES];
-    for g in 0..len / LANES {
-        let [fix, fiy, fiz, fjx, fjy, fjz, fkx, fky, fkz, flx, fly, flz] = &mut o;
-        let [bfx, bfy, bfz] = &mut bo;
-        for h in 0..LANES {
-            let c = k_b * w[g][h];
-            // e = rj − ri, n1 = e × (rk − ri), n2 = (ri − rj) × (rl − rj)
-            let (ex, ey, ez) = (
-                jx[g][h] - ix[g][h],
-                jy[g][h] - iy[g][h],
-                jz[g][h] - iz[g][h],
-            );
-            let (ax, ay, az) = (
-                kx[g][h] - ix[g][h],
-                ky[g][h] - iy[g][h],
-                kz[g][h] - iz[g][h],
-            );
-            let (n1x, n1y, n1z) = (ey * az - ay * ez, ez * ax - az * ex, ex * ay - ax * ey);
-            let (bx, by, bz) = (
-                ix[g][h] - jx[g][h],
-                iy[g][h] - jy[g][h],
-                iz[g][h] - jz[g][h],
-            );
-            let (dx, dy, dz) = (
-                lx[g][h] - jx[g][h],
-                ly[g][h] - jy[g][h],
-                lz[g][h] - jz[g][h],
-            );
-            let (n2x, n2y, n2z) = (by * dz - dy * bz, bz * dx - dz * bx, bx * dy - dx * by);
-            let e2 = ex * ex + ey * ey + ez * ez;
-            let n1sq = n1x * n1x + n1y * n1y + n1z * n1z;
-            let n2sq = n2x * n2x + n2y * n2y + n2z * n2z;
-            let pp = n1sq * n2sq;
-            let degenerate = e2 == 0.0 || pp == 0.0;
-            let elen = e2.sqrt();
-            let n1n2 = pp.sqrt();
-            let r = 1.0 / (elen * n1n2);
-            let inv_n1n2 = r * elen;
-            let inv_elen = r * n1n2;
-            let inv_e2 = inv_elen * inv_elen;
-            let inv_p = inv_n1n2 * inv_n1n2;
-            let (cx, cy, cz) = (
-                n1y * n2z - n2y * n1z,
-                n1z * n2x - n2z * n1x,
-                n1x * n2y - n2x * n1y,
-            );
-            let s = (cx * ex + cy * ey + cz * ez) * r;
-            let co = (n1x * n2x + n1y * n2y + n1z * n2z) * inv_n1n2;
-            let ck = elen * n2sq * inv_p;
-            let cl = elen * n1sq * inv_p;
-            let ak = (ax * ex + ay * ey + az * ez) * inv_e2;
-            let (gx, gy, gz) = (
-                lx[g][h] - ix[g][h],
-                ly[g][h] - iy[g][h],
-                lz[g][h] - iz[g][h],
-            );
-            let al = (gx * ex + gy * ey + gz * ez) * inv_e2;
-            let sin_d = s * cp0[g][h] - co * sp0[g][h];
-            let cos_d = co * cp0[g][h] + s * sp0[g][h];
-            let a = c * sin_d;
-            let (ack, acl) = (a * ck, a * cl);
-            let (kfx, kfy, kfz) = (n1x * ack, n1y * ack, n1z * ack);
-            let (lfx, lfy, lfz) = (n2x * acl, n2y * acl, n2z * acl);
-            let (jfx, jfy, jfz) = (
-                -(kfx * ak + lfx * al),
-                -(kfy * ak + lfy * al),
-                -(kfz * ak + lfz * al),
-            );
-            let (ifx, ify, ifz) = (-(kfx + lfx + jfx), -(kfy + lfy + jfy), -(kfz + lfz + jfz));
-            let keep = |v: f64| if degenerate { 0.0 } else { v };
-            (fix[h], fiy[h], fiz[h]) = (keep(ifx), keep(ify), keep(ifz));
-            (fjx[h], fjy[h], fjz[h]) = (keep(jfx), keep(jfy), keep(jfz));
-            (fkx[h], fky[h], fkz[h]) = (keep(kfx), keep(kfy), keep(kfz));
-            (flx[h], fly[h], flz[h]) = (keep(lfx), keep(lfy), keep(lfz));
-            if ENERGY {
-                en[h] = keep(c * membrane_bending::one_minus_cos(sin_d, cos_d));
-            }
-            if BOND {
-                // `bond_force_energy` on (i, j): r = ri − rj = b, |r| = √e2 = elen (the same
-                // bits: (ri − rj)² = (rj − ri)² exactly), so only its division is left.
-                let d = elen - rest[g][h];
-                let sb = -k_s * d / elen;
-                let keep_b = |v: f64| if elen == 0.0 { 0.0 } else { v };
-                (bfx[h], bfy[h], bfz[h]) = (keep_b(bx * sb), keep_b(by * sb), keep_b(bz * sb));
-                if ENERGY {
-                    ben[h] = 0.5 * k_s * d * d;
-                }
-            }
-        }
-        store_group(&mut outs, &o, e, &en, g);
-        if BOND {
-            store_group(&mut bond_outs, &bo, bond_e, &ben, g);
-        }
-    }
-}
-
-/// [`crate::force::area::triangle_area_gradient`] in lanes: gradients on slots 0–2 and the areas.
-#[inline(always)]
-fn triangle_lanes(x: &[&[Lane]; 12], mut outs: [&mut [f64]; 9], e: &mut [f64]) {
-    let len = e.len();
-    let [ix, iy, iz, jx, jy, jz, kx, ky, kz, ..] = *x;
-    // Initialised once, overwritten by every group (zeroed per group, they cost a memset call
-    // each).
-    let mut o = [[0.0; LANES]; 9];
-    let mut en = [0.0; LANES];
-    for g in 0..len / LANES {
-        let [gix, giy, giz, gjx, gjy, gjz, gkx, gky, gkz] = &mut o;
-        for h in 0..LANES {
-            // n = (rj − ri) × (rk − ri)
-            let (ax, ay, az) = (
-                jx[g][h] - ix[g][h],
-                jy[g][h] - iy[g][h],
-                jz[g][h] - iz[g][h],
-            );
-            let (bx, by, bz) = (
-                kx[g][h] - ix[g][h],
-                ky[g][h] - iy[g][h],
-                kz[g][h] - iz[g][h],
-            );
-            let (nx, ny, nz) = (ay * bz - by * az, az * bx - bz * ax, ax * by - bx * ay);
-            let l = (nx * nx + ny * ny + nz * nz).sqrt();
-            let f = 0.5 / l;
-            let (hx, hy, hz) = (nx * f, ny * f, nz * f);
-            // gi = ½n̂ × (rk − rj), gj = ½n̂ × (ri − rk), gk = −(gi + gj)
-            let (ux, uy, uz) = (
-                kx[g][h] - jx[g][h],
-                ky[g][h] - jy[g][h],
-                kz[g][h] - jz[g][h],
-            );
-            let (ix_, iy_, iz_) = (hy * uz - uy * hz, hz * ux - uz * hx, hx * uy - ux * hy);
-            let (vx, vy, vz) = (
-                ix[g][h] - kx[g][h],
-                iy[g][h] - ky[g][h],
-                iz[g][h] - kz[g][h],
-            );
-            let (jx_, jy_, jz_) = (hy * vz - vy * hz, hz * vx - vz * hx, hx * vy - vx * hy);
-            let degenerate = l == 0.0;
-            let keep = |v: f64| if degenerate { 0.0 } else { v };
-            (gix[h], giy[h], giz[h]) = (keep(ix_), keep(iy_), keep(iz_));
-            (gjx[h], gjy[h], gjz[h]) = (keep(jx_), keep(jy_), keep(jz_));
-            (gkx[h], gky[h], gkz[h]) = (keep(-(ix_ + jx_)), keep(-(iy_ + jy_)), keep(-(iz_ + jz_)));
-            en[h] = keep(0.5 * l);
-        }
-        store_group(&mut outs, &o, e, &en, g);
-    }
-}
-
-/// [`super::membrane::bond_force_energy`] in lanes: the force on node 0 and the energy.
-#[inline(always)]
-fn bond_lanes<const ENERGY: bool>(
-    k: f64,
-    rest: &[f64],
-    x: &[&[Lane]; 12],
-    mut outs: [&mut [f64]; 3],
-    e: &mut [f64],
-) {
-    let len = e.len();
-    let rest = lane_groups(rest);
-    let [ix, iy, iz, jx, jy, jz, ..] = *x;
-    // Initialised once, overwritten by every group (zeroed per group, they cost a memset call
-    // each).
-    let mut o = [[0.0; LANES]; 3];
-    let mut en = [0.0; LANES];
-    let mut rr = [0.0; LANES];
-    let mut s = [0.0; LANES];
-    for g in 0..len / LANES {
-        let [fx, fy, fz] = &mut o;
-
-        for h in 0..LANES {
-            let (rx, ry, rz) = (
-                ix[g][h] - jx[g][h],
-                iy[g][h] - jy[g][h],
-                iz[g][h] - jz[g][h],
-            );
-            rr[h] = (rx * rx + ry * ry + rz * rz).sqrt();
-        }
-        for h in 0..LANES {
-            let d = rr[h] - rest[g][h];
-            s[h] = -k * d / rr[h];
-            if ENERGY {
-                en[h] = 0.5 * k * d * d;
-            }
-        }
-        for h in 0..LANES {
-            let (rx, ry, rz) = (
-                ix[g][h] - jx[g][h],
-                iy[g][h] - jy[g][h],
-                iz[g][h] - jz[g][h],
-            );
-            let keep = |v: f64| if rr[h] == 0.0 { 0.0 } else { v };
-            (fx[h], fy[h], fz[h]) = (keep(rx * s[h]), keep(ry * s[h]), keep(rz * s[h]));
-        }
-        store_group(&mut outs, &o, e, &en, g);
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::force::area;
-    use crate::force::testing::random_points;
 
     /// On the paper mesh every spectrin bond lies on a hinge's edge (except at the two end
     /// rings, which have no hinge): all six spectrin types have a hinge partner of their
@@ -1341,116 +919,5 @@ mod tests {
             assert_eq!(ev.types[h].edge_partner, Some(b));
             assert_eq!(ev.types[h].offsets[..2], ev.types[b].offsets[..]);
         }
-    }
-
-    /// The first K arrays of `len` lanes of `out`.
-    fn arrays<const K: usize>(out: &mut [f64], len: usize) -> [&mut [f64]; K] {
-        let mut chunks = out.chunks_mut(len);
-        std::array::from_fn(|_| chunks.next().unwrap())
-    }
-
-    /// Bits of the lane kernels against the scalar functions, including degenerate elements
-    /// (coincident nodes) in some lanes.
-    #[test]
-    fn lane_kernels_are_the_scalar_functions_bit_for_bit() {
-        let len = 24;
-        let pts = random_points(7, 4 * len, 2.0);
-        let mut coords: Vec<Vec<f64>> = (0..12)
-            .map(|i| {
-                (0..len)
-                    .map(|h| pts[(i / 3) * len + h].to_array()[i % 3])
-                    .collect()
-            })
-            .collect();
-        // Lane 3: i = j (zero-length edge); lane 5: k on the edge (flat wing).
-        for d in 0..3 {
-            coords[3 + d][3] = coords[d][3];
-            coords[6 + d][5] = 0.5 * (coords[d][5] + coords[3 + d][5]);
-        }
-        let x: [&[Lane]; 12] = std::array::from_fn(|i| lane_groups(&coords[i]));
-        let c = |i: usize, h: usize| coords[i][h];
-        let node = |q: usize, h: usize| DVec3::new(c(q * 3, h), c(q * 3 + 1, h), c(q * 3 + 2, h));
-        let w: Vec<f64> = (0..len).map(|h| 0.5 + h as f64 * 0.1).collect();
-        let phi0: Vec<f64> = (0..len).map(|h| 0.3 - h as f64 * 0.05).collect();
-        let (cp, sp): (Vec<f64>, Vec<f64>) = phi0.iter().map(|p| (p.cos(), p.sin())).unzip();
-        let mut out = vec![f64::NAN; 12 * len];
-        let mut e = vec![f64::NAN; len];
-        hinge_lanes::<true, false>(
-            1.7,
-            [&w, &cp, &sp],
-            &x,
-            arrays(&mut out, len),
-            &mut e,
-            EdgeBond::none(),
-        );
-        let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
-        for h in 0..len {
-            let (f, en) = membrane_bending::hinge_forces_energy(
-                1.7 * w[h],
-                cp[h],
-                sp[h],
-                node(0, h),
-                node(1, h),
-                node(2, h),
-                node(3, h),
-            );
-            assert!(same(e[h], en), "hinge energy, lane {h}");
-            for q in 0..4 {
-                for d in 0..3 {
-                    assert!(
-                        same(out[(q * 3 + d) * len + h], f[q].to_array()[d]),
-                        "hinge {h} {q} {d}"
-                    );
-                }
-            }
-        }
-        // With the edge's spectrin bond: the same hinge bits, and the bond's bits are
-        // `bond_force_energy`'s on (i, j).
-        let (mut hinge_out, mut bond_out) = (vec![f64::NAN; 12 * len], vec![f64::NAN; 3 * len]);
-        let (mut hinge_e, mut bond_e) = (vec![f64::NAN; len], vec![f64::NAN; len]);
-        let bond = EdgeBond {
-            k: 2.3,
-            rest: &w,
-            outs: arrays(&mut bond_out, len),
-            e: &mut bond_e,
-        };
-        let hinge_arrays = arrays(&mut hinge_out, len);
-        hinge_lanes::<true, true>(1.7, [&w, &cp, &sp], &x, hinge_arrays, &mut hinge_e, bond);
-        assert!(hinge_out.iter().zip(&out).all(|(a, b)| same(*a, *b)));
-        assert!(hinge_e.iter().zip(&e).all(|(a, b)| same(*a, *b)));
-        for h in 0..len {
-            let (f, en) =
-                super::super::membrane::bond_force_energy(2.3, w[h], node(0, h), node(1, h));
-            assert!(same(bond_e[h], en), "edge bond energy, lane {h}");
-            for d in 0..3 {
-                assert!(
-                    same(bond_out[d * len + h], f.to_array()[d]),
-                    "edge bond {h}"
-                );
-            }
-        }
-        triangle_lanes(&x, arrays(&mut out, len), &mut e);
-        for h in 0..len {
-            let (g, a) = area::triangle_area_gradient(node(0, h), node(1, h), node(2, h));
-            assert!(same(e[h], a), "triangle area, lane {h}");
-            for q in 0..3 {
-                for d in 0..3 {
-                    assert!(
-                        same(out[(q * 3 + d) * len + h], g[q].to_array()[d]),
-                        "triangle {h}"
-                    );
-                }
-            }
-        }
-        bond_lanes::<true>(2.3, &w, &x, arrays(&mut out, len), &mut e);
-        for h in 0..len {
-            let (f, en) =
-                super::super::membrane::bond_force_energy(2.3, w[h], node(0, h), node(1, h));
-            assert!(same(e[h], en), "bond energy, lane {h}");
-            for d in 0..3 {
-                assert!(same(out[d * len + h], f.to_array()[d]), "bond {h}");
-            }
-        }
-        assert!(e.iter().all(|x| x.is_finite()));
     }
 }

@@ -38,7 +38,7 @@ use glam::DVec3;
 #[inline]
 pub fn one_minus_cos(sin_d: f64, cos_d: f64) -> f64 {
     // Both branches computed, then selected: a branch-free form that vectorises in the lane
-    // kernels of `membrane_columns` (same bits as an if/else).
+    // kernels of the column path (same bits as an if/else).
     let small = sin_d * sin_d / (1.0 + cos_d);
     let large = 1.0 - cos_d;
     if cos_d > 0.0 {
@@ -170,7 +170,7 @@ pub fn hinge_forces_energy(
     rl: DVec3,
 ) -> ([DVec3; 4], f64) {
     // Branch-free: the degenerate case computes NaNs that the final select discards (the lane
-    // kernel of `membrane_columns` spells the same operations out per component).
+    // kernel of the column path spells the same operations out per component).
     let HingeGeometry {
         degenerate,
         n1,
@@ -248,7 +248,7 @@ pub fn add_forces(k_b: f64, hinges: &[Hinge], pos: &[DVec3], out: &mut [DVec3]) 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::force::membrane::perturbed_cylinder;
+    use crate::force::membrane::test_meshes::perturbed_cylinder;
     use crate::force::testing::{assert_gradient, random_points};
     use proptest::prelude::*;
 
