@@ -9,9 +9,10 @@
 //! same bits as the scalar function (tested lane by lane, degenerate elements included).
 //!
 //! Vectorisation: nothing but the shape of this code makes LLVM vectorise it, and a scalarised
-//! kernel still gives the right bits, only 2–3 times slower. `scripts/check-vectorised` checks the
-//! compiled AVX2 and AVX-512 code; run it after touching this file or `ColumnEvaluator::rings`.
-//! Each of these rules comes from a change that scalarised code:
+//! kernel still gives the right bits, only slower (two scalar hinge kernels make the evaluation
+//! 2.7 times slower). `scripts/check-vectorised` checks the compiled AVX2 and AVX-512 code (CI
+//! runs it); run it after touching this file or `ColumnEvaluator::rings`. Rules the code keeps
+//! to, most of them learnt from a change that scalarised it:
 //! - A kernel reads its inputs as lane groups (`x[i][g]`, through [`lane_groups`]), computes one
 //!   group into local arrays and stores it with [`store_group`], so that LLVM has no aliasing
 //!   between a dozen input and output slices to disprove.
@@ -382,7 +383,6 @@ pub(super) fn bond_lanes<const ENERGY: bool>(
     let mut s = [0.0; LANES];
     for g in 0..len / LANES {
         let [fx, fy, fz] = &mut o;
-
         for h in 0..LANES {
             let (rx, ry, rz) = (
                 ix[g][h] - jx[g][h],
@@ -417,6 +417,7 @@ mod tests {
     use crate::force::area;
     use crate::force::membrane::bonds::bond_force_energy;
     use crate::force::testing::random_points;
+
     /// The first K arrays of `len` lanes of `out`.
     fn arrays<const K: usize>(out: &mut [f64], len: usize) -> [&mut [f64]; K] {
         let mut chunks = out.chunks_mut(len);
