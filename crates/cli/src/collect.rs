@@ -4,8 +4,9 @@
 //! command that resubmits exactly those.
 
 use anyhow::{bail, Context, Result};
+use axonjam_analysis::sweep::aggregate;
 use axonjam_io::slurm::{compress_ranges, shell_quote, task_states, TaskState, Tasks, SBATCH_FILE};
-use axonjam_io::sweep::{aggregate, Plan, PLAN_FILE};
+use axonjam_io::sweep::{Plan, PLAN_FILE};
 use std::path::Path;
 
 /// At most this many tasks are listed one per line.

@@ -11,7 +11,7 @@
 use crate::run::{execute_run, load_config};
 use anyhow::{Context, Result};
 use axonjam_io::config::resolved_toml;
-use axonjam_io::run_dir::Summary;
+use axonjam_io::results::Summary;
 use axonjam_viz::render::{render_run, snapshot_path_in_view, RenderOptions, View};
 use std::path::{Path, PathBuf};
 

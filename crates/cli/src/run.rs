@@ -1,9 +1,11 @@
 //! `axonjam run`.
 
 use anyhow::{bail, Context, Result};
+use axonjam_analysis::summary::summarize;
 use axonjam_core::sim::{SimError, Simulation};
 use axonjam_io::config::{resolved_toml, Config};
-use axonjam_io::run_dir::{RunWriter, Summary};
+use axonjam_io::results::Summary;
+use axonjam_io::run_dir::RunWriter;
 use axonjam_io::state_json::StateJson;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
@@ -134,5 +136,7 @@ pub fn execute_run(
     }
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
-    Ok(writer.finish(&sim, wall)?)
+    let summary = summarize(writer.samples(), &sim, wall, writer.frames());
+    writer.finish(&summary)?;
+    Ok(summary)
 }

@@ -3,6 +3,7 @@
 
 use crate::run::execute_run;
 use anyhow::{anyhow, bail, Context, Result};
+use axonjam_analysis::sweep::aggregate;
 use axonjam_core::sim::Simulation;
 use axonjam_io::config::resolved_toml;
 use axonjam_io::run_dir::write_atomic;
@@ -12,8 +13,8 @@ use axonjam_io::slurm::{
     TASKS_FILE,
 };
 use axonjam_io::sweep::{
-    aggregate, default_sweep_dir, record_failure, run_config, run_status, Plan, PlannedRun,
-    RunStatus, SweepSpec, PLAN_FILE,
+    default_sweep_dir, record_failure, run_config, run_status, Plan, PlannedRun, RunStatus,
+    SweepSpec, PLAN_FILE,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};

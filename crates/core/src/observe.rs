@@ -206,8 +206,12 @@ pub fn radius_profile(mesh: &Mesh, columns_per_bin: usize) -> Vec<(f64, f64, f64
         .collect()
 }
 
+/// The relief threshold of ⟨|v_x|⟩ as a fraction of the reference speed v0: a run is relieved
+/// once ⟨|v_x|⟩ ≥ 0.95 v0 after its minimum ([`relief_time`]).
+pub const RELIEF_FRACTION: f64 = 0.95;
+
 /// Relief time: the first time after the minimum of ⟨|v_x|⟩(t) at which ⟨|v_x|⟩ ≥ threshold
-/// (0.95·v0). `None` if the series is empty or never recovers after its minimum.
+/// ([`RELIEF_FRACTION`]·v0). `None` if the series is empty or never recovers after its minimum.
 pub fn relief_time(t: &[f64], mean_abs_vx: &[f64], threshold: f64) -> Option<f64> {
     let i_min = argmin(mean_abs_vx)?;
     (i_min..t.len())

@@ -509,7 +509,7 @@ fn cell_num(row: &[String], c: usize) -> Option<f64> {
 /// Reads `dir/conditions_summary.csv` (and t_max per point from `plan.json`, else 30 s).
 pub fn load_preset(dir: &Path, name: &str) -> io::Result<Preset> {
     let table = Table::read(&dir.join("conditions_summary.csv"))?;
-    let fixed = crate::sweep::summary_stat_columns();
+    let fixed = crate::results::summary_stat_columns();
     let plan = Plan::load(dir).ok();
     let get = |row: &Vec<String>, name: &str| table.col(name).and_then(|c| cell_num(row, c));
     let mut points = Vec::new();

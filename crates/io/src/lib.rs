@@ -3,6 +3,7 @@ pub mod claims;
 pub mod config;
 pub mod fit;
 pub mod gsd;
+pub mod results;
 pub mod run_dir;
 pub mod slurm;
 pub mod state_json;

@@ -15,75 +15,15 @@
 //! complete.
 
 use crate::gsd::{GsdWriter, TrajectoryFrame};
+use crate::results::{Summary, TimeseriesRow, SUMMARY_FILE, TIMESERIES_FILE};
 use crate::vtk::MembraneFrames;
 use axonjam_core::observe;
 use axonjam_core::sim::{Sample, Simulation};
 use axonjam_core::units;
-use serde::Serialize;
+use serde::de::DeserializeOwned;
 use std::fs::{self, File};
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
-
-/// Columns of `timeseries.csv`: DESIGN.md's, then per-direction speeds, exits and leaks.
-pub const TIMESERIES_COLUMNS: [&str; 19] = [
-    "t_s",
-    "n_beads",
-    "n_mitochondria",
-    "mean_abs_vx",
-    "mean_speed",
-    "nematic_order",
-    "shape_factor",
-    "mean_chain_length",
-    "fissions",
-    "fusions",
-    "exits_far",
-    "exits_back",
-    "max_dilation",
-    "mean_abs_vx_antero",
-    "mean_abs_vx_retro",
-    "exits_far_antero",
-    "exits_far_retro",
-    "exits_back_antero",
-    "exits_back_retro",
-];
-/// Leaked beads are appended as the last column.
-pub const LEAK_COLUMN: &str = "leaked_beads";
-
-/// `summary.json`.
-#[derive(Clone, Debug, Serialize, serde::Deserialize, PartialEq)]
-pub struct Summary {
-    /// First time after the minimum of ⟨|v_x|⟩ at which ⟨|v_x|⟩ ≥ 0.95 v0; null if never.
-    pub relief_time_s: Option<f64>,
-    pub min_nematic_order: f64,
-    pub t_min_nematic_order_s: f64,
-    pub shape_factor_at_min_nematic: f64,
-    /// Max over samples of the max radial dilation (0 for a fixed axon).
-    pub max_dilation: f64,
-    pub steps: u64,
-    pub wall_s: f64,
-    // ---- beyond DESIGN.md's keys ----
-    pub seed: u64,
-    pub t_end_s: f64,
-    /// "all_beads_left" or "t_max".
-    pub ended_by: String,
-    pub min_mean_abs_vx: f64,
-    pub t_min_mean_abs_vx_s: f64,
-    pub generated_mitochondria: usize,
-    pub generated_beads: usize,
-    pub exits_far_antero: u64,
-    pub exits_far_retro: u64,
-    pub exits_back_antero: u64,
-    pub exits_back_retro: u64,
-    /// Exit rule "far" only: times a bead was stopped at its own entrance.
-    pub wall_contacts: u64,
-    pub beads_remaining: usize,
-    pub fissions: u64,
-    pub fusions: u64,
-    pub mixed_fusions: u64,
-    pub max_leaked_beads: usize,
-    pub samples: usize,
-    pub frames: u64,
-}
 
 /// The file writers of one run.
 pub struct RunWriter {
@@ -102,10 +42,11 @@ fn part(dir: &Path, name: &str) -> PathBuf {
     dir.join(format!("{name}.part"))
 }
 
+/// A CSV stream to `<name>.part`; its header is written with `write_record` before the rows.
 fn csv_part(dir: &Path, name: &str) -> io::Result<csv::Writer<BufWriter<File>>> {
-    Ok(csv::Writer::from_writer(BufWriter::new(File::create(
-        part(dir, name),
-    )?)))
+    Ok(csv::WriterBuilder::new()
+        .has_headers(false)
+        .from_writer(BufWriter::new(File::create(part(dir, name))?)))
 }
 
 /// Writes `bytes` to `path` atomically (temporary file in the same folder, fsync, rename).
@@ -120,6 +61,18 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
         f.sync_all()?;
     }
     fs::rename(&tmp, path)
+}
+
+/// Reads a JSON file into `T`; errors name the file.
+pub fn read_json<T: DeserializeOwned>(path: &Path) -> io::Result<T> {
+    let text = fs::read_to_string(path)
+        .map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", path.display())))?;
+    serde_json::from_str(&text).map_err(|e| {
+        io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!("{}: {e}", path.display()),
+        )
+    })
 }
 
 fn csv_err(e: csv::Error) -> io::Error {
@@ -137,20 +90,20 @@ impl RunWriter {
         trajectory: bool,
     ) -> io::Result<Self> {
         fs::create_dir_all(dir)?;
-        let stale = dir.join("summary.json");
+        let stale = dir.join(SUMMARY_FILE);
         if stale.exists() {
             fs::remove_file(&stale)?;
         }
         write_atomic(&dir.join("config.toml"), resolved_config.as_bytes())?;
-        let mut timeseries = csv_part(dir, "timeseries.csv")?;
-        let mut header: Vec<&str> = TIMESERIES_COLUMNS.to_vec();
-        header.push(LEAK_COLUMN);
-        timeseries.write_record(&header).map_err(csv_err)?;
+        let mut timeseries = csv_part(dir, TIMESERIES_FILE)?;
+        timeseries
+            .write_record(TimeseriesRow::columns())
+            .map_err(csv_err)?;
         let mut chains = csv_part(dir, "chain_lengths.csv")?;
         chains
             .write_record(["t_s", "length", "count"])
             .map_err(csv_err)?;
-        let mut part_files = vec!["timeseries.csv", "chain_lengths.csv"];
+        let mut part_files = vec![TIMESERIES_FILE, "chain_lengths.csv"];
         let profile = if deformable {
             let mut w = csv_part(dir, "radius_profile.csv")?;
             w.write_record(["t_s", "x_um", "mean_radius_um", "max_radius_um"])
@@ -186,30 +139,9 @@ impl RunWriter {
     /// Records the observables of `sim` now.
     pub fn sample(&mut self, sim: &Simulation) -> io::Result<()> {
         let s = sim.sample();
-        let e = s.exits;
-        let row = [
-            format!("{:.6}", s.t),
-            s.n_beads.to_string(),
-            s.n_mitochondria.to_string(),
-            format!("{:.6}", s.speeds.mean_abs_vx),
-            format!("{:.6}", s.speeds.mean_speed),
-            format!("{:.6}", s.nematic_order),
-            format!("{:.6}", s.shape_factor),
-            format!("{:.6}", s.mean_chain_length),
-            s.fissions.to_string(),
-            s.fusions.to_string(),
-            e.far().to_string(),
-            e.back().to_string(),
-            format!("{:.6}", s.max_dilation),
-            format!("{:.6}", s.speeds.mean_abs_vx_antero),
-            format!("{:.6}", s.speeds.mean_abs_vx_retro),
-            e.far_antero.to_string(),
-            e.far_retro.to_string(),
-            e.back_antero.to_string(),
-            e.back_retro.to_string(),
-            s.leaked_beads.to_string(),
-        ];
-        self.timeseries.write_record(&row).map_err(csv_err)?;
+        self.timeseries
+            .serialize(TimeseriesRow::of(&s))
+            .map_err(csv_err)?;
         let max_len = sim
             .mito
             .chains
@@ -267,8 +199,19 @@ impl RunWriter {
         Ok(())
     }
 
-    /// Finishes every stream, renames them into place, then writes `summary.json`.
-    pub fn finish(mut self, sim: &Simulation, wall_s: f64) -> io::Result<Summary> {
+    /// The samples recorded so far.
+    pub fn samples(&self) -> &[Sample] {
+        &self.samples
+    }
+
+    /// The trajectory frames recorded so far (counted without a trajectory file too).
+    pub fn frames(&self) -> u64 {
+        self.frames
+    }
+
+    /// Finishes every stream, renames them into place, then writes `summary`
+    /// (`summary.json`).
+    pub fn finish(mut self, summary: &Summary) -> io::Result<()> {
         self.timeseries.flush()?;
         self.chains.flush()?;
         if let Some(w) = &mut self.profile {
@@ -282,63 +225,7 @@ impl RunWriter {
             File::open(&p)?.sync_all()?;
             fs::rename(&p, self.dir.join(name))?;
         }
-        let summary = summarize(&self.samples, sim, wall_s, self.frames);
-        let text = serde_json::to_string_pretty(&summary).map_err(io::Error::other)?;
-        write_atomic(&self.dir.join("summary.json"), text.as_bytes())?;
-        Ok(summary)
-    }
-}
-
-/// The summary of a run from its samples.
-pub fn summarize(samples: &[Sample], sim: &Simulation, wall_s: f64, frames: u64) -> Summary {
-    let t: Vec<f64> = samples.iter().map(|s| units::time_to_s(s.t)).collect();
-    let vx: Vec<f64> = samples.iter().map(|s| s.speeds.mean_abs_vx).collect();
-    // Samples without beads carry no speed or order: leave them out of minima.
-    let with_beads: Vec<usize> = (0..samples.len())
-        .filter(|&i| samples[i].n_beads > 0)
-        .collect();
-    let tb: Vec<f64> = with_beads.iter().map(|&i| t[i]).collect();
-    let vb: Vec<f64> = with_beads.iter().map(|&i| vx[i]).collect();
-    let threshold = 0.95 * sim.reference_speed();
-    let relief = observe::relief_time(&tb, &vb, threshold);
-    let sx: Vec<f64> = with_beads
-        .iter()
-        .map(|&i| samples[i].nematic_order)
-        .collect();
-    let i_s = observe::argmin(&sx);
-    let i_v = observe::argmin(&vb);
-    let e = sim.counters.exits;
-    Summary {
-        relief_time_s: relief,
-        min_nematic_order: i_s.map_or(0.0, |i| sx[i]),
-        t_min_nematic_order_s: i_s.map_or(0.0, |i| tb[i]),
-        shape_factor_at_min_nematic: i_s.map_or(0.0, |i| samples[with_beads[i]].shape_factor),
-        max_dilation: samples.iter().map(|s| s.max_dilation).fold(0.0, f64::max),
-        steps: sim.step,
-        wall_s,
-        seed: sim.model.seed,
-        t_end_s: units::time_to_s(sim.time),
-        ended_by: if sim.injector.done && sim.mito.n_beads() == 0 {
-            "all_beads_left".into()
-        } else {
-            "t_max".into()
-        },
-        min_mean_abs_vx: i_v.map_or(0.0, |i| vb[i]),
-        t_min_mean_abs_vx_s: i_v.map_or(0.0, |i| tb[i]),
-        generated_mitochondria: sim.injector.generated_mitochondria,
-        generated_beads: sim.injector.generated_beads,
-        exits_far_antero: e.far_antero,
-        exits_far_retro: e.far_retro,
-        exits_back_antero: e.back_antero,
-        exits_back_retro: e.back_retro,
-        wall_contacts: e.wall_contacts,
-        beads_remaining: sim.mito.n_beads(),
-        fissions: sim.counters.fissions,
-        fusions: sim.counters.fusions,
-        mixed_fusions: sim.counters.mixed_fusions,
-        max_leaked_beads: samples.iter().map(|s| s.leaked_beads).max().unwrap_or(0),
-        samples: samples.len(),
-        frames,
+        summary.write(&self.dir)
     }
 }
 

@@ -9,7 +9,7 @@
 //! DIR/logs/         task-<i>.out, one per array task (appended to on resubmission)
 //! ```
 
-use crate::run_dir::write_atomic;
+use crate::run_dir::{read_json, write_atomic};
 use crate::sweep::{run_status, Plan, RunStatus};
 use serde::{Deserialize, Serialize};
 use std::fs;
@@ -84,15 +84,7 @@ impl Tasks {
 
     /// Reads `tasks.json` of a sweep directory.
     pub fn load(sweep_dir: &Path) -> io::Result<Tasks> {
-        let path = sweep_dir.join(TASKS_FILE);
-        let text = fs::read_to_string(&path)
-            .map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", path.display())))?;
-        serde_json::from_str(&text).map_err(|e| {
-            io::Error::new(
-                io::ErrorKind::InvalidData,
-                format!("{}: {e}", path.display()),
-            )
-        })
+        read_json(&sweep_dir.join(TASKS_FILE))
     }
 
     /// Writes `tasks.json` atomically.

@@ -1,5 +1,6 @@
 //! Sweeps: replicates × a parameter grid (or a list of points), expanded into a plan of runs, and
-//! the aggregation of the finished runs. See docs/sweeps.md.
+//! the layout of a sweep directory (the aggregation of its finished runs is
+//! `axonjam_analysis::sweep`). See docs/sweeps.md.
 //!
 //! ```text
 //! replicates = 10                 # required, ≥ 1
@@ -30,7 +31,8 @@
 //! seed a pure function of (master seed, point, replicate).
 
 use crate::config::{check_key, parse_toml, set_value, Config, ConfigError};
-use crate::run_dir::write_atomic;
+use crate::results::fmt_f64;
+use crate::run_dir::{read_json, write_atomic};
 use axonjam_core::rng::derive_seed;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
@@ -70,17 +72,6 @@ fn show(v: &Value) -> String {
                 s
             }
         }
-    }
-}
-
-/// A float, shortest round-trip form (`0.3`, `30.0`, `1e-19`).
-pub fn fmt_f64(x: f64) -> String {
-    if x.is_nan() {
-        "nan".into()
-    } else if x.is_infinite() {
-        if x > 0.0 { "inf" } else { "-inf" }.into()
-    } else {
-        format!("{x:?}")
     }
 }
 
@@ -167,9 +158,12 @@ pub fn run_dir_name(point: usize, replicate: usize) -> String {
     format!("runs/p{point:03}-r{replicate:02}")
 }
 
+/// The directory of the points' mean time series, relative to the sweep directory.
+pub const AGGREGATE_DIR: &str = "aggregate";
+
 /// The aggregate file of a point, relative to the sweep directory.
 pub fn aggregate_file_name(point: usize) -> String {
-    format!("aggregate/p{point:03}.csv")
+    format!("{AGGREGATE_DIR}/p{point:03}.csv")
 }
 
 /// Flattens nested tables into dotted keys (`a = { b = 1 }` and `a.b = 1` both give `a.b`).
@@ -552,14 +546,7 @@ impl Plan {
 
     /// Reads `plan.json` of a sweep directory.
     pub fn load(sweep_dir: &Path) -> io::Result<Plan> {
-        let path = sweep_dir.join(PLAN_FILE);
-        let text = fs::read_to_string(&path)?;
-        serde_json::from_str(&text).map_err(|e| {
-            io::Error::new(
-                io::ErrorKind::InvalidData,
-                format!("{}: {e}", path.display()),
-            )
-        })
+        read_json(&sweep_dir.join(PLAN_FILE))
     }
 
     /// Writes `plan.json` atomically.
@@ -606,6 +593,20 @@ impl Plan {
     pub fn runs_of(&self, point: usize) -> impl Iterator<Item = &PlannedRun> {
         self.runs.iter().filter(move |r| r.point == point)
     }
+
+    /// The cells of a point's [`Plan::columns`] in the results files: numbers in shortest form,
+    /// strings without quotes, empty where the configuration has no such key (or no such point).
+    pub fn axis_cells(&self, point: usize) -> Vec<String> {
+        let cell = |v: &Option<Value>| match v {
+            None => String::new(),
+            Some(Value::String(s)) => s.clone(),
+            Some(other) => show(other),
+        };
+        self.points
+            .get(point)
+            .map(|pt| pt.values.iter().map(cell).collect())
+            .unwrap_or_else(|| vec![String::new(); self.columns.len()])
+    }
 }
 
 fn overrides_text(o: &BTreeMap<String, Value>) -> String {
@@ -651,566 +652,6 @@ pub fn record_failure(dir: &Path, message: &str) -> io::Result<()> {
     fs::create_dir_all(dir)?;
     let line = message.replace(['\n', '\r'], " ");
     write_atomic(&dir.join(FAILED_FILE), format!("{line}\n").as_bytes())
-}
-
-// ---------------------------------------------------------------------------------------------
-// Aggregation
-// ---------------------------------------------------------------------------------------------
-
-/// What [`aggregate`] found.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct AggregateReport {
-    pub runs: usize,
-    pub complete: usize,
-    /// (run index, dir, message).
-    pub failed: Vec<(usize, String, String)>,
-    /// Run directories without a result (never run, killed, or running).
-    pub missing: Vec<String>,
-}
-
-/// Columns of `conditions.csv` after `point` and the axis columns, `replicate` and `seed`.
-/// `target_beads` and the `*_loaded` columns are computed at aggregation time from the run's
-/// `config.toml` and `timeseries.csv` ([`loaded_order`]); the others come from `summary.json`.
-pub const CONDITION_COLUMNS: [&str; 16] = [
-    "relief_time_s",
-    "relieved",
-    "min_nematic_order",
-    "t_min_nematic_order_s",
-    "shape_factor_at_min_nematic",
-    "target_beads",
-    "loaded_min_beads",
-    "min_nematic_order_loaded",
-    "t_min_nematic_order_loaded_s",
-    "shape_factor_at_min_nematic_loaded",
-    "max_dilation",
-    "min_mean_abs_vx",
-    "exits_back",
-    "exits_far",
-    "steps",
-    "wall_s",
-];
-
-/// The columns of `conditions_summary.csv` that are not varied keys, in file order: `point`, then
-/// (after the axis columns) `n`, the relief statistics and `<stat>_mean`, `<stat>_std` for every
-/// [`SUMMARY_STATS`]. Readers (the claims report, the plots) use this list to tell axis columns
-/// from statistics.
-pub fn summary_stat_columns() -> Vec<String> {
-    let mut cols: Vec<String> = [
-        "point",
-        "n",
-        "relieved_fraction",
-        "relief_time_mean_s",
-        "relief_time_std_s",
-    ]
-    .map(String::from)
-    .to_vec();
-    for s in SUMMARY_STATS {
-        cols.push(format!("{s}_mean"));
-        cols.push(format!("{s}_std"));
-    }
-    cols
-}
-
-/// Statistics of `conditions_summary.csv`, each as `<name>_mean`, `<name>_std` (over the complete
-/// replicates that have a value).
-pub const SUMMARY_STATS: [&str; 5] = [
-    "min_nematic_order",
-    "min_nematic_order_loaded",
-    "shape_factor_at_min_nematic",
-    "shape_factor_at_min_nematic_loaded",
-    "max_dilation",
-];
-
-/// The loaded window of a run: the samples with `n_beads ≥ LOADED_FRACTION · target_beads`
-/// (or `LOADED_FRACTION` of the run's peak `n_beads` if it never gets there; [`loaded_order`]).
-pub const LOADED_FRACTION: f64 = 0.5;
-
-/// The minimum nematic order of a run over its loaded window (see [`loaded_order`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LoadedOrder {
-    /// The bead count N the window is defined from.
-    pub target_beads: usize,
-    /// True if `target_beads` is the configured N (`protocol` and density settings of the run's
-    /// `config.toml`); false if it fell back to the largest `n_beads` of the time series.
-    pub target_from_config: bool,
-    /// The window's threshold: samples with `n_beads ≥ min_beads` (≥ 1).
-    pub min_beads: f64,
-    /// True if the axon never held half of `target_beads`, so the window is the samples with at
-    /// least half of the run's peak `n_beads` instead (e.g. N_chain = 1 at the paper's injection
-    /// rate: single beads leave about as fast as they enter and at most ≈ 20 % of N are present).
-    pub window_from_peak: bool,
-    /// min of `nematic_order` over the loaded samples (`None`: no sample is loaded).
-    pub min_nematic_order: Option<f64>,
-    /// The time of that minimum (the first, on ties).
-    pub t_min_s: Option<f64>,
-    /// `shape_factor` at that sample.
-    pub shape_factor_at_min: Option<f64>,
-}
-
-/// The configured bead count N of a run directory: `Protocol::target_beads` of the model its
-/// `config.toml` resolves to, N = floor(x·φmax·πR²L / (4/3·π r_m³)) (Table 1; the injector aims
-/// for it, as N directly with `protocol.stop_generation = "present"` and as round(N/N_chain)
-/// chains with `"generated"`; summary.json does not carry it). `None` if the file is missing or
-/// does not resolve.
-pub fn run_target_beads(run_dir: &Path) -> Option<usize> {
-    let model = run_model(run_dir)?;
-    Some(model.protocol.target_beads(&model.force, &model.axon))
-}
-
-/// The model a run directory's `config.toml` resolves to (`None` if missing or invalid).
-fn run_model(run_dir: &Path) -> Option<axonjam_core::model::Model> {
-    let config = Config::load::<&str>(&run_dir.join("config.toml"), &[]).ok()?;
-    config.to_model().ok()
-}
-
-/// Columns of timeseries.csv that are averages over the beads present: undefined when the axon
-/// is empty (`n_beads` = 0, e.g. the last sample of a run that ended because every bead left,
-/// which the run writes with zeros). The ensemble mean leaves such samples out instead of
-/// averaging a zero speed or order in.
-pub const PER_BEAD_COLUMNS: [&str; 7] = [
-    "mean_abs_vx",
-    "mean_speed",
-    "nematic_order",
-    "shape_factor",
-    "mean_chain_length",
-    "mean_abs_vx_antero",
-    "mean_abs_vx_retro",
-];
-
-/// A run's time series as it enters the ensemble: only the samples on the run's sampling grid
-/// (multiples of `run.sample_interval_s`). A run that stops between two samples (every bead has
-/// left) writes one more row at its end time; that time is its own and would otherwise enter the
-/// union of sample times as a point where one replicate stands for the whole ensemble.
-fn on_sampling_grid(mut series: Series, sample_interval: Option<f64>) -> Series {
-    if let Some(dt) = sample_interval.filter(|dt| *dt > 0.0) {
-        series.rows.retain(|r| {
-            r.first().copied().flatten().is_some_and(|t| {
-                let k = t / dt;
-                (k - k.round()).abs() <= 1e-6 * k.abs().max(1.0)
-            })
-        });
-    }
-    series
-}
-
-/// The minimum of `nematic_order` over the samples of a time series (`t_s`, `n_beads`,
-/// `nematic_order`, `shape_factor` columns; `rows` of numbers, `None` where a cell is not one)
-/// whose `n_beads` is at least half of `target_beads` (and at least 1). This leaves out the
-/// filling start and the draining tail, where a few beads (or none with bonds, S_x = 0) remain
-/// and S_x is noise. `target_beads = None`: N is the largest `n_beads` of the series
-/// (`target_from_config` false). If no sample reaches N/2, the window is the samples with at
-/// least half of the series' largest `n_beads` (`window_from_peak`), so every run with beads
-/// has a value. `None` if the series has no `n_beads` or `nematic_order` column, or no
-/// `n_beads` at all.
-pub fn loaded_order(
-    header: &[String],
-    rows: &[Vec<Option<f64>>],
-    target_beads: Option<usize>,
-) -> Option<LoadedOrder> {
-    let col = |name: &str| header.iter().position(|h| h == name);
-    let (ct, cn, cs) = (col("t_s")?, col("n_beads")?, col("nematic_order")?);
-    let csf = col("shape_factor");
-    let cell = |r: &Vec<Option<f64>>, c: usize| r.get(c).copied().flatten();
-    let peak = rows
-        .iter()
-        .filter_map(|r| cell(r, cn))
-        .fold(f64::NEG_INFINITY, f64::max);
-    if !peak.is_finite() {
-        return None;
-    }
-    let (target, from_config) = match target_beads {
-        Some(n) => (n, true),
-        None => (peak.max(0.0).round() as usize, false),
-    };
-    let mut threshold = (LOADED_FRACTION * target as f64).max(1.0);
-    let window_from_peak = peak + 1e-9 < threshold;
-    if window_from_peak {
-        threshold = (LOADED_FRACTION * peak).max(1.0);
-    }
-    let mut best: Option<(f64, Option<f64>, Option<f64>)> = None;
-    for r in rows {
-        let (Some(n), Some(sx)) = (cell(r, cn), cell(r, cs)) else {
-            continue;
-        };
-        if n + 1e-9 < threshold || sx.is_nan() {
-            continue;
-        }
-        if best.is_none_or(|(b, _, _)| sx < b) {
-            best = Some((sx, cell(r, ct), csf.and_then(|c| cell(r, c))));
-        }
-    }
-    Some(LoadedOrder {
-        target_beads: target,
-        target_from_config: from_config,
-        min_beads: threshold,
-        window_from_peak,
-        min_nematic_order: best.map(|b| b.0),
-        t_min_s: best.and_then(|b| b.1),
-        shape_factor_at_min: best.and_then(|b| b.2),
-    })
-}
-
-fn invalid(message: String) -> io::Error {
-    io::Error::new(io::ErrorKind::InvalidData, message)
-}
-
-fn csv_err(path: &Path, e: csv::Error) -> io::Error {
-    invalid(format!("{}: {e}", path.display()))
-}
-
-/// Mean and sample standard deviation (n − 1); the mean is `None` without values, the std
-/// `None` with fewer than two.
-pub fn mean_std(xs: &[f64]) -> (Option<f64>, Option<f64>) {
-    if xs.is_empty() {
-        return (None, None);
-    }
-    let n = xs.len() as f64;
-    let mean = xs.iter().sum::<f64>() / n;
-    if xs.len() < 2 {
-        return (Some(mean), None);
-    }
-    let var = xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0);
-    (Some(mean), Some(var.sqrt()))
-}
-
-fn cell(x: Option<f64>) -> String {
-    x.map(fmt_f64).unwrap_or_default()
-}
-
-fn value_cell(v: &Option<Value>) -> String {
-    match v {
-        None => String::new(),
-        Some(Value::String(s)) => s.clone(),
-        Some(other) => show(other),
-    }
-}
-
-/// A number field of summary.json (`None` if absent or null).
-fn num(summary: &serde_json::Value, key: &str) -> Option<f64> {
-    summary.get(key).and_then(serde_json::Value::as_f64)
-}
-
-fn int(summary: &serde_json::Value, key: &str) -> Option<u64> {
-    summary.get(key).and_then(serde_json::Value::as_u64)
-}
-
-fn sum_ints(summary: &serde_json::Value, keys: &[&str]) -> Option<u64> {
-    keys.iter().map(|k| int(summary, k)).sum()
-}
-
-fn read_summary(path: &Path) -> io::Result<serde_json::Value> {
-    let text = fs::read_to_string(path)
-        .map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", path.display())))?;
-    serde_json::from_str(&text).map_err(|e| invalid(format!("{}: {e}", path.display())))
-}
-
-fn write_csv(path: &Path, header: &[String], rows: &[Vec<String>]) -> io::Result<()> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(header).map_err(|e| csv_err(path, e))?;
-    for row in rows {
-        w.write_record(row).map_err(|e| csv_err(path, e))?;
-    }
-    let bytes = w
-        .into_inner()
-        .map_err(|e| invalid(format!("{}: {e}", path.display())))?;
-    write_atomic(path, &bytes)
-}
-
-/// A replicate's time series: header and rows of numbers (`None` where a cell is not a number).
-struct Series {
-    header: Vec<String>,
-    rows: Vec<Vec<Option<f64>>>,
-}
-
-fn read_series(path: &Path) -> io::Result<Series> {
-    let mut r = csv::Reader::from_path(path).map_err(|e| csv_err(path, e))?;
-    let header: Vec<String> = r
-        .headers()
-        .map_err(|e| csv_err(path, e))?
-        .iter()
-        .map(str::to_string)
-        .collect();
-    if header.first().map(String::as_str) != Some("t_s") {
-        return Err(invalid(format!(
-            "{}: the first column is not t_s",
-            path.display()
-        )));
-    }
-    let mut rows = Vec::new();
-    for rec in r.records() {
-        let rec = rec.map_err(|e| csv_err(path, e))?;
-        rows.push(rec.iter().map(|c| c.trim().parse::<f64>().ok()).collect());
-    }
-    Ok(Series { header, rows })
-}
-
-/// Mean ± sample std of every numeric column over the replicates, on the union of their sample
-/// times; `n` = the replicates with a sample at that time (a run that ended early contributes
-/// nothing after its end). The [`PER_BEAD_COLUMNS`] skip samples with `n_beads` = 0.
-fn aggregate_series(series: &[(String, Series)]) -> io::Result<(Vec<String>, Vec<Vec<String>>)> {
-    let Some((first_dir, first)) = series.first() else {
-        return Ok((vec!["t_s".into(), "n".into()], Vec::new()));
-    };
-    for (dir, s) in series {
-        if s.header != first.header {
-            return Err(invalid(format!(
-                "{dir}/timeseries.csv: its columns differ from those of {first_dir}/timeseries.csv"
-            )));
-        }
-    }
-    let ncol = first.header.len();
-    // Numeric columns: every cell of every replicate parses (t_s must).
-    let numeric: Vec<usize> = (1..ncol)
-        .filter(|&c| {
-            series
-                .iter()
-                .all(|(_, s)| s.rows.iter().all(|r| r.get(c).copied().flatten().is_some()))
-        })
-        .collect();
-    let mut times: Vec<f64> = Vec::new();
-    let mut index: Vec<HashMap<u64, usize>> = Vec::new();
-    for (dir, s) in series {
-        let mut map = HashMap::new();
-        for (i, row) in s.rows.iter().enumerate() {
-            let t = row.first().copied().flatten().ok_or_else(|| {
-                invalid(format!(
-                    "{dir}/timeseries.csv: row {}: t_s is not a number",
-                    i + 2
-                ))
-            })?;
-            map.insert(t.to_bits(), i);
-            times.push(t);
-        }
-        index.push(map);
-    }
-    times.sort_by(f64::total_cmp);
-    times.dedup();
-    let mut header = vec!["t_s".to_string(), "n".to_string()];
-    for &c in &numeric {
-        header.push(format!("{}_mean", first.header[c]));
-        header.push(format!("{}_std", first.header[c]));
-    }
-    let n_beads = first.header.iter().position(|h| h == "n_beads");
-    let per_bead: Vec<bool> = first
-        .header
-        .iter()
-        .map(|h| PER_BEAD_COLUMNS.contains(&h.as_str()))
-        .collect();
-    let mut rows = Vec::with_capacity(times.len());
-    for t in times {
-        let present: Vec<&Vec<Option<f64>>> = series
-            .iter()
-            .zip(&index)
-            .filter_map(|((_, s), map)| map.get(&t.to_bits()).map(|&i| &s.rows[i]))
-            .collect();
-        let mut row = vec![fmt_f64(t), present.len().to_string()];
-        for &c in &numeric {
-            let xs: Vec<f64> = present
-                .iter()
-                .filter(|r| !per_bead[c] || n_beads.and_then(|nb| r[nb]) != Some(0.0))
-                .filter_map(|r| r[c])
-                .collect();
-            let (m, s) = mean_std(&xs);
-            row.push(cell(m));
-            row.push(cell(s));
-        }
-        rows.push(row);
-    }
-    Ok((header, rows))
-}
-
-/// Aggregates the complete runs of a sweep directory: writes `conditions.csv`,
-/// `conditions_summary.csv`, `aggregate/p{point:03}.csv` and `sweep_summary.json`, each
-/// atomically. `wall_s`: the sweep's wall time, recorded in `sweep_summary.json` (null if
-/// unknown). Incomplete and failed runs are left out and listed in the report.
-pub fn aggregate(
-    sweep_dir: &Path,
-    plan: &Plan,
-    wall_s: Option<f64>,
-) -> io::Result<AggregateReport> {
-    let mut report = AggregateReport {
-        runs: plan.runs.len(),
-        ..Default::default()
-    };
-    let mut summaries: HashMap<usize, serde_json::Value> = HashMap::new();
-    for run in &plan.runs {
-        let dir = sweep_dir.join(&run.dir);
-        match run_status(&dir) {
-            RunStatus::Complete => {
-                summaries.insert(run.index, read_summary(&dir.join("summary.json"))?);
-                report.complete += 1;
-            }
-            RunStatus::Failed(msg) => report.failed.push((run.index, run.dir.clone(), msg)),
-            RunStatus::Incomplete | RunStatus::Missing => report.missing.push(run.dir.clone()),
-        }
-    }
-    // One pass over the complete runs, point by point, reading each run's timeseries.csv and
-    // config.toml once: the per-run statistics of the loaded window (existing run directories
-    // need no rerun) and the point's mean time series, aggregate/p{point}.csv.
-    fs::create_dir_all(sweep_dir.join("aggregate"))?;
-    let mut loaded: HashMap<usize, Option<LoadedOrder>> = HashMap::new();
-    for point in &plan.points {
-        let mut series = Vec::new();
-        for run in plan.runs_of(point.point) {
-            if summaries.contains_key(&run.index) {
-                let dir = sweep_dir.join(&run.dir);
-                let raw = read_series(&dir.join("timeseries.csv"))?;
-                let model = run_model(&dir);
-                let target = model
-                    .as_ref()
-                    .map(|m| m.protocol.target_beads(&m.force, &m.axon));
-                loaded.insert(run.index, loaded_order(&raw.header, &raw.rows, target));
-                let interval = model.map(|m| m.run.sample_interval);
-                series.push((run.dir.clone(), on_sampling_grid(raw, interval)));
-            }
-        }
-        let (header, rows) = aggregate_series(&series)?;
-        write_csv(
-            &sweep_dir.join(aggregate_file_name(point.point)),
-            &header,
-            &rows,
-        )?;
-    }
-    let loaded_stat = |index: usize, key: &str| -> Option<f64> {
-        let l = loaded.get(&index).copied().flatten()?;
-        match key {
-            "min_nematic_order_loaded" => l.min_nematic_order,
-            "t_min_nematic_order_loaded_s" => l.t_min_s,
-            "shape_factor_at_min_nematic_loaded" => l.shape_factor_at_min,
-            _ => None,
-        }
-    };
-    // A statistic of a run: from the loaded window or from summary.json.
-    let stat = |index: usize, s: &serde_json::Value, key: &str| -> Option<f64> {
-        if key.contains("_loaded") {
-            loaded_stat(index, key)
-        } else {
-            num(s, key)
-        }
-    };
-    let values_of = |p: usize| -> Vec<String> {
-        plan.points
-            .get(p)
-            .map(|pt| pt.values.iter().map(value_cell).collect())
-            .unwrap_or_else(|| vec![String::new(); plan.columns.len()])
-    };
-
-    // conditions.csv
-    let mut header: Vec<String> = vec!["point".into()];
-    header.extend(plan.columns.iter().cloned());
-    header.push("replicate".into());
-    header.push("seed".into());
-    header.extend(CONDITION_COLUMNS.iter().map(|c| c.to_string()));
-    let mut rows = Vec::new();
-    for run in &plan.runs {
-        let Some(s) = summaries.get(&run.index) else {
-            continue;
-        };
-        let relief = num(s, "relief_time_s");
-        let mut row = vec![run.point.to_string()];
-        row.extend(values_of(run.point));
-        row.push(run.replicate.to_string());
-        row.push(run.seed.to_string());
-        row.push(cell(relief));
-        row.push(if relief.is_some() { "1" } else { "0" }.into());
-        for key in [
-            "min_nematic_order",
-            "t_min_nematic_order_s",
-            "shape_factor_at_min_nematic",
-        ] {
-            row.push(cell(num(s, key)));
-        }
-        let window = loaded.get(&run.index).copied().flatten();
-        row.push(
-            window
-                .map(|l| l.target_beads.to_string())
-                .unwrap_or_default(),
-        );
-        row.push(cell(window.map(|l| l.min_beads)));
-        for key in [
-            "min_nematic_order_loaded",
-            "t_min_nematic_order_loaded_s",
-            "shape_factor_at_min_nematic_loaded",
-        ] {
-            row.push(cell(loaded_stat(run.index, key)));
-        }
-        for key in ["max_dilation", "min_mean_abs_vx"] {
-            row.push(cell(num(s, key)));
-        }
-        let ints = [
-            sum_ints(s, &["exits_back_antero", "exits_back_retro"]),
-            sum_ints(s, &["exits_far_antero", "exits_far_retro"]),
-            int(s, "steps"),
-        ];
-        row.extend(
-            ints.iter()
-                .map(|x| x.map(|v| v.to_string()).unwrap_or_default()),
-        );
-        row.push(cell(num(s, "wall_s")));
-        rows.push(row);
-    }
-    write_csv(&sweep_dir.join("conditions.csv"), &header, &rows)?;
-
-    // conditions_summary.csv
-    let mut header: Vec<String> = vec!["point".into()];
-    header.extend(plan.columns.iter().cloned());
-    header.extend(summary_stat_columns().into_iter().skip(1));
-    let mut rows = Vec::new();
-    for point in &plan.points {
-        let done: Vec<(usize, &serde_json::Value)> = plan
-            .runs_of(point.point)
-            .filter_map(|r| summaries.get(&r.index).map(|s| (r.index, s)))
-            .collect();
-        let relief: Vec<f64> = done
-            .iter()
-            .filter_map(|(_, s)| num(s, "relief_time_s"))
-            .collect();
-        let mut row = vec![point.point.to_string()];
-        row.extend(values_of(point.point));
-        row.push(done.len().to_string());
-        row.push(if done.is_empty() {
-            String::new()
-        } else {
-            fmt_f64(relief.len() as f64 / done.len() as f64)
-        });
-        let (m, s) = mean_std(&relief);
-        row.push(cell(m));
-        row.push(cell(s));
-        for key in SUMMARY_STATS {
-            let xs: Vec<f64> = done.iter().filter_map(|(i, s)| stat(*i, s, key)).collect();
-            let (m, s) = mean_std(&xs);
-            row.push(cell(m));
-            row.push(cell(s));
-        }
-        rows.push(row);
-    }
-    write_csv(&sweep_dir.join("conditions_summary.csv"), &header, &rows)?;
-
-    // sweep_summary.json
-    let failed: Vec<serde_json::Value> = report
-        .failed
-        .iter()
-        .map(|(i, dir, msg)| serde_json::json!({"index": i, "dir": dir, "message": msg}))
-        .collect();
-    let summary = serde_json::json!({
-        "name": plan.name,
-        "design": plan.design,
-        "points": plan.points.len(),
-        "replicates": plan.replicates,
-        "runs": plan.runs.len(),
-        "master_seed": plan.master_seed,
-        "columns": plan.columns,
-        "axes": plan.axes,
-        "wall_s": wall_s,
-        "runs_complete": report.complete,
-        "runs_failed": report.failed.len(),
-        "runs_missing": report.missing.len(),
-        "failed": failed,
-        "missing": report.missing,
-    });
-    let text = serde_json::to_string_pretty(&summary).map_err(io::Error::other)? + "\n";
-    write_atomic(&sweep_dir.join("sweep_summary.json"), text.as_bytes())?;
-    Ok(report)
 }
 
 /// The default sweep directory of a sweep file: `sweeps/<file stem>`.

@@ -1,7 +1,9 @@
 //! Plots: every figure drawn from tiny synthetic sweep directories (2 replicates) in the layout of
 //! docs/sweeps.md. (The sigmoid fit's own tests are in crates/io/tests/fit.rs.)
 
-use axonjam_viz::plot::data::{Sweep, CHAIN, DENSITY, FISSION, FUSION, STIFFNESS};
+use axonjam_io::results::axis::{CHAIN, DENSITY, FISSION, FUSION, STIFFNESS};
+use axonjam_io::results::{field_names, TimeseriesRow};
+use axonjam_viz::plot::data::Sweep;
 use axonjam_viz::plot::{detect, plot_dir, plot_sweep};
 use std::fmt::Write as _;
 use std::fs;
@@ -9,7 +11,7 @@ use std::path::Path;
 
 /// The columns of a synthetic aggregate/pNNN.csv: those the run writer writes (after `t_s`).
 fn series() -> &'static [&'static str] {
-    &axonjam_io::run_dir::TIMESERIES_COLUMNS[1..]
+    &field_names::<TimeseriesRow>()[1..]
 }
 
 /// Writes a synthetic sweep directory with `points` (each a list of axis values, in `axes`

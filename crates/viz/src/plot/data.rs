@@ -1,69 +1,18 @@
 //! Reading a sweep directory (docs/sweeps.md): `conditions.csv` (one row per run),
 //! `conditions_summary.csv` (one row per point) and `aggregate/pPPP.csv` (mean and std time
-//! series per point). Only these three are needed to draw every figure.
+//! series per point), in the formats of `axonjam_io::results`. Only these three are needed to
+//! draw every figure.
 
 use super::PlotError;
+use axonjam_io::results::{
+    mean_column, stat, Ensemble, PointConditions, RunConditions, CONDITIONS_SUMMARY_FILE,
+};
+use axonjam_io::sweep::aggregate_file_name;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// Density φ/φmax.
-pub const DENSITY: &str = "mitochondria.density_fraction";
-/// Beads per mitochondrion N_chain.
-pub const CHAIN: &str = "mitochondria.beads_per_mitochondrion";
-/// Chain bending rigidity k_b,mito [N·m²].
-pub const STIFFNESS: &str = "mitochondria.bending_rigidity_n_m2";
-/// Fission rate [1/s].
-pub const FISSION: &str = "lifecycle.fission_rate_per_s";
-/// Fusion rate [1/s].
-pub const FUSION: &str = "lifecycle.fusion_rate_per_s";
-
-/// One CSV table: header and rows of cells (empty cell = no value).
-#[derive(Clone, Debug, Default)]
-pub struct Table {
-    pub header: Vec<String>,
-    pub rows: Vec<Vec<String>>,
-}
-
-impl Table {
-    pub fn read(path: &Path) -> Result<Table, PlotError> {
-        let mut r = csv::ReaderBuilder::new()
-            .has_headers(true)
-            .from_path(path)
-            .map_err(|e| PlotError::new(format!("{}: {e}", path.display())))?;
-        let header = r
-            .headers()
-            .map_err(|e| PlotError::new(format!("{}: {e}", path.display())))?
-            .iter()
-            .map(str::to_string)
-            .collect();
-        let mut rows = Vec::new();
-        for rec in r.records() {
-            let rec = rec.map_err(|e| PlotError::new(format!("{}: {e}", path.display())))?;
-            rows.push(rec.iter().map(str::to_string).collect());
-        }
-        Ok(Table { header, rows })
-    }
-
-    pub fn col(&self, name: &str) -> Option<usize> {
-        self.header.iter().position(|h| h == name)
-    }
-
-    /// The cell of `row` in column `name` as a number (None if empty, absent or not a number).
-    pub fn num(&self, row: usize, name: &str) -> Option<f64> {
-        let c = self.col(name)?;
-        self.rows[row].get(c)?.trim().parse().ok()
-    }
-
-    /// The whole column `name` as numbers.
-    pub fn column(&self, name: &str) -> Option<Vec<Option<f64>>> {
-        let c = self.col(name)?;
-        Some(
-            self.rows
-                .iter()
-                .map(|r| r.get(c).and_then(|s| s.trim().parse().ok()))
-                .collect(),
-        )
-    }
+fn plot_error(e: std::io::Error) -> PlotError {
+    PlotError::new(e.to_string())
 }
 
 /// A time series with ±1 std: (t, mean, std) for the samples where the mean has a value.
@@ -131,70 +80,62 @@ pub struct Sweep {
 impl Sweep {
     /// True if `dir` looks like a sweep directory (has `conditions_summary.csv`).
     pub fn is_sweep_dir(dir: &Path) -> bool {
-        dir.join("conditions_summary.csv").is_file()
+        dir.join(CONDITIONS_SUMMARY_FILE).is_file()
     }
 
     /// Reads `conditions_summary.csv` and `conditions.csv` of `dir`.
     pub fn load(dir: &Path) -> Result<Sweep, PlotError> {
-        let summary = Table::read(&dir.join("conditions_summary.csv"))?;
-        let conditions = Table::read(&dir.join("conditions.csv"))?;
-        let fixed = axonjam_io::sweep::summary_stat_columns();
-        let axes: Vec<String> = summary
-            .header
-            .iter()
-            .filter(|h| !fixed.contains(h))
-            .cloned()
-            .collect();
+        let summary = PointConditions::read(dir).map_err(plot_error)?;
+        let conditions = RunConditions::read(dir).map_err(plot_error)?;
         let mut points = Vec::new();
-        for (r, row) in summary.rows.iter().enumerate() {
-            let index = summary
-                .num(r, "point")
-                .ok_or_else(|| PlotError::new(format!("{}: row {r} has no point", dir.display())))?
-                as usize;
+        for row in &summary.rows {
+            let index = row.point;
             let mut values = BTreeMap::new();
             let mut labels = BTreeMap::new();
-            for a in &axes {
-                let cell = row[summary.col(a).unwrap()].trim().to_string();
+            for (a, cell) in summary.axes.iter().zip(&row.axes) {
                 if let Ok(v) = cell.parse::<f64>() {
                     values.insert(a.clone(), v);
                 } else if cell == "true" || cell == "false" {
                     values.insert(a.clone(), if cell == "true" { 1.0 } else { 0.0 });
                 }
-                labels.insert(a.clone(), cell);
+                labels.insert(a.clone(), cell.clone());
             }
             let mut relief_times = Vec::new();
             let mut t_min_nematic = Vec::new();
-            for cr in 0..conditions.rows.len() {
-                if conditions.num(cr, "point").map(|p| p as usize) == Some(index) {
-                    relief_times.push(conditions.num(cr, "relief_time_s"));
-                    if let Some(t) = conditions.num(cr, "t_min_nematic_order_s") {
-                        t_min_nematic.push(t);
-                    }
+            for run in conditions.rows.iter().filter(|r| r.point == index) {
+                relief_times.push(run.row.relief_time_s);
+                if let Some(t) = run.row.t_min_nematic_order_s {
+                    t_min_nematic.push(t);
                 }
             }
+            let p = &row.row;
+            let min_nematic = p.get(stat::MIN_NEMATIC_ORDER);
+            let min_nematic_loaded = p.get(stat::MIN_NEMATIC_ORDER_LOADED);
+            let sf_at_min = p.get(stat::SHAPE_FACTOR_AT_MIN_NEMATIC);
+            let max_dilation = p.get(stat::MAX_DILATION);
             points.push(Point {
                 index,
                 values,
                 labels,
-                n: summary.num(r, "n").unwrap_or(0.0) as usize,
-                relieved_fraction: summary.num(r, "relieved_fraction"),
-                relief_mean: summary.num(r, "relief_time_mean_s"),
-                relief_std: summary.num(r, "relief_time_std_s"),
-                min_nematic_mean: summary.num(r, "min_nematic_order_mean"),
-                min_nematic_std: summary.num(r, "min_nematic_order_std"),
-                min_nematic_loaded_mean: summary.num(r, "min_nematic_order_loaded_mean"),
-                min_nematic_loaded_std: summary.num(r, "min_nematic_order_loaded_std"),
-                sf_at_min_mean: summary.num(r, "shape_factor_at_min_nematic_mean"),
-                sf_at_min_std: summary.num(r, "shape_factor_at_min_nematic_std"),
-                max_dilation_mean: summary.num(r, "max_dilation_mean"),
-                max_dilation_std: summary.num(r, "max_dilation_std"),
+                n: p.relief.n,
+                relieved_fraction: p.relief.relieved_fraction,
+                relief_mean: p.relief.relief_time_mean_s,
+                relief_std: p.relief.relief_time_std_s,
+                min_nematic_mean: min_nematic.mean,
+                min_nematic_std: min_nematic.std,
+                min_nematic_loaded_mean: min_nematic_loaded.mean,
+                min_nematic_loaded_std: min_nematic_loaded.std,
+                sf_at_min_mean: sf_at_min.mean,
+                sf_at_min_std: sf_at_min.std,
+                max_dilation_mean: max_dilation.mean,
+                max_dilation_std: max_dilation.std,
                 relief_times,
                 t_min_nematic,
             });
         }
         Ok(Sweep {
             dir: dir.to_path_buf(),
-            axes,
+            axes: summary.axes,
             points,
         })
     }
@@ -239,28 +180,27 @@ impl Sweep {
     }
 
     /// Reads `aggregate/pPPP.csv` of `point`.
-    pub fn aggregate(&self, point: usize) -> Result<Table, PlotError> {
-        Table::read(&self.dir.join("aggregate").join(format!("p{point:03}.csv")))
+    pub fn aggregate(&self, point: usize) -> Result<Ensemble, PlotError> {
+        Ensemble::read(&self.dir.join(aggregate_file_name(point))).map_err(plot_error)
     }
 
     /// The mean ± std series of timeseries column `column` (e.g. `mean_abs_vx`) of `point`.
     pub fn band(&self, point: usize, column: &str) -> Result<Band, PlotError> {
-        let t = self.aggregate(point)?;
-        let ts = t.column("t_s").ok_or_else(|| {
+        let e = self.aggregate(point)?;
+        let ts = e.t_s().ok_or_else(|| {
             PlotError::new(format!(
                 "{}: aggregate p{point:03} has no t_s",
                 self.dir.display()
             ))
         })?;
-        let mean = t.column(&format!("{column}_mean")).ok_or_else(|| {
+        let mean = e.mean(column).ok_or_else(|| {
             PlotError::new(format!(
-                "{}: aggregate p{point:03} has no {column}_mean",
-                self.dir.display()
+                "{}: aggregate p{point:03} has no {}",
+                self.dir.display(),
+                mean_column(column)
             ))
         })?;
-        let std = t
-            .column(&format!("{column}_std"))
-            .unwrap_or_else(|| vec![None; ts.len()]);
+        let std = e.std(column).unwrap_or_else(|| vec![None; ts.len()]);
         let mut b = Band::default();
         for i in 0..ts.len() {
             if let (Some(x), Some(m)) = (ts[i], mean[i]) {

@@ -24,10 +24,14 @@
 use super::chart::{
     Bar, BarGroup, BarPanel, Figure, HeatPanel, Kind, LinePanel, Panel, RefLine, Series,
 };
-use super::data::{close, Point, Sweep, CHAIN, DENSITY, FISSION, FUSION, STIFFNESS};
+use super::data::{close, Point, Sweep};
 use super::fit::{fit_sigmoid, Sigmoid};
 use super::style::{self, num, GREY, INK};
 use super::PlotError;
+use axonjam_core::observe::RELIEF_FRACTION;
+use axonjam_io::column;
+use axonjam_io::results::axis::{CHAIN, DENSITY, FISSION, FUSION, STIFFNESS};
+use axonjam_io::results::TimeseriesRow as Ts;
 use plotters::style::RGBColor;
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -44,8 +48,6 @@ const MIN_SX_LABEL: &str = "minimum Sₓ";
 const MIN_SX_LOADED_LABEL: &str = "minimum Sₓ, n_beads ≥ N/2";
 const SF_MIN_LABEL: &str = "SF at minimum Sₓ";
 const DENSITY_LABEL: &str = "density φ / φmax";
-/// The relief threshold of ⟨|vₓ|⟩ (95 % of v0), drawn dotted.
-const RELIEF_THRESHOLD: f64 = 0.95;
 
 /// Label and colour of one value of an axis.
 fn label(axis: &str, v: f64) -> String {
@@ -189,9 +191,10 @@ fn relief_lines(points: &[&Point], by: &str) -> Vec<RefLine> {
         .collect()
 }
 
+/// The relief threshold of ⟨|vₓ|⟩ (in units of v0), drawn dotted.
 fn threshold() -> RefLine {
     RefLine {
-        at: RELIEF_THRESHOLD,
+        at: RELIEF_FRACTION,
         color: GREY,
     }
 }
@@ -256,7 +259,7 @@ pub fn fig2_of(sweep: &Sweep, out: &Path) -> Out {
         &s,
         &pts,
         DENSITY,
-        "mean_abs_vx",
+        column!(Ts, mean_abs_vx),
         "2C  speed along the axon",
         VX_LABEL,
     )?;
@@ -266,7 +269,7 @@ pub fn fig2_of(sweep: &Sweep, out: &Path) -> Out {
         &s,
         &pts,
         DENSITY,
-        "mean_speed",
+        column!(Ts, mean_speed),
         "2C (inset)  full speed",
         V_LABEL,
     )?;
@@ -318,7 +321,7 @@ pub fn fig3_of(sweep: &Sweep, out: &Path) -> Out {
         &s,
         &pts,
         STIFFNESS,
-        "nematic_order",
+        column!(Ts, nematic_order),
         &format!("3B  nematic order at φ = {} φmax", num(dmax)),
         SX_LABEL,
     )?;
@@ -336,7 +339,7 @@ pub fn fig3_of(sweep: &Sweep, out: &Path) -> Out {
         &s,
         &pts,
         STIFFNESS,
-        "shape_factor",
+        column!(Ts, shape_factor),
         &format!("3D  shape factor at φ = {} φmax", num(dmax)),
         SF_LABEL,
     )?;
@@ -424,7 +427,7 @@ pub fn s2_of(sweep: &Sweep, out: &Path) -> Out {
             &s,
             &pts,
             STIFFNESS,
-            "nematic_order",
+            column!(Ts, nematic_order),
             &format!("S2{}  nematic order at φ = {} φmax", l(2 * i), num(d)),
             SX_LABEL,
         )?));
@@ -432,7 +435,7 @@ pub fn s2_of(sweep: &Sweep, out: &Path) -> Out {
             &s,
             &pts,
             STIFFNESS,
-            "shape_factor",
+            column!(Ts, shape_factor),
             &format!("S2{}  shape factor at φ = {} φmax", l(2 * i + 1), num(d)),
             SF_LABEL,
         )?));
@@ -495,7 +498,7 @@ pub fn s3_of(sweep: &Sweep, out: &Path) -> Out {
             &s,
             &pts,
             CHAIN,
-            "nematic_order",
+            column!(Ts, nematic_order),
             &format!("S3{}  nematic order at φ = {} φmax", letter(i), num(d)),
             SX_LABEL,
         )?));
@@ -503,7 +506,7 @@ pub fn s3_of(sweep: &Sweep, out: &Path) -> Out {
             &s,
             &pts,
             CHAIN,
-            "shape_factor",
+            column!(Ts, shape_factor),
             &format!(
                 "S3{}  shape factor at φ = {} φmax",
                 letter(dens.len() + i),
@@ -668,7 +671,7 @@ fn lifecycle_of(sweep: &Sweep, axis: &str, letters: [&str; 4], out: &Path) -> Ou
         &s,
         &pts,
         axis,
-        "mean_chain_length",
+        column!(Ts, mean_chain_length),
         &format!("5{}  chain length, {what}", letters[0]),
         "mean chain length (beads)",
     )?;
@@ -676,7 +679,7 @@ fn lifecycle_of(sweep: &Sweep, axis: &str, letters: [&str; 4], out: &Path) -> Ou
         &s,
         &pts,
         axis,
-        "nematic_order",
+        column!(Ts, nematic_order),
         &format!("5{}  nematic order, {what}", letters[1]),
         SX_LABEL,
     )?;
@@ -684,7 +687,7 @@ fn lifecycle_of(sweep: &Sweep, axis: &str, letters: [&str; 4], out: &Path) -> Ou
         &s,
         &pts,
         axis,
-        "shape_factor",
+        column!(Ts, shape_factor),
         &format!("5{}  shape factor, {what}", letters[2]),
         SF_LABEL,
     )?;
@@ -820,12 +823,12 @@ pub fn fig6_of(sweep: &Sweep, out: &Path) -> Out {
         Ok(panel)
     };
     let b = mk(
-        "max_dilation",
+        column!(Ts, max_dilation),
         "6B  maximum membrane dilation",
         "max dilation ρ/R0 − 1",
     )?;
     let mut c = mk(
-        "mean_abs_vx",
+        column!(Ts, mean_abs_vx),
         "6C  speed along the axon, deformable axon",
         VX_LABEL,
     )?;

@@ -17,7 +17,8 @@ pub mod figures;
 pub mod fit;
 pub mod style;
 
-use data::{Sweep, CHAIN, DENSITY, FISSION, FUSION, STIFFNESS};
+use axonjam_io::results::axis::{CHAIN, DENSITY, FISSION, FUSION, STIFFNESS};
+use data::Sweep;
 use std::path::{Path, PathBuf};
 
 /// A plotting failure: one line naming the file or the figure and the reason.

@@ -1,0 +1,60 @@
+//! The summary of a run (`summary.json`, [`Summary`]) from its samples and its final state.
+
+use axonjam_core::observe::{self, RELIEF_FRACTION};
+use axonjam_core::sim::{Sample, Simulation};
+use axonjam_core::units;
+use axonjam_io::results::Summary;
+
+/// The summary of a run from its samples. `wall_s`: the run's wall time; `frames`: the
+/// trajectory frames recorded.
+pub fn summarize(samples: &[Sample], sim: &Simulation, wall_s: f64, frames: u64) -> Summary {
+    let t: Vec<f64> = samples.iter().map(|s| units::time_to_s(s.t)).collect();
+    let vx: Vec<f64> = samples.iter().map(|s| s.speeds.mean_abs_vx).collect();
+    // Samples without beads carry no speed or order: leave them out of minima.
+    let with_beads: Vec<usize> = (0..samples.len())
+        .filter(|&i| samples[i].n_beads > 0)
+        .collect();
+    let tb: Vec<f64> = with_beads.iter().map(|&i| t[i]).collect();
+    let vb: Vec<f64> = with_beads.iter().map(|&i| vx[i]).collect();
+    let threshold = RELIEF_FRACTION * sim.reference_speed();
+    let relief = observe::relief_time(&tb, &vb, threshold);
+    let sx: Vec<f64> = with_beads
+        .iter()
+        .map(|&i| samples[i].nematic_order)
+        .collect();
+    let i_s = observe::argmin(&sx);
+    let i_v = observe::argmin(&vb);
+    let e = sim.counters.exits;
+    Summary {
+        relief_time_s: relief,
+        min_nematic_order: i_s.map_or(0.0, |i| sx[i]),
+        t_min_nematic_order_s: i_s.map_or(0.0, |i| tb[i]),
+        shape_factor_at_min_nematic: i_s.map_or(0.0, |i| samples[with_beads[i]].shape_factor),
+        max_dilation: samples.iter().map(|s| s.max_dilation).fold(0.0, f64::max),
+        steps: sim.step,
+        wall_s,
+        seed: sim.model.seed,
+        t_end_s: units::time_to_s(sim.time),
+        ended_by: if sim.injector.done && sim.mito.n_beads() == 0 {
+            "all_beads_left".into()
+        } else {
+            "t_max".into()
+        },
+        min_mean_abs_vx: i_v.map_or(0.0, |i| vb[i]),
+        t_min_mean_abs_vx_s: i_v.map_or(0.0, |i| tb[i]),
+        generated_mitochondria: sim.injector.generated_mitochondria,
+        generated_beads: sim.injector.generated_beads,
+        exits_far_antero: e.far_antero,
+        exits_far_retro: e.far_retro,
+        exits_back_antero: e.back_antero,
+        exits_back_retro: e.back_retro,
+        wall_contacts: e.wall_contacts,
+        beads_remaining: sim.mito.n_beads(),
+        fissions: sim.counters.fissions,
+        fusions: sim.counters.fusions,
+        mixed_fusions: sim.counters.mixed_fusions,
+        max_leaked_beads: samples.iter().map(|s| s.leaked_beads).max().unwrap_or(0),
+        samples: samples.len(),
+        frames,
+    }
+}

@@ -1,0 +1,901 @@
+//! The results schema: one row type per results file, shared by the writers (the run writer,
+//! the sweep aggregation) and the readers (the plots, the claims report, the CLI).
+//!
+//! ```text
+//! run directory   timeseries.csv            TimeseriesRow, one per sample
+//!                 summary.json              Summary
+//! sweep directory conditions.csv            PointRow<RunConditions>, one per complete run
+//!                 conditions_summary.csv    PointRow<PointConditions>, one per point
+//!                 aggregate/pPPP.csv        EnsembleRow, one per sample time of the point
+//!                 sweep_summary.json        SweepSummary
+//! ```
+//!
+//! Fixed columns are the field names of the row types ([`field_names`]); the dynamic ones are
+//! named by one function each: the sweep axes are the varied config keys ([`axis`] names the
+//! ones the figures and claims know), and the mean and std columns of a statistic or a time
+//! series column are [`mean_column`] and [`std_column`]. Every CSV file is read with [`Table`].
+//!
+//! Cells: floats in the time series with six decimals; floats elsewhere in their shortest
+//! round-trip form ([`fmt_f64`]: `0.3`, `30.0`, `1e-19`); an empty cell is a missing value.
+
+use crate::run_dir::{read_json, write_atomic};
+use axonjam_core::sim::Sample;
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use std::io;
+use std::path::Path;
+
+/// `timeseries.csv` of a run directory.
+pub const TIMESERIES_FILE: &str = "timeseries.csv";
+/// `summary.json` of a run directory (written last: its presence marks a complete run).
+pub const SUMMARY_FILE: &str = "summary.json";
+/// `conditions.csv` of a sweep directory.
+pub const CONDITIONS_FILE: &str = "conditions.csv";
+/// `conditions_summary.csv` of a sweep directory.
+pub const CONDITIONS_SUMMARY_FILE: &str = "conditions_summary.csv";
+/// `sweep_summary.json` of a sweep directory.
+pub const SWEEP_SUMMARY_FILE: &str = "sweep_summary.json";
+
+/// The sweep axes (dotted config keys) that the figures and the claims report look for.
+pub mod axis {
+    /// Density φ/φmax.
+    pub const DENSITY: &str = "mitochondria.density_fraction";
+    /// Beads per mitochondrion N_chain.
+    pub const CHAIN: &str = "mitochondria.beads_per_mitochondrion";
+    /// Chain bending rigidity k_b,mito [N·m²].
+    pub const STIFFNESS: &str = "mitochondria.bending_rigidity_n_m2";
+    /// Fission rate [1/s].
+    pub const FISSION: &str = "lifecycle.fission_rate_per_s";
+    /// Fusion rate [1/s].
+    pub const FUSION: &str = "lifecycle.fusion_rate_per_s";
+}
+
+/// The name of a column of a row type, checked against the type's fields at compile time:
+/// `column!(TimeseriesRow, n_beads)` is `"n_beads"`.
+#[macro_export]
+macro_rules! column {
+    ($row:ty, $field:ident) => {{
+        #[allow(dead_code)]
+        fn field_exists(row: &$row) {
+            let _ = &row.$field;
+        }
+        stringify!($field)
+    }};
+}
+
+/// The field names of a row type, in declaration order: its fixed columns.
+pub fn field_names<T: DeserializeOwned>() -> &'static [&'static str] {
+    serde_aux::serde_introspection::serde_introspect::<T>()
+}
+
+fn owned(names: &[&str]) -> Vec<String> {
+    names.iter().map(|s| s.to_string()).collect()
+}
+
+/// The mean column of a statistic or a time series column: `<name>_mean`.
+pub fn mean_column(name: &str) -> String {
+    format!("{name}_mean")
+}
+
+/// The sample-std column of a statistic or a time series column: `<name>_std`.
+pub fn std_column(name: &str) -> String {
+    format!("{name}_std")
+}
+
+/// A float, shortest round-trip form (`0.3`, `30.0`, `1e-19`; `nan`, `inf`, `-inf`).
+pub fn fmt_f64(x: f64) -> String {
+    if x.is_nan() {
+        "nan".into()
+    } else if x.is_infinite() {
+        if x > 0.0 { "inf" } else { "-inf" }.into()
+    } else {
+        format!("{x:?}")
+    }
+}
+
+/// Serde helpers for cells.
+mod cell {
+    use super::*;
+
+    /// A float with six decimals (the time series).
+    pub fn fixed6<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&format!("{x:.6}"))
+    }
+
+    /// A float in shortest form.
+    pub fn shortest<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&fmt_f64(*x))
+    }
+
+    /// An optional float in shortest form, empty if missing.
+    pub fn shortest_opt<S: Serializer>(x: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
+        match x {
+            Some(x) => s.serialize_str(&fmt_f64(*x)),
+            None => s.serialize_none(),
+        }
+    }
+
+    /// An optional number, missing if the cell is empty or not a number.
+    pub fn lenient<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
+        d: D,
+    ) -> Result<Option<T>, D::Error> {
+        csv::invalid_option(d)
+    }
+
+    /// A JSON float that may be null (serde_json writes a non-finite float as null): NaN.
+    pub fn null_as_nan<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading and writing CSV
+// ---------------------------------------------------------------------------------------------
+
+fn invalid(path: &Path, e: impl std::fmt::Display) -> io::Error {
+    io::Error::new(
+        io::ErrorKind::InvalidData,
+        format!("{}: {e}", path.display()),
+    )
+}
+
+/// A CSV file as read (the csv crate): its header and its records of text cells. Every results
+/// file is read through this.
+#[derive(Clone, Debug, Default)]
+pub struct Table {
+    pub header: csv::StringRecord,
+    pub rows: Vec<csv::StringRecord>,
+}
+
+impl Table {
+    /// Reads `path`; errors name the file.
+    pub fn read(path: &Path) -> io::Result<Table> {
+        let mut r = csv::Reader::from_path(path).map_err(|e| invalid(path, e))?;
+        let header = r.headers().map_err(|e| invalid(path, e))?.clone();
+        let rows = r
+            .records()
+            .collect::<Result<_, _>>()
+            .map_err(|e| invalid(path, e))?;
+        Ok(Table { header, rows })
+    }
+
+    /// The header as owned strings.
+    pub fn columns(&self) -> Vec<String> {
+        self.header.iter().map(str::to_string).collect()
+    }
+
+    /// The index of column `name`.
+    pub fn col(&self, name: &str) -> Option<usize> {
+        self.header.iter().position(|h| h == name)
+    }
+
+    /// A cell as text (`None` if the column or the cell is absent).
+    pub fn cell(&self, row: usize, name: &str) -> Option<&str> {
+        self.rows.get(row)?.get(self.col(name)?)
+    }
+
+    /// A cell as a number (`None` if absent, empty or not a number).
+    pub fn num(&self, row: usize, name: &str) -> Option<f64> {
+        self.cell(row, name)?.trim().parse().ok()
+    }
+
+    /// The whole column `name` as numbers.
+    pub fn column(&self, name: &str) -> Option<Vec<Option<f64>>> {
+        let c = self.col(name)?;
+        Some(
+            self.rows
+                .iter()
+                .map(|r| r.get(c).and_then(|s| s.trim().parse().ok()))
+                .collect(),
+        )
+    }
+
+    /// Every cell as a number (`None` where a cell is not one).
+    pub fn numbers(&self) -> Vec<Vec<Option<f64>>> {
+        self.rows
+            .iter()
+            .map(|r| r.iter().map(|c| c.trim().parse().ok()).collect())
+            .collect()
+    }
+
+    /// Row `row` as a row type, its fields taken by column name (other columns ignored).
+    pub fn record<R: DeserializeOwned>(&self, row: usize) -> Result<R, csv::Error> {
+        self.rows[row].deserialize(Some(&self.header))
+    }
+}
+
+/// Writes a CSV file atomically: `header`, then one record per row (see [`write_atomic`]).
+pub fn write_csv<R: Serialize>(path: &Path, header: &[String], rows: &[R]) -> io::Result<()> {
+    let mut w = csv::WriterBuilder::new()
+        .has_headers(false)
+        .from_writer(Vec::new());
+    w.write_record(header).map_err(|e| invalid(path, e))?;
+    for row in rows {
+        w.serialize(row).map_err(|e| invalid(path, e))?;
+    }
+    let bytes = w.into_inner().map_err(|e| invalid(path, e))?;
+    write_atomic(path, &bytes)
+}
+
+// ---------------------------------------------------------------------------------------------
+// A run: timeseries.csv and summary.json
+// ---------------------------------------------------------------------------------------------
+
+/// One row of `timeseries.csv`: DESIGN.md's columns, then per-direction speeds, exits and leaks.
+/// Speeds in units of v0; counts cumulative.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TimeseriesRow {
+    #[serde(serialize_with = "cell::fixed6")]
+    pub t_s: f64,
+    pub n_beads: usize,
+    pub n_mitochondria: usize,
+    #[serde(serialize_with = "cell::fixed6")]
+    pub mean_abs_vx: f64,
+    #[serde(serialize_with = "cell::fixed6")]
+    pub mean_speed: f64,
+    #[serde(serialize_with = "cell::fixed6")]
+    pub nematic_order: f64,
+    #[serde(serialize_with = "cell::fixed6")]
+    pub shape_factor: f64,
+    #[serde(serialize_with = "cell::fixed6")]
+    pub mean_chain_length: f64,
+    pub fissions: u64,
+    pub fusions: u64,
+    pub exits_far: u64,
+    pub exits_back: u64,
+    #[serde(serialize_with = "cell::fixed6")]
+    pub max_dilation: f64,
+    #[serde(serialize_with = "cell::fixed6")]
+    pub mean_abs_vx_antero: f64,
+    #[serde(serialize_with = "cell::fixed6")]
+    pub mean_abs_vx_retro: f64,
+    pub exits_far_antero: u64,
+    pub exits_far_retro: u64,
+    pub exits_back_antero: u64,
+    pub exits_back_retro: u64,
+    pub leaked_beads: usize,
+}
+
+impl TimeseriesRow {
+    /// The columns of `timeseries.csv`.
+    pub fn columns() -> Vec<String> {
+        owned(field_names::<TimeseriesRow>())
+    }
+
+    /// The row of a sample.
+    pub fn of(s: &Sample) -> TimeseriesRow {
+        let e = s.exits;
+        TimeseriesRow {
+            t_s: s.t,
+            n_beads: s.n_beads,
+            n_mitochondria: s.n_mitochondria,
+            mean_abs_vx: s.speeds.mean_abs_vx,
+            mean_speed: s.speeds.mean_speed,
+            nematic_order: s.nematic_order,
+            shape_factor: s.shape_factor,
+            mean_chain_length: s.mean_chain_length,
+            fissions: s.fissions,
+            fusions: s.fusions,
+            exits_far: e.far(),
+            exits_back: e.back(),
+            max_dilation: s.max_dilation,
+            mean_abs_vx_antero: s.speeds.mean_abs_vx_antero,
+            mean_abs_vx_retro: s.speeds.mean_abs_vx_retro,
+            exits_far_antero: e.far_antero,
+            exits_far_retro: e.far_retro,
+            exits_back_antero: e.back_antero,
+            exits_back_retro: e.back_retro,
+            leaked_beads: s.leaked_beads,
+        }
+    }
+}
+
+/// Columns of `timeseries.csv` that are averages over the beads present: undefined when the axon
+/// is empty (`n_beads` = 0, e.g. the last sample of a run that ended because every bead left,
+/// which the run writes with zeros).
+pub const PER_BEAD_COLUMNS: [&str; 7] = [
+    column!(TimeseriesRow, mean_abs_vx),
+    column!(TimeseriesRow, mean_speed),
+    column!(TimeseriesRow, nematic_order),
+    column!(TimeseriesRow, shape_factor),
+    column!(TimeseriesRow, mean_chain_length),
+    column!(TimeseriesRow, mean_abs_vx_antero),
+    column!(TimeseriesRow, mean_abs_vx_retro),
+];
+
+/// `summary.json`. Keys missing from a file (one written by an older version) read as 0, empty
+/// or null; a null float reads as NaN.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[serde(default)]
+pub struct Summary {
+    /// First time after the minimum of ⟨|v_x|⟩ at which ⟨|v_x|⟩ ≥ 0.95 v0; null if never.
+    pub relief_time_s: Option<f64>,
+    #[serde(deserialize_with = "cell::null_as_nan")]
+    pub min_nematic_order: f64,
+    #[serde(deserialize_with = "cell::null_as_nan")]
+    pub t_min_nematic_order_s: f64,
+    #[serde(deserialize_with = "cell::null_as_nan")]
+    pub shape_factor_at_min_nematic: f64,
+    /// Max over samples of the max radial dilation (0 for a fixed axon).
+    #[serde(deserialize_with = "cell::null_as_nan")]
+    pub max_dilation: f64,
+    pub steps: u64,
+    #[serde(deserialize_with = "cell::null_as_nan")]
+    pub wall_s: f64,
+    // ---- beyond DESIGN.md's keys ----
+    pub seed: u64,
+    #[serde(deserialize_with = "cell::null_as_nan")]
+    pub t_end_s: f64,
+    /// "all_beads_left" or "t_max".
+    pub ended_by: String,
+    #[serde(deserialize_with = "cell::null_as_nan")]
+    pub min_mean_abs_vx: f64,
+    #[serde(deserialize_with = "cell::null_as_nan")]
+    pub t_min_mean_abs_vx_s: f64,
+    pub generated_mitochondria: usize,
+    pub generated_beads: usize,
+    pub exits_far_antero: u64,
+    pub exits_far_retro: u64,
+    pub exits_back_antero: u64,
+    pub exits_back_retro: u64,
+    /// Exit rule "far" only: times a bead was stopped at its own entrance.
+    pub wall_contacts: u64,
+    pub beads_remaining: usize,
+    pub fissions: u64,
+    pub fusions: u64,
+    pub mixed_fusions: u64,
+    pub max_leaked_beads: usize,
+    pub samples: usize,
+    pub frames: u64,
+}
+
+impl Summary {
+    /// Reads `summary.json` of a run directory.
+    pub fn read(run_dir: &Path) -> io::Result<Summary> {
+        read_json(&run_dir.join(SUMMARY_FILE))
+    }
+
+    /// Writes `summary.json` of a run directory atomically.
+    pub fn write(&self, run_dir: &Path) -> io::Result<()> {
+        let text = serde_json::to_string_pretty(self).map_err(io::Error::other)?;
+        write_atomic(&run_dir.join(SUMMARY_FILE), text.as_bytes())
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// A sweep: conditions.csv, conditions_summary.csv, aggregate/pPPP.csv, sweep_summary.json
+// ---------------------------------------------------------------------------------------------
+
+/// The column of the point index, first in `conditions.csv` and `conditions_summary.csv`.
+pub const POINT_COLUMN: &str = "point";
+
+/// A row of `conditions.csv` (`R` = [`RunConditions`]) or `conditions_summary.csv`
+/// ([`PointConditions`]): `point`, one cell per sweep axis, then the fixed columns of `R`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PointRow<R> {
+    pub point: usize,
+    /// The axis cells: numbers in shortest form, strings without quotes, empty if the point's
+    /// configuration has no such key.
+    pub axes: Vec<String>,
+    pub row: R,
+}
+
+/// A `conditions.csv` or `conditions_summary.csv` file, read.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PointTable<R> {
+    /// The axis columns (the varied keys), in file order.
+    pub axes: Vec<String>,
+    pub rows: Vec<PointRow<R>>,
+}
+
+/// The header of a file of [`PointRow`]s: `point`, the axes, the fixed columns.
+pub fn point_header(axes: &[String], fixed: &[String]) -> Vec<String> {
+    let mut h = vec![POINT_COLUMN.to_string()];
+    h.extend(axes.iter().cloned());
+    h.extend(fixed.iter().cloned());
+    h
+}
+
+/// Reads a file of [`PointRow`]s whose fixed columns are `fixed`: every other column (but
+/// `point`) is an axis. `row` reads the fixed part of a row.
+fn read_point_table<R>(
+    path: &Path,
+    fixed: &[String],
+    row: impl Fn(&Table, usize) -> Result<R, String>,
+) -> io::Result<PointTable<R>> {
+    let t = Table::read(path)?;
+    let axes: Vec<(usize, String)> = t
+        .header
+        .iter()
+        .enumerate()
+        .filter(|(_, h)| *h != POINT_COLUMN && !fixed.iter().any(|f| f == h))
+        .map(|(i, h)| (i, h.to_string()))
+        .collect();
+    let mut rows = Vec::with_capacity(t.rows.len());
+    for r in 0..t.rows.len() {
+        let at = |e: String| invalid(path, format!("row {}: {e}", r + 2));
+        let point = t
+            .num(r, POINT_COLUMN)
+            .ok_or_else(|| at("no point".into()))? as usize;
+        rows.push(PointRow {
+            point,
+            axes: axes
+                .iter()
+                .map(|(i, _)| t.rows[r].get(*i).unwrap_or("").trim().to_string())
+                .collect(),
+            row: row(&t, r).map_err(at)?,
+        });
+    }
+    Ok(PointTable {
+        axes: axes.into_iter().map(|(_, h)| h).collect(),
+        rows,
+    })
+}
+
+/// The columns of `conditions.csv` after `point` and the axes: one complete run.
+/// `target_beads` and the `*_loaded` columns come from the run's `config.toml` and
+/// `timeseries.csv` (the loaded window), `replicate` and `seed` from the plan, the others from
+/// its `summary.json`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct RunConditions {
+    pub replicate: usize,
+    pub seed: u64,
+    #[serde(
+        serialize_with = "cell::shortest_opt",
+        deserialize_with = "cell::lenient"
+    )]
+    pub relief_time_s: Option<f64>,
+    /// 1 if relieved, 0 if not.
+    pub relieved: u8,
+    #[serde(
+        serialize_with = "cell::shortest_opt",
+        deserialize_with = "cell::lenient"
+    )]
+    pub min_nematic_order: Option<f64>,
+    #[serde(
+        serialize_with = "cell::shortest_opt",
+        deserialize_with = "cell::lenient"
+    )]
+    pub t_min_nematic_order_s: Option<f64>,
+    #[serde(
+        serialize_with = "cell::shortest_opt",
+        deserialize_with = "cell::lenient"
+    )]
+    pub shape_factor_at_min_nematic: Option<f64>,
+    /// The bead count N the loaded window is defined from.
+    #[serde(deserialize_with = "cell::lenient")]
+    pub target_beads: Option<usize>,
+    /// The loaded window: samples with `n_beads` at least this.
+    #[serde(
+        serialize_with = "cell::shortest_opt",
+        deserialize_with = "cell::lenient"
+    )]
+    pub loaded_min_beads: Option<f64>,
+    #[serde(
+        serialize_with = "cell::shortest_opt",
+        deserialize_with = "cell::lenient"
+    )]
+    pub min_nematic_order_loaded: Option<f64>,
+    #[serde(
+        serialize_with = "cell::shortest_opt",
+        deserialize_with = "cell::lenient"
+    )]
+    pub t_min_nematic_order_loaded_s: Option<f64>,
+    #[serde(
+        serialize_with = "cell::shortest_opt",
+        deserialize_with = "cell::lenient"
+    )]
+    pub shape_factor_at_min_nematic_loaded: Option<f64>,
+    #[serde(
+        serialize_with = "cell::shortest_opt",
+        deserialize_with = "cell::lenient"
+    )]
+    pub max_dilation: Option<f64>,
+    #[serde(
+        serialize_with = "cell::shortest_opt",
+        deserialize_with = "cell::lenient"
+    )]
+    pub min_mean_abs_vx: Option<f64>,
+    /// Both directions summed.
+    #[serde(deserialize_with = "cell::lenient")]
+    pub exits_back: Option<u64>,
+    #[serde(deserialize_with = "cell::lenient")]
+    pub exits_far: Option<u64>,
+    #[serde(deserialize_with = "cell::lenient")]
+    pub steps: Option<u64>,
+    /// The only column that differs between two sweeps of the same plan.
+    #[serde(
+        serialize_with = "cell::shortest_opt",
+        deserialize_with = "cell::lenient"
+    )]
+    pub wall_s: Option<f64>,
+}
+
+impl RunConditions {
+    /// The fixed columns of `conditions.csv`.
+    pub fn columns() -> Vec<String> {
+        owned(field_names::<RunConditions>())
+    }
+
+    /// The header of `conditions.csv`.
+    pub fn header(axes: &[String]) -> Vec<String> {
+        point_header(axes, &Self::columns())
+    }
+
+    /// Reads `conditions.csv` of a sweep directory.
+    pub fn read(sweep_dir: &Path) -> io::Result<PointTable<RunConditions>> {
+        read_point_table(
+            &sweep_dir.join(CONDITIONS_FILE),
+            &Self::columns(),
+            |t, r| t.record(r).map_err(|e| e.to_string()),
+        )
+    }
+}
+
+/// A mean and a sample std (`None`: no values, or fewer than two for the std).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct MeanStd {
+    #[serde(serialize_with = "cell::shortest_opt")]
+    pub mean: Option<f64>,
+    #[serde(serialize_with = "cell::shortest_opt")]
+    pub std: Option<f64>,
+}
+
+/// A statistic of `conditions_summary.csv`: the `conditions.csv` column it summarises over a
+/// point's complete replicates, as [`mean_column`] and [`std_column`] of its name.
+#[derive(Clone, Copy, Debug)]
+pub struct Stat {
+    pub name: &'static str,
+    pub of: fn(&RunConditions) -> Option<f64>,
+}
+
+impl PartialEq for Stat {
+    fn eq(&self, other: &Stat) -> bool {
+        self.name == other.name
+    }
+}
+
+macro_rules! stat {
+    ($field:ident) => {
+        Stat {
+            name: column!(RunConditions, $field),
+            of: |r| r.$field,
+        }
+    };
+}
+
+/// The statistics of `conditions_summary.csv`.
+pub mod stat {
+    use super::{RunConditions, Stat};
+    pub const MIN_NEMATIC_ORDER: Stat = stat!(min_nematic_order);
+    /// Over the loaded window (n_beads ≥ N/2).
+    pub const MIN_NEMATIC_ORDER_LOADED: Stat = stat!(min_nematic_order_loaded);
+    pub const SHAPE_FACTOR_AT_MIN_NEMATIC: Stat = stat!(shape_factor_at_min_nematic);
+    pub const SHAPE_FACTOR_AT_MIN_NEMATIC_LOADED: Stat = stat!(shape_factor_at_min_nematic_loaded);
+    pub const MAX_DILATION: Stat = stat!(max_dilation);
+}
+
+/// The statistics of `conditions_summary.csv`, in file order.
+pub const SUMMARY_STATS: [Stat; 5] = [
+    stat::MIN_NEMATIC_ORDER,
+    stat::MIN_NEMATIC_ORDER_LOADED,
+    stat::SHAPE_FACTOR_AT_MIN_NEMATIC,
+    stat::SHAPE_FACTOR_AT_MIN_NEMATIC_LOADED,
+    stat::MAX_DILATION,
+];
+
+/// The relief columns of `conditions_summary.csv`, after `point` and the axes.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct ReliefConditions {
+    /// Replicates complete.
+    pub n: usize,
+    /// Relieved replicates / complete ones (empty without complete replicates).
+    #[serde(
+        serialize_with = "cell::shortest_opt",
+        deserialize_with = "cell::lenient"
+    )]
+    pub relieved_fraction: Option<f64>,
+    /// Over the relieved replicates only.
+    #[serde(
+        serialize_with = "cell::shortest_opt",
+        deserialize_with = "cell::lenient"
+    )]
+    pub relief_time_mean_s: Option<f64>,
+    #[serde(
+        serialize_with = "cell::shortest_opt",
+        deserialize_with = "cell::lenient"
+    )]
+    pub relief_time_std_s: Option<f64>,
+}
+
+/// The columns of `conditions_summary.csv` after `point` and the axes: one point.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct PointConditions {
+    pub relief: ReliefConditions,
+    /// One per [`SUMMARY_STATS`], in order.
+    pub stats: Vec<MeanStd>,
+}
+
+impl PointConditions {
+    /// A statistic.
+    pub fn get(&self, stat: Stat) -> MeanStd {
+        SUMMARY_STATS
+            .iter()
+            .position(|s| *s == stat)
+            .and_then(|i| self.stats.get(i).copied())
+            .unwrap_or_default()
+    }
+
+    /// The fixed columns of `conditions_summary.csv`.
+    pub fn columns() -> Vec<String> {
+        let mut cols = owned(field_names::<ReliefConditions>());
+        for s in SUMMARY_STATS {
+            cols.push(mean_column(s.name));
+            cols.push(std_column(s.name));
+        }
+        cols
+    }
+
+    /// The header of `conditions_summary.csv`.
+    pub fn header(axes: &[String]) -> Vec<String> {
+        point_header(axes, &Self::columns())
+    }
+
+    /// Reads `conditions_summary.csv` of a sweep directory. A statistic without columns (a
+    /// file of an older version) has no values.
+    pub fn read(sweep_dir: &Path) -> io::Result<PointTable<PointConditions>> {
+        read_point_table(
+            &sweep_dir.join(CONDITIONS_SUMMARY_FILE),
+            &Self::columns(),
+            |t, r| {
+                Ok(PointConditions {
+                    relief: t.record(r).map_err(|e| e.to_string())?,
+                    stats: SUMMARY_STATS
+                        .iter()
+                        .map(|s| MeanStd {
+                            mean: t.num(r, &mean_column(s.name)),
+                            std: t.num(r, &std_column(s.name)),
+                        })
+                        .collect(),
+                })
+            },
+        )
+    }
+}
+
+/// The columns of `conditions_summary.csv` that are not sweep axes, in file order: `point`, then
+/// (after the axis columns) [`PointConditions::columns`]. Readers tell axis columns from
+/// statistics by this list.
+pub fn summary_stat_columns() -> Vec<String> {
+    let mut cols = vec![POINT_COLUMN.to_string()];
+    cols.extend(PointConditions::columns());
+    cols
+}
+
+/// The first two columns of `aggregate/pPPP.csv`: the sample time and the replicates with a
+/// sample there.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct EnsembleTime {
+    #[serde(serialize_with = "cell::shortest")]
+    pub t_s: f64,
+    pub n: usize,
+}
+
+/// One row of `aggregate/pPPP.csv`: a sample time, then the mean and std over the replicates of
+/// every numeric `timeseries.csv` column (columns [`mean_column`], [`std_column`]).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct EnsembleRow {
+    pub time: EnsembleTime,
+    pub values: Vec<MeanStd>,
+}
+
+impl EnsembleRow {
+    /// The header of an aggregate file over the time series columns `columns`.
+    pub fn header(columns: &[String]) -> Vec<String> {
+        let mut h = owned(field_names::<EnsembleTime>());
+        for c in columns {
+            h.push(mean_column(c));
+            h.push(std_column(c));
+        }
+        h
+    }
+}
+
+/// An `aggregate/pPPP.csv` file, read.
+#[derive(Clone, Debug, Default)]
+pub struct Ensemble {
+    pub table: Table,
+}
+
+impl Ensemble {
+    pub fn read(path: &Path) -> io::Result<Ensemble> {
+        Ok(Ensemble {
+            table: Table::read(path)?,
+        })
+    }
+
+    /// The sample times.
+    pub fn t_s(&self) -> Option<Vec<Option<f64>>> {
+        self.table.column(column!(EnsembleTime, t_s))
+    }
+
+    /// The mean of time series column `column` (e.g. `mean_abs_vx`) at each sample time.
+    pub fn mean(&self, column: &str) -> Option<Vec<Option<f64>>> {
+        self.table.column(&mean_column(column))
+    }
+
+    /// Its std.
+    pub fn std(&self, column: &str) -> Option<Vec<Option<f64>>> {
+        self.table.column(&std_column(column))
+    }
+}
+
+/// A failed run in [`SweepSummary`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FailedRun {
+    pub dir: String,
+    pub index: usize,
+    pub message: String,
+}
+
+/// `sweep_summary.json`. Fields in alphabetical order, the order of the file's keys.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepSummary {
+    /// Grid only: the axes in file order.
+    pub axes: Vec<crate::sweep::Axis>,
+    /// The varied keys.
+    pub columns: Vec<String>,
+    pub design: String,
+    pub failed: Vec<FailedRun>,
+    pub master_seed: u64,
+    /// Run directories without a result.
+    pub missing: Vec<String>,
+    pub name: String,
+    pub points: usize,
+    pub replicates: usize,
+    pub runs: usize,
+    pub runs_complete: usize,
+    pub runs_failed: usize,
+    pub runs_missing: usize,
+    /// The sweep's wall time (null if unknown, e.g. with `--aggregate-only`).
+    pub wall_s: Option<f64>,
+}
+
+impl SweepSummary {
+    /// Writes `sweep_summary.json` of a sweep directory atomically.
+    pub fn write(&self, sweep_dir: &Path) -> io::Result<()> {
+        let text = serde_json::to_string_pretty(self).map_err(io::Error::other)? + "\n";
+        write_atomic(&sweep_dir.join(SWEEP_SUMMARY_FILE), text.as_bytes())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn per_bead_columns_are_timeseries_columns() {
+        let cols = TimeseriesRow::columns();
+        assert_eq!(cols.len(), 20);
+        assert_eq!(cols[0], "t_s");
+        assert_eq!(cols[19], "leaked_beads");
+        for c in PER_BEAD_COLUMNS {
+            assert!(cols.iter().any(|x| x == c), "{c}");
+        }
+    }
+
+    #[test]
+    fn rows_are_written_in_the_file_formats() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.csv");
+        let row = TimeseriesRow {
+            t_s: 0.05,
+            n_beads: 3,
+            mean_abs_vx: 1.0 / 3.0,
+            ..Default::default()
+        };
+        write_csv(&path, &TimeseriesRow::columns(), &[row]).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let line = text.lines().nth(1).unwrap();
+        assert!(
+            line.starts_with("0.050000,3,0,0.333333,0.000000,"),
+            "{line}"
+        );
+
+        let run = PointRow {
+            point: 1,
+            axes: vec!["0.3".into(), "far".into()],
+            row: RunConditions {
+                replicate: 2,
+                seed: 7,
+                relief_time_s: Some(30.0),
+                relieved: 1,
+                min_nematic_order: Some(f64::NAN),
+                target_beads: Some(81),
+                loaded_min_beads: Some(1e-19),
+                exits_back: Some(4),
+                ..Default::default()
+            },
+        };
+        let axes = vec!["a.b".to_string(), "c.d".to_string()];
+        write_csv(
+            &path,
+            &RunConditions::header(&axes),
+            std::slice::from_ref(&run),
+        )
+        .unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let line = text.lines().nth(1).unwrap();
+        assert_eq!(line, "1,0.3,far,2,7,30.0,1,nan,,,81,1e-19,,,,,,4,,,");
+        let back = RunConditions::read_from(&path);
+        assert_eq!(back.axes, axes);
+        assert_eq!(back.rows[0].point, 1);
+        assert_eq!(back.rows[0].axes, run.axes);
+        assert_eq!(back.rows[0].row.exits_back, Some(4));
+        assert_eq!(back.rows[0].row.relief_time_s, Some(30.0));
+        assert!(back.rows[0].row.min_nematic_order.unwrap().is_nan());
+        assert_eq!(back.rows[0].row.t_min_nematic_order_s, None);
+
+        let ens = EnsembleRow {
+            time: EnsembleTime { t_s: 0.1, n: 2 },
+            values: vec![
+                MeanStd {
+                    mean: Some(1.5),
+                    std: Some(0.5f64.sqrt()),
+                },
+                MeanStd {
+                    mean: Some(5.0),
+                    std: None,
+                },
+            ],
+        };
+        let cols = vec!["a".to_string(), "b".to_string()];
+        write_csv(&path, &EnsembleRow::header(&cols), &[ens]).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(
+            text,
+            "t_s,n,a_mean,a_std,b_mean,b_std\n0.1,2,1.5,0.7071067811865476,5.0,\n"
+        );
+    }
+
+    impl RunConditions {
+        fn read_from(path: &Path) -> PointTable<RunConditions> {
+            read_point_table(path, &Self::columns(), |t, r| {
+                t.record(r).map_err(|e| e.to_string())
+            })
+            .unwrap()
+        }
+    }
+
+    #[test]
+    fn summary_reads_files_without_newer_keys_and_null_floats() {
+        let s: Summary = serde_json::from_str(
+            r#"{"relief_time_s": null, "min_nematic_order": null, "steps": 3}"#,
+        )
+        .unwrap();
+        assert_eq!(s.relief_time_s, None);
+        assert!(s.min_nematic_order.is_nan());
+        assert_eq!(s.steps, 3);
+        assert_eq!(s.wall_contacts, 0);
+    }
+
+    #[test]
+    fn summary_columns_name_the_stats() {
+        let cols = summary_stat_columns();
+        assert_eq!(
+            cols[..5],
+            [
+                "point",
+                "n",
+                "relieved_fraction",
+                "relief_time_mean_s",
+                "relief_time_std_s"
+            ]
+        );
+        assert_eq!(cols[5], "min_nematic_order_mean");
+        assert_eq!(cols.last().unwrap(), "max_dilation_std");
+        assert_eq!(cols.len(), 15);
+    }
+}
