@@ -7,6 +7,8 @@
 //! the same sweep run locally; a task whose runs are deleted (as if killed) must be named by
 //! `collect`, and the command it prints must fill the gap.
 
+use axonjam_io::column;
+use axonjam_io::results::{RunConditions, Table, CONDITIONS_FILE};
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -108,16 +110,18 @@ impl Cluster {
     }
 }
 
-/// conditions.csv without its wall_s column.
-fn conditions_without_wall(sweep: &Path) -> String {
-    let text = String::from_utf8(read(&sweep.join("conditions.csv"))).unwrap();
-    let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
-    let wall = rows[0].iter().position(|h| *h == "wall_s").unwrap();
-    rows.iter()
+/// conditions.csv without its wall_s column, header first.
+fn conditions_without_wall(sweep: &Path) -> Vec<Vec<String>> {
+    let t = Table::read(&sweep.join(CONDITIONS_FILE)).unwrap();
+    let wall = t.col(column!(RunConditions, wall_s)).unwrap();
+    std::iter::once(&t.header)
+        .chain(&t.rows)
         .map(|r| {
-            let mut r = r.clone();
-            r.remove(wall);
-            r.join(",") + "\n"
+            r.iter()
+                .enumerate()
+                .filter(|(i, _)| *i != wall)
+                .map(|(_, c)| c.to_string())
+                .collect()
         })
         .collect()
 }
@@ -287,7 +291,7 @@ fn a_job_array_on_a_real_slurm_matches_the_local_sweep_and_collect_fills_gaps() 
     );
     // The conditions now hold the two complete runs only.
     let partial = conditions_without_wall(&dir);
-    assert_eq!(partial.lines().count(), 3, "{partial}");
+    assert_eq!(partial.len(), 3, "{partial:?}");
 
     // Run the printed command as it is.
     let args: Vec<&str> = resubmit.split_whitespace().skip(1).collect();

@@ -1,6 +1,8 @@
 //! `axonjam sweep`: outputs, resume after a kill, serial vs parallel, incompatible plans, failed
 //! runs. Sweep files in tests/data/sweep/.
 
+use axonjam_io::column;
+use axonjam_io::results::{RunConditions, Table, CONDITIONS_FILE};
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -25,19 +27,21 @@ fn run_dirs(sweep: &Path) -> Vec<PathBuf> {
     v
 }
 
-/// conditions.csv without its wall_s column (the only one that differs between identical runs).
-/// Its cells hold no commas or quotes, so splitting on commas is enough.
+/// conditions.csv without its wall_s column (the only one that differs between identical runs),
+/// header first.
 fn conditions_without_wall(sweep: &Path) -> Vec<Vec<String>> {
-    let text = String::from_utf8(read(&sweep.join("conditions.csv"))).unwrap();
-    let mut rows: Vec<Vec<String>> = text
-        .lines()
-        .map(|l| l.split(',').map(str::to_string).collect())
-        .collect();
-    let wall = rows[0].iter().position(|h| h == "wall_s").unwrap();
-    for row in &mut rows {
-        row.remove(wall);
-    }
-    rows
+    let t = Table::read(&sweep.join(CONDITIONS_FILE)).unwrap();
+    let wall = t.col(column!(RunConditions, wall_s)).unwrap();
+    std::iter::once(&t.header)
+        .chain(&t.rows)
+        .map(|r| {
+            r.iter()
+                .enumerate()
+                .filter(|(i, _)| *i != wall)
+                .map(|(_, c)| c.to_string())
+                .collect()
+        })
+        .collect()
 }
 
 #[test]

@@ -107,19 +107,21 @@ mod cell {
         s.serialize_str(&fmt_f64(*x))
     }
 
-    /// An optional float in shortest form, empty if missing.
-    pub fn shortest_opt<S: Serializer>(x: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
-        match x {
-            Some(x) => s.serialize_str(&fmt_f64(*x)),
-            None => s.serialize_none(),
-        }
-    }
+    /// An optional float in shortest form, empty if missing; read as missing if the cell is
+    /// empty or not a number.
+    pub mod opt_f64 {
+        use super::*;
 
-    /// An optional number, missing if the cell is empty or not a number.
-    pub fn lenient<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
-        d: D,
-    ) -> Result<Option<T>, D::Error> {
-        csv::invalid_option(d)
+        pub fn serialize<S: Serializer>(x: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
+            match x {
+                Some(x) => s.serialize_str(&fmt_f64(*x)),
+                None => s.serialize_none(),
+            }
+        }
+
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+            csv::invalid_option(d)
+        }
     }
 
     /// A JSON float that may be null (serde_json writes a non-finite float as null): NaN.
@@ -441,74 +443,41 @@ fn read_point_table<R>(
 pub struct RunConditions {
     pub replicate: usize,
     pub seed: u64,
-    #[serde(
-        serialize_with = "cell::shortest_opt",
-        deserialize_with = "cell::lenient"
-    )]
+    #[serde(with = "cell::opt_f64")]
     pub relief_time_s: Option<f64>,
     /// 1 if relieved, 0 if not.
     pub relieved: u8,
-    #[serde(
-        serialize_with = "cell::shortest_opt",
-        deserialize_with = "cell::lenient"
-    )]
+    #[serde(with = "cell::opt_f64")]
     pub min_nematic_order: Option<f64>,
-    #[serde(
-        serialize_with = "cell::shortest_opt",
-        deserialize_with = "cell::lenient"
-    )]
+    #[serde(with = "cell::opt_f64")]
     pub t_min_nematic_order_s: Option<f64>,
-    #[serde(
-        serialize_with = "cell::shortest_opt",
-        deserialize_with = "cell::lenient"
-    )]
+    #[serde(with = "cell::opt_f64")]
     pub shape_factor_at_min_nematic: Option<f64>,
     /// The bead count N the loaded window is defined from.
-    #[serde(deserialize_with = "cell::lenient")]
+    #[serde(deserialize_with = "csv::invalid_option")]
     pub target_beads: Option<usize>,
     /// The loaded window: samples with `n_beads` at least this.
-    #[serde(
-        serialize_with = "cell::shortest_opt",
-        deserialize_with = "cell::lenient"
-    )]
+    #[serde(with = "cell::opt_f64")]
     pub loaded_min_beads: Option<f64>,
-    #[serde(
-        serialize_with = "cell::shortest_opt",
-        deserialize_with = "cell::lenient"
-    )]
+    #[serde(with = "cell::opt_f64")]
     pub min_nematic_order_loaded: Option<f64>,
-    #[serde(
-        serialize_with = "cell::shortest_opt",
-        deserialize_with = "cell::lenient"
-    )]
+    #[serde(with = "cell::opt_f64")]
     pub t_min_nematic_order_loaded_s: Option<f64>,
-    #[serde(
-        serialize_with = "cell::shortest_opt",
-        deserialize_with = "cell::lenient"
-    )]
+    #[serde(with = "cell::opt_f64")]
     pub shape_factor_at_min_nematic_loaded: Option<f64>,
-    #[serde(
-        serialize_with = "cell::shortest_opt",
-        deserialize_with = "cell::lenient"
-    )]
+    #[serde(with = "cell::opt_f64")]
     pub max_dilation: Option<f64>,
-    #[serde(
-        serialize_with = "cell::shortest_opt",
-        deserialize_with = "cell::lenient"
-    )]
+    #[serde(with = "cell::opt_f64")]
     pub min_mean_abs_vx: Option<f64>,
     /// Both directions summed.
-    #[serde(deserialize_with = "cell::lenient")]
+    #[serde(deserialize_with = "csv::invalid_option")]
     pub exits_back: Option<u64>,
-    #[serde(deserialize_with = "cell::lenient")]
+    #[serde(deserialize_with = "csv::invalid_option")]
     pub exits_far: Option<u64>,
-    #[serde(deserialize_with = "cell::lenient")]
+    #[serde(deserialize_with = "csv::invalid_option")]
     pub steps: Option<u64>,
     /// The only column that differs between two sweeps of the same plan.
-    #[serde(
-        serialize_with = "cell::shortest_opt",
-        deserialize_with = "cell::lenient"
-    )]
+    #[serde(with = "cell::opt_f64")]
     pub wall_s: Option<f64>,
 }
 
@@ -536,9 +505,9 @@ impl RunConditions {
 /// A mean and a sample std (`None`: no values, or fewer than two for the std).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct MeanStd {
-    #[serde(serialize_with = "cell::shortest_opt")]
+    #[serde(serialize_with = "cell::opt_f64::serialize")]
     pub mean: Option<f64>,
-    #[serde(serialize_with = "cell::shortest_opt")]
+    #[serde(serialize_with = "cell::opt_f64::serialize")]
     pub std: Option<f64>,
 }
 
@@ -592,21 +561,12 @@ pub struct ReliefConditions {
     /// Replicates complete.
     pub n: usize,
     /// Relieved replicates / complete ones (empty without complete replicates).
-    #[serde(
-        serialize_with = "cell::shortest_opt",
-        deserialize_with = "cell::lenient"
-    )]
+    #[serde(with = "cell::opt_f64")]
     pub relieved_fraction: Option<f64>,
     /// Over the relieved replicates only.
-    #[serde(
-        serialize_with = "cell::shortest_opt",
-        deserialize_with = "cell::lenient"
-    )]
+    #[serde(with = "cell::opt_f64")]
     pub relief_time_mean_s: Option<f64>,
-    #[serde(
-        serialize_with = "cell::shortest_opt",
-        deserialize_with = "cell::lenient"
-    )]
+    #[serde(with = "cell::opt_f64")]
     pub relief_time_std_s: Option<f64>,
 }
 
