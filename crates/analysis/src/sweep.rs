@@ -28,6 +28,8 @@ pub struct AggregateReport {
     pub missing: Vec<String>,
 }
 
+/// The loaded window of a run: the samples with `n_beads ≥ LOADED_FRACTION · target_beads`
+/// (or `LOADED_FRACTION` of the run's peak `n_beads` if it never gets there; [`loaded_order`]).
 pub const LOADED_FRACTION: f64 = 0.5;
 
 /// The minimum nematic order of a run over its loaded window (see [`loaded_order`]).

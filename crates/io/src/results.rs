@@ -294,7 +294,8 @@ impl TimeseriesRow {
 
 /// Columns of `timeseries.csv` that are averages over the beads present: undefined when the axon
 /// is empty (`n_beads` = 0, e.g. the last sample of a run that ended because every bead left,
-/// which the run writes with zeros).
+/// which the run writes with zeros). The ensemble mean (`aggregate/pPPP.csv`) leaves such
+/// samples out instead of averaging a zero speed or order in.
 pub const PER_BEAD_COLUMNS: [&str; 7] = [
     column!(TimeseriesRow, mean_abs_vx),
     column!(TimeseriesRow, mean_speed),
