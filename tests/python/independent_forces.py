@@ -1,13 +1,13 @@
 #!/usr/bin/env python3
-"""Independent check of every force term of `axonjam forces`, written only from DESIGN.md.
+"""Independent check of every force term of `axonjam forces`, written only from docs/design.md.
 
 Usage:
     independent_forces.py STATE.json BINARY [--shuffle SEED] [--no-structure] [--no-self-check]
     independent_forces.py --make-test-state OUT.json [--seed N] [--from STATE.json]
 
 --make-test-state writes a small hand-made state (perturbed 24 x 16 cylinder, five chains, some
-hinges with phi0 != 0); with --from, the beads and chains of STATE.json inside the full DESIGN.md
-mesh (201 x 48 nodes) built by this script, nodes perturbed by 0.01.
+hinges with phi0 != 0); with --from, the beads and chains of STATE.json inside the full mesh of
+docs/design.md (201 x 48 nodes) built by this script, nodes perturbed by 0.01.
 
 The first form evaluates every term of STATE.json here (numpy, brute force over all pairs, no
 neighbour lists), runs `BINARY forces STATE.json`, and compares:
@@ -226,7 +226,7 @@ def wca(s, pos=None, nodes=None):
 
 
 def dihedral(x, h):
-    """Signed dihedral of hinges h = (i, j, k, l) as in DESIGN.md, and its gradient.
+    """Signed dihedral of hinges h = (i, j, k, l) as in docs/design.md ("Forces"), and its gradient.
     n1 = (x_j - x_i) x (x_k - x_i), n2 = (x_i - x_j) x (x_l - x_j), e = x_j - x_i,
     phi = atan2((n1 x n2) . e/|e|, n1 . n2).
     Gradient (derived for this convention; signs fixed by the central-difference self-check):
@@ -424,7 +424,7 @@ def self_check(s, ref, rng, h=1e-5, samples=60):
 
 
 # ----------------------------------------------------------------------------------------------
-# Structure checks (DESIGN.md: outward normals; hinges on triangles; every interior edge hinged)
+# Structure checks (docs/design.md: outward normals; hinges on triangles; every interior edge hinged)
 # ----------------------------------------------------------------------------------------------
 
 
@@ -652,7 +652,7 @@ def make_test_state(seed=7):
             k, l = directed[(i, j)], directed[(j, i)]
             a1, a2 = rest_area((i, j, k)), rest_area((j, i, l))
             w = 2 * float(np.sum((nodes[j] - nodes[i]) ** 2)) / (a1 + a2)
-            # phi0: zero for most (DESIGN default), a rest-dihedral-like value for some
+            # phi0: zero for most (the default), a rest-dihedral-like value for some
             p0 = 0.0 if rng.random() < 0.7 else float(rng.normal(0, 0.2))
             hinges.append([i, j, k, l, w, p0])
     spectrin = [[u, v, float(norm(nodes[u] - nodes[v]) * (1 + 0.05 * rng.normal()))] for u, v in edges]
@@ -712,11 +712,12 @@ def make_test_state(seed=7):
 
 
 def design_mesh(rng, cols=201, per=48, R=1.0, length=7.6, ring_every=10, noise=0.01):
-    """The DESIGN.md axon mesh, built here from its description: `cols` columns `length/(cols-1)`
-    apart, `per` nodes per column on the circle of radius R, odd columns rotated by half an
-    angular step; triangles (c,k)-(c+2,k) plus a node of column c+1; spectrin = triangle edges,
-    actin = circumferential chords in every `ring_every`-th column; rest lengths and weights from
-    the unperturbed mesh, then nodes displaced by `noise` (Gaussian) so every term is non-zero."""
+    """The axon mesh of docs/design.md ("Axon membrane mesh"), built here from its description:
+    `cols` columns `length/(cols-1)` apart, `per` nodes per column on the circle of radius R, odd
+    columns rotated by half an angular step; triangles (c,k)-(c+2,k) plus a node of column c+1;
+    spectrin = triangle edges, actin = circumferential chords in every `ring_every`-th column; rest
+    lengths and weights from the unperturbed mesh, then nodes displaced by `noise` (Gaussian) so
+    every term is non-zero."""
     dth = 2 * np.pi / per
     dx = length / (cols - 1)
     c_idx, k_idx = np.meshgrid(np.arange(cols), np.arange(per), indexing="ij")
@@ -768,7 +769,7 @@ def main(argv):
             return 2
         seed = int(args[args.index("--seed") + 1]) if "--seed" in args else 7
         if "--from" in args:
-            # the beads and chains of another state inside the DESIGN.md mesh built here
+            # the beads and chains of another state inside the docs/design.md mesh built here
             with open(args[args.index("--from") + 1]) as f:
                 st = json.load(f)
             st["membrane"] = design_mesh(np.random.default_rng(seed))
@@ -806,7 +807,7 @@ def main(argv):
     if "--no-structure" not in args:
         rows = structure_check(s)
         if rows:
-            print("\n== membrane structure (DESIGN.md)")
+            print("\n== membrane structure (docs/design.md)")
         for desc, good in rows:
             print(f"{desc}  {'ok' if good else 'FAIL'}")
             ok &= good
