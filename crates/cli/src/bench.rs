@@ -9,6 +9,7 @@
 use anyhow::Result;
 use axonjam_core::model::Model;
 use axonjam_core::sim::Simulation;
+use clap::Args;
 
 struct System {
     name: &'static str,
@@ -41,7 +42,32 @@ fn systems() -> Vec<System> {
     ]
 }
 
-pub fn bench(seconds: f64, only: Option<&str>, repeat: usize, threads: usize) -> Result<()> {
+/// `axonjam bench`.
+#[derive(Args)]
+pub struct BenchArgs {
+    /// Simulated seconds per system.
+    #[arg(long, default_value_t = 5.0)]
+    pub seconds: f64,
+    /// Only systems whose name contains this.
+    #[arg(long)]
+    pub only: Option<String>,
+    /// Runs per system; with more than one, each line gives the median and the best (wall
+    /// time on a shared machine varies from run to run).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    pub repeat: u32,
+    /// Threads of the rayon pool the systems step in (0: all cores). The membrane of a
+    /// deformable axon uses them; runs of a sweep get 1.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+}
+
+pub fn bench(args: &BenchArgs) -> Result<()> {
+    let (seconds, only, repeat, threads) = (
+        args.seconds,
+        args.only.as_deref(),
+        args.repeat as usize,
+        args.threads,
+    );
     // Inside a pool, as `axonjam run` steps: the loop runs on a rayon worker, so the per-step
     // parallel regions start from a worker instead of being injected from outside (which costs
     // a thread hand-off every step).

@@ -5,9 +5,28 @@ use axonjam_core::check::evaluate;
 use axonjam_core::model::Model;
 use axonjam_core::sim::Simulation;
 use axonjam_io::state_json::{report_json, StateJson};
+use clap::Args;
 use std::path::PathBuf;
 
-pub fn forces(state: Option<PathBuf>, example: bool, deformable: bool) -> Result<()> {
+/// `axonjam forces`.
+#[derive(Args)]
+pub struct ForcesArgs {
+    /// State file (JSON, reduced units).
+    pub state: Option<PathBuf>,
+    /// Instead, write a state built by the program's own mesh and injection code.
+    #[arg(long)]
+    pub example_state: bool,
+    /// With --example-state: include a deformed membrane.
+    #[arg(long)]
+    pub deformable: bool,
+}
+
+pub fn forces(args: ForcesArgs) -> Result<()> {
+    let ForcesArgs {
+        state,
+        example_state: example,
+        deformable,
+    } = args;
     if example {
         let state = example_state(deformable)?;
         crate::emit(&serde_json::to_string_pretty(&state)?)?;

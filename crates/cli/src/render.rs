@@ -2,15 +2,33 @@
 
 use anyhow::{anyhow, Result};
 use axonjam_viz::render::{render_run, RenderOptions, View};
+use clap::Args;
 use std::path::PathBuf;
 
+/// `axonjam render`.
+#[derive(Args)]
 pub struct RenderArgs {
+    /// Run directory (written by `axonjam run`).
     pub run_dir: PathBuf,
+    /// Movie file, .gif (written directly) or .mp4 (needs ffmpeg on the PATH).
+    #[arg(long)]
     pub movie: Option<PathBuf>,
+    /// Snapshot of the last frame at or before T seconds, as RUN_DIR/render/snapshot_tT.png
+    /// (snapshot_tT_VIEW.png for the oblique and section views)
+    /// (repeatable).
+    #[arg(long, value_name = "T_S")]
     pub snapshot: Vec<f64>,
+    /// Camera: side (along -z), oblique (30° above, 25° along the axis), section (down the axis).
+    #[arg(long, default_value = "side", value_parser = ["side", "oblique", "section"])]
     pub view: String,
+    /// Picture width in pixels (default 960; section 600).
+    #[arg(long)]
     pub width: Option<u32>,
+    /// Picture height in pixels (default: side 400, oblique 540, section 600).
+    #[arg(long)]
     pub height: Option<u32>,
+    /// Movie frames per second (one frame per saved trajectory frame).
+    #[arg(long, default_value_t = 10)]
     pub fps: u32,
 }
 

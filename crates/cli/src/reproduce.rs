@@ -6,6 +6,7 @@
 use crate::sweep::{sweep, SweepArgs};
 use anyhow::{bail, Context, Result};
 use axonjam_io::claims::{write_report, PRESETS};
+use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -38,14 +39,27 @@ pub const TARGETS: [&str; 10] = [
     "fig2", "fig3", "fig4", "fig5", "fig6", "s2", "s3", "protocol", "movies", "all",
 ];
 
+/// `axonjam reproduce`.
+#[derive(Args)]
 pub struct ReproduceArgs {
+    /// What to reproduce: fig2, fig3, fig4, fig5, fig6, s2, s3, protocol, all (default all;
+    /// several allowed), or movies (Movies 1–8 and the snapshot panels of Figs 2B, 3G, 6A).
+    #[arg(value_parser = TARGETS)]
     pub targets: Vec<String>,
+    /// Replicates per condition instead of the presets' 10 (for quick looks).
+    #[arg(long)]
     pub replicates: Option<usize>,
+    /// Output directory.
+    #[arg(long, default_value = "reproduction")]
     pub out: PathBuf,
+    /// Runs in parallel (each single-threaded). Default: all cores.
+    #[arg(long)]
     pub jobs: Option<usize>,
-    /// Read `<name>.toml` from here instead of the embedded presets (tests).
+    /// Read the presets <NAME>.toml from this directory instead of the embedded ones (tests).
+    #[arg(long, hide = true)]
     pub preset_dir: Option<PathBuf>,
-    /// `movies` only: simulated seconds per run instead of the paper's 30 (tests).
+    /// `movies` only: simulated seconds per run instead of 30 (tests).
+    #[arg(long, hide = true)]
     pub movie_t_max_s: Option<f64>,
 }
 

@@ -7,15 +7,29 @@ use axonjam_io::config::{resolved_toml, Config};
 use axonjam_io::results::Summary;
 use axonjam_io::run_dir::RunWriter;
 use axonjam_io::state_json::StateJson;
+use clap::{ArgAction, Args};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 
+/// `axonjam run`.
+#[derive(Args)]
 pub struct RunArgs {
+    /// Configuration file (TOML, physical units); `axonjam config` prints a complete one.
     pub config: Option<PathBuf>,
+    /// Output directory (default: runs/<config name>-seed<seed>).
+    #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Random seed (overrides the config's `seed`).
+    #[arg(long)]
     pub seed: Option<u64>,
+    /// Override a config key: --set run.t_max_s=5 (dotted TOML path; repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Threads for the membrane forces (results do not depend on it). Default: all cores.
+    #[arg(long)]
     pub jobs: Option<usize>,
+    /// Do not write trajectory.gsd.
+    #[arg(long = "no-trajectory", action = ArgAction::SetFalse)]
     pub trajectory: bool,
 }
 

@@ -16,17 +16,56 @@ use axonjam_io::sweep::{
     default_sweep_dir, record_failure, run_config, run_status, Plan, PlannedRun, RunStatus,
     SweepSpec, PLAN_FILE,
 };
+use clap::{ArgAction, Args};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
+/// `axonjam sweep`: a local sweep, `--emit slurm DIR` or `--task I DIR`.
+#[derive(Args)]
+pub struct SweepCommand {
+    #[command(flatten)]
+    pub sweep: SweepArgs,
+    /// Run nothing: write a SLURM job array into DIR (`--emit slurm DIR`): plan.json,
+    /// tasks.json, job.sbatch.
+    #[arg(long, num_args = 2, value_names = ["KIND", "DIR"],
+          conflicts_with_all = ["out", "jobs", "aggregate_only", "task"])]
+    pub emit: Option<Vec<String>>,
+    /// Run array task I of the sweep directory FILE (what job.sbatch runs), on one thread.
+    #[arg(long, value_name = "I", conflicts_with_all = ["out", "jobs", "aggregate_only", "trajectory"])]
+    pub task: Option<usize>,
+    #[command(flatten)]
+    pub slurm: SlurmOptions,
+}
+
+/// The options of a local sweep (also what `axonjam reproduce` runs).
+#[derive(Args)]
 pub struct SweepArgs {
+    /// Sweep file (TOML): replicates, master_seed, [base], [axes] or points. With --task:
+    /// the sweep directory written by --emit.
     pub file: PathBuf,
+    /// Sweep directory (default: sweeps/<file stem>).
+    #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Runs in parallel (each single-threaded). Default: all cores.
+    #[arg(long)]
     pub jobs: Option<usize>,
+    /// Only aggregate the complete runs of an existing sweep directory.
+    #[arg(long)]
     pub aggregate_only: bool,
+    /// Do not write trajectory.gsd in the run directories.
+    #[arg(long = "no-trajectory", action = ArgAction::SetFalse)]
     pub trajectory: bool,
+}
+
+/// Runs the sweep command in the mode its flags select.
+pub fn main(cmd: SweepCommand) -> Result<()> {
+    match (cmd.task, cmd.emit) {
+        (Some(task), _) => run_task(&cmd.sweep.file, task),
+        (None, Some(emit)) => self::emit(&cmd.sweep, &emit[0], Path::new(&emit[1]), &cmd.slurm),
+        (None, None) => sweep(cmd.sweep),
+    }
 }
 
 pub fn sweep(args: SweepArgs) -> Result<()> {
@@ -215,18 +254,35 @@ fn run_one(run: &PlannedRun, dir: &Path, trajectory: bool) -> Result<()> {
 // SLURM: --emit slurm DIR and --task I DIR
 // ---------------------------------------------------------------------------------------------
 
-pub struct EmitArgs {
-    pub file: PathBuf,
-    /// `--emit KIND DIR`: KIND (only `slurm`).
-    pub kind: String,
-    pub dir: PathBuf,
+/// How `--emit slurm` sizes and writes the job array.
+#[derive(Args)]
+pub struct SlurmOptions {
+    /// With --emit: runs per array task (default: tasks of about a minute or more, at most
+    /// 1000 tasks, from a benchmark of one run).
+    #[arg(long, value_name = "K", requires = "emit")]
     pub runs_per_task: Option<usize>,
+    /// With --emit: the tasks' time limit (default: the estimate × runs per task × 3, at
+    /// least 5 minutes).
+    #[arg(long, value_name = "HH:MM:SS", requires = "emit")]
     pub time: Option<String>,
+    /// With --emit: memory per task, in MB or with a unit (default 1G).
+    #[arg(long, value_name = "MB", requires = "emit")]
     pub mem: Option<String>,
+    /// With --emit: CPUs per task (default 1).
+    #[arg(long, value_name = "C", requires = "emit")]
     pub cpus_per_task: Option<u32>,
+    /// With --emit: an extra #SBATCH line for job.sbatch, e.g. --sbatch-extra=--account=lab
+    /// (repeatable).
+    #[arg(
+        long = "sbatch-extra",
+        value_name = "LINE",
+        requires = "emit",
+        allow_hyphen_values = true
+    )]
     pub sbatch_extra: Vec<String>,
+    /// With --emit: the axonjam binary the tasks run (default: this one).
+    #[arg(long, value_name = "PATH", requires = "emit")]
     pub binary: Option<PathBuf>,
-    pub trajectory: bool,
 }
 
 /// Simulated seconds of the benchmark that estimates one run.
@@ -312,33 +368,34 @@ fn job_name(name: &str) -> String {
 
 /// `axonjam sweep SWEEP.toml --emit slurm DIR`: plan.json (the local sweep's expansion),
 /// tasks.json, job.sbatch and logs/ in DIR. Runs nothing but a short benchmark.
-pub fn emit(args: EmitArgs) -> Result<()> {
-    if args.kind != "slurm" {
+/// `--emit KIND DIR`: writes the job array of the sweep file into `dir` (KIND: only `slurm`).
+pub fn emit(sweep: &SweepArgs, kind: &str, dir: &Path, slurm: &SlurmOptions) -> Result<()> {
+    if kind != "slurm" {
         bail!(
             "--emit {} {}: unknown kind `{}` (the one kind is slurm: --emit slurm DIR)",
-            args.kind,
-            args.dir.display(),
-            args.kind
+            kind,
+            dir.display(),
+            kind
         );
     }
-    if let Some(t) = &args.time {
+    if let Some(t) = &slurm.time {
         check_time(t).map_err(|e| anyhow!(e))?;
     }
-    if let Some(m) = &args.mem {
+    if let Some(m) = &slurm.mem {
         check_mem(m).map_err(|e| anyhow!(e))?;
     }
-    if args.runs_per_task == Some(0) {
+    if slurm.runs_per_task == Some(0) {
         bail!("--runs-per-task 0: expected at least 1");
     }
-    if args.cpus_per_task == Some(0) {
+    if slurm.cpus_per_task == Some(0) {
         bail!("--cpus-per-task 0: expected at least 1");
     }
-    let extra = args
+    let extra = slurm
         .sbatch_extra
         .iter()
         .map(|l| sbatch_extra_line(l).map_err(|e| anyhow!(e)))
         .collect::<Result<Vec<_>>>()?;
-    let binary = match &args.binary {
+    let binary = match &slurm.binary {
         Some(b) => std::path::absolute(b)
             .with_context(|| format!("--binary {}: cannot make it absolute", b.display()))?,
         None => std::env::current_exe()
@@ -352,29 +409,28 @@ pub fn emit(args: EmitArgs) -> Result<()> {
         );
     }
 
-    let spec = SweepSpec::load(&args.file).map_err(|e| anyhow!("{}", e.message()))?;
+    let spec = SweepSpec::load(&sweep.file).map_err(|e| anyhow!("{}", e.message()))?;
     let plan = spec
         .expand()
-        .map_err(|e| anyhow!("{}: {}", args.file.display(), e.message()))?;
-    check_existing_plan(&args.dir, &plan, &args.file)?;
-    std::fs::create_dir_all(args.dir.join(LOGS_DIR))
-        .with_context(|| format!("cannot create {}", args.dir.join(LOGS_DIR).display()))?;
-    let dir = args
-        .dir
+        .map_err(|e| anyhow!("{}: {}", sweep.file.display(), e.message()))?;
+    check_existing_plan(&dir, &plan, &sweep.file)?;
+    std::fs::create_dir_all(dir.join(LOGS_DIR))
+        .with_context(|| format!("cannot create {}", dir.join(LOGS_DIR).display()))?;
+    let dir = dir
         .canonicalize()
-        .with_context(|| format!("cannot resolve {}", args.dir.display()))?;
+        .with_context(|| format!("cannot resolve {}", dir.display()))?;
 
-    let estimate = if args.runs_per_task.is_none() || args.time.is_none() {
+    let estimate = if slurm.runs_per_task.is_none() || slurm.time.is_none() {
         Some(benchmark(&plan)?)
     } else {
         None
     };
     let run_s = estimate.as_ref().map_or(0.0, |e| e.run_wall_s);
-    let k = args
+    let k = slurm
         .runs_per_task
         .unwrap_or_else(|| default_runs_per_task(plan.runs.len(), run_s));
     let batches = Tasks::batch(plan.runs.len(), k);
-    let time = args
+    let time = slurm
         .time
         .clone()
         .unwrap_or_else(|| format_time(default_time_s(run_s, k)));
@@ -382,11 +438,11 @@ pub fn emit(args: EmitArgs) -> Result<()> {
         runs: plan.runs.len(),
         runs_per_task: k,
         tasks: batches,
-        trajectory: args.trajectory,
+        trajectory: sweep.trajectory,
         estimate,
         time: time.clone(),
-        mem: args.mem.clone().unwrap_or_else(|| DEFAULT_MEM.into()),
-        cpus_per_task: args.cpus_per_task.unwrap_or(1),
+        mem: slurm.mem.clone().unwrap_or_else(|| DEFAULT_MEM.into()),
+        cpus_per_task: slurm.cpus_per_task.unwrap_or(1),
     };
     let script = sbatch_script(&SbatchOptions {
         dir: dir.clone(),
@@ -401,7 +457,7 @@ pub fn emit(args: EmitArgs) -> Result<()> {
 
     plan.write(&dir)
         .with_context(|| format!("cannot write {}", dir.join(PLAN_FILE).display()))?;
-    if let Ok(text) = std::fs::read(&args.file) {
+    if let Ok(text) = std::fs::read(&sweep.file) {
         write_atomic(&dir.join("sweep.toml"), &text)
             .with_context(|| format!("cannot write {}", dir.join("sweep.toml").display()))?;
     }
@@ -429,7 +485,7 @@ pub fn emit(args: EmitArgs) -> Result<()> {
     println!(
         "{}: {} runs ({} points × {} replicates) in {} array tasks of {} runs{estimate_text}; \
          --time {} --mem {} --cpus-per-task {}",
-        args.dir.display(),
+        dir.display(),
         plan.runs.len(),
         plan.points.len(),
         plan.replicates,
