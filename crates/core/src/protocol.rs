@@ -8,7 +8,7 @@
 //!
 //! Draws (injection stream): per chain, u1 then u2, (y, z) = r·(cos 2πu2, sin 2πu2), r = R_inj·√u1.
 
-use crate::model::{AxonSpec, ExitRule, ForceParams, Protocol, StopGeneration};
+use crate::model::{AxonSpec, ExitRule, ForceParams, Model, Protocol, StopGeneration};
 use crate::rng::Stream;
 use crate::state::{Direction, Mitochondria};
 use glam::DVec3;
@@ -43,17 +43,17 @@ impl Injector {
         protocol.injection_interval_per_bead * protocol.beads_per_mitochondrion as f64
     }
 
-    /// Runs every event due at time `t` (events at n·Δ ≤ t + dt/2); returns chains injected.
+    /// Runs every event due at time `t` (events at n·Δ ≤ t + dt/2, dt the model's time step);
+    /// returns chains injected.
     pub fn inject_due(
         &mut self,
         t: f64,
-        dt: f64,
-        protocol: &Protocol,
-        force: &ForceParams,
-        axon: &AxonSpec,
+        model: &Model,
         m: &mut Mitochondria,
         rng: &mut Stream,
     ) -> usize {
+        let (dt, protocol, force, axon) =
+            (model.run.dt, &model.protocol, &model.force, &model.axon);
         let interval = Self::interval(protocol);
         let mut injected = 0;
         while !self.done && self.next_event as f64 * interval <= t + 0.5 * dt {
@@ -186,15 +186,7 @@ mod tests {
         let dt = model.run.dt;
         for step in 0..5000u64 {
             let t = step as f64 * dt;
-            let k = inj.inject_due(
-                t,
-                dt,
-                &model.protocol,
-                &model.force,
-                &model.axon,
-                &mut m,
-                &mut rng,
-            );
+            let k = inj.inject_due(t, model, &mut m, &mut rng);
             if k > 0 {
                 events.push((t, k));
             }

@@ -329,10 +329,7 @@ impl Simulation {
         let before = self.mito.n_beads();
         let n = self.injector.inject_due(
             self.time,
-            self.model.run.dt,
-            &self.model.protocol,
-            &self.model.force,
-            &self.model.axon,
+            &self.model,
             &mut self.mito,
             &mut self.injection_rng,
         );

@@ -630,8 +630,8 @@ mod tests {
         let (_, dil) = vtu_array(&text, "dilation");
         assert_eq!(dil.len(), n);
         assert!((dil[20] - 0.2).abs() < 1e-12, "{}", dil[20]);
-        for i in 0..n {
-            assert!((dil[i] - expected_dilation(&mesh, i)).abs() < 1e-14);
+        for (i, d) in dil.iter().enumerate() {
+            assert!((d - expected_dilation(&mesh, i)).abs() < 1e-14);
         }
         let (_, clamped) = vtu_array(&text, "clamped");
         assert_eq!(clamped.iter().filter(|&&c| c == 1.0).count(), 4 * 6);
@@ -715,8 +715,8 @@ mod tests {
             .unwrap();
         let dil = &s[at + 1].1;
         assert_eq!(dil.len(), n);
-        for i in 0..n {
-            assert!((dil[i] - expected_dilation(&mesh, i)).abs() < 1e-14);
+        for (i, d) in dil.iter().enumerate() {
+            assert!((d - expected_dilation(&mesh, i)).abs() < 1e-14);
         }
         assert!((dil[20] - 0.2).abs() < 1e-12);
         assert_eq!(s[at + 3].0, format!("clamped 1 {n} int"));

@@ -554,6 +554,8 @@ impl ColumnEvaluator {
         total
     }
 
+    // `rings` and its per-instruction-set wrappers take the same arguments, passed through.
+    #[allow(clippy::too_many_arguments)]
     #[allow(unsafe_code)]
     fn dispatch(
         &self,
@@ -581,6 +583,8 @@ impl ColumnEvaluator {
         }
     }
 
+    // `rings` and its per-instruction-set wrappers take the same arguments, passed through.
+    #[allow(clippy::too_many_arguments)]
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
     fn rings_avx512(
@@ -596,6 +600,8 @@ impl ColumnEvaluator {
         self.rings(pos, params, m0, m1, sums, sc, out)
     }
 
+    // `rings` and its per-instruction-set wrappers take the same arguments, passed through.
+    #[allow(clippy::too_many_arguments)]
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn rings_avx2(
@@ -613,6 +619,8 @@ impl ColumnEvaluator {
 
     /// Node rings `m0..m1`: their forces into `out` (indexed from node `m0·n`), and the sums of
     /// anchor rings `m0..m1` into `sc.sums`.
+    // `rings` and its per-instruction-set wrappers take the same arguments, passed through.
+    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn rings(
         &self,
