@@ -1,11 +1,11 @@
 //! `axonjam reproduce`: runs the paper's presets (configs/paper/*.toml, embedded in the binary)
 //! as sweeps under DIR/<preset>/ (resumable: the sweep machinery skips complete runs), then
 //! draws the figures into DIR/figures/ (`axonjam_viz::plot`) and writes DIR/REPRODUCTION.md from
-//! their data (`axonjam_io::claims`). See docs/reproduction.md.
+//! their data (`axonjam_analysis::claims`). See docs/reproduction.md.
 
 use crate::sweep::{sweep, SweepArgs};
 use anyhow::{bail, Context, Result};
-use axonjam_io::claims::{write_report, PRESETS};
+use axonjam_analysis::claims::{write_report, PRESETS};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 

@@ -1,7 +1,5 @@
 //! axonjam file formats and run directories.
-pub mod claims;
 pub mod config;
-pub mod fit;
 pub mod gsd;
 pub mod run_dir;
 pub mod slurm;

@@ -5,7 +5,8 @@
 //! - [`style`]: colours (anterograde green, retrograde plum, one palette per parameter), sizes.
 //! - [`data`]: reading `conditions.csv`, `conditions_summary.csv`, `aggregate/pPPP.csv`.
 //! - [`chart`]: figures as data (curves with ±1 std bands, bars, heat maps) and their renderer.
-//! - [`fit`]: the relief-time sigmoid (Levenberg–Marquardt), re-exported from `axonjam_io::fit`.
+//! - [`fit`]: the relief-time sigmoid (Levenberg–Marquardt), re-exported from
+//!   `axonjam_analysis::fit`.
 //! - [`figures`]: one function per figure; the table there lists the axes each expects.
 //!
 //! [`plot_dir`] redraws every figure whose data is in a directory: a sweep directory, or a

@@ -1,6 +1,6 @@
-//! The relief-time sigmoid fit (`axonjam_io::fit`) on known inputs.
+//! The relief-time sigmoid fit (`axonjam_analysis::fit`) on known inputs.
 
-use axonjam_io::fit::fit_sigmoid;
+use axonjam_analysis::fit::fit_sigmoid;
 
 /// Deterministic uniform noise in [−0.5, 0.5) (an LCG; no rand dependency).
 struct Noise(u64);

@@ -1,6 +1,6 @@
 //! The claims report on synthetic sweep directories whose verdicts are known.
 
-use axonjam_io::claims::{
+use axonjam_analysis::claims::{
     evaluate, kendall_tau, load_preset, protocol_rows, report, sigmoid_check, write_report, Claim,
     Verdict, SIGMOID_R2,
 };
@@ -477,7 +477,7 @@ fn fig3_order_rows_judge_the_loaded_minimum() {
 
 #[test]
 fn censored_standard_error_known_value() {
-    use axonjam_io::claims::PointStats;
+    use axonjam_analysis::claims::PointStats;
     // 4 replicates, 2 relieved at 10 ± 2 s (sample std), 2 unrelieved at t_max = 30 s: the
     // censored values have mean 20 s and sample variance
     // ((k−1)s² + k·m² + (n−k)·T² − n·τ_c²)/(n − 1) = (4 + 200 + 1800 − 1600)/3 = 404/3.

@@ -9,7 +9,7 @@
 //! bound of its relief time), so a condition that rarely relieves is not ranked as fast.
 
 use crate::fit::{fit_sigmoid, Sigmoid};
-use crate::sweep::{aggregate_file_name, Plan};
+use axonjam_io::sweep::{aggregate_file_name, Plan};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::fs;
@@ -432,7 +432,7 @@ impl Preset {
         for r in 0..100 {
             let path = self
                 .dir
-                .join(crate::sweep::run_dir_name(point, r))
+                .join(axonjam_io::sweep::run_dir_name(point, r))
                 .join("config.toml");
             let Ok(text) = fs::read_to_string(&path) else {
                 continue;
@@ -456,7 +456,7 @@ impl Preset {
         for r in 0..100 {
             let path = self
                 .dir
-                .join(crate::sweep::run_dir_name(point, r))
+                .join(axonjam_io::sweep::run_dir_name(point, r))
                 .join("summary.json");
             let Ok(text) = fs::read_to_string(&path) else {
                 continue;
@@ -509,7 +509,7 @@ fn cell_num(row: &[String], c: usize) -> Option<f64> {
 /// Reads `dir/conditions_summary.csv` (and t_max per point from `plan.json`, else 30 s).
 pub fn load_preset(dir: &Path, name: &str) -> io::Result<Preset> {
     let table = Table::read(&dir.join("conditions_summary.csv"))?;
-    let fixed = crate::sweep::summary_stat_columns();
+    let fixed = axonjam_io::sweep::summary_stat_columns();
     let plan = Plan::load(dir).ok();
     let get = |row: &Vec<String>, name: &str| table.col(name).and_then(|c| cell_num(row, c));
     let mut points = Vec::new();
@@ -1441,6 +1441,6 @@ pub fn report(root: &Path, header: &str) -> String {
 /// Writes `root/REPRODUCTION.md` (atomically) and returns its path.
 pub fn write_report(root: &Path, header: &str) -> io::Result<PathBuf> {
     let path = root.join(REPORT_FILE);
-    crate::run_dir::write_atomic(&path, report(root, header).as_bytes())?;
+    axonjam_io::run_dir::write_atomic(&path, report(root, header).as_bytes())?;
     Ok(path)
 }
