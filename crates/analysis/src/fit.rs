@@ -13,15 +13,15 @@ use serde::Serialize;
 /// Fitted sigmoid parameters and fit quality.
 #[derive(Clone, Copy, Debug, Serialize, PartialEq)]
 pub struct Sigmoid {
-    /// Limit at low rate [s].
+    /// Limit at low rate \[s\].
     pub tau_lo: f64,
-    /// Limit at high rate [s].
+    /// Limit at high rate \[s\].
     pub tau_hi: f64,
     /// Midpoint, log10 of the rate.
     pub x0: f64,
     /// Width in decades (> 0).
     pub w: f64,
-    /// Sum of squared residuals [s²].
+    /// Sum of squared residuals \[s²\].
     pub sse: f64,
     /// Number of data points fitted.
     pub n: usize,
@@ -32,7 +32,7 @@ impl Sigmoid {
         sigmoid([self.tau_lo, self.tau_hi, self.x0, self.w], x)
     }
 
-    /// The midpoint rate 10^x0 [1/s].
+    /// The midpoint rate 10^x0 \[1/s\].
     pub fn midpoint_rate(&self) -> f64 {
         10f64.powf(self.x0)
     }
@@ -42,7 +42,7 @@ impl Sigmoid {
         (self.tau_hi - self.tau_lo) / (4.0 * self.w)
     }
 
-    /// Root-mean-square residual [s].
+    /// Root-mean-square residual \[s\].
     pub fn rms(&self) -> f64 {
         (self.sse / self.n.max(1) as f64).sqrt()
     }

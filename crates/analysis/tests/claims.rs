@@ -1,8 +1,8 @@
 //! The claims report on synthetic sweep directories whose verdicts are known.
 
 use axonjam_analysis::claims::{
-    evaluate, kendall_tau, load_preset, protocol_rows, report, sigmoid_check, write_report, Claim,
-    Verdict, SIGMOID_R2,
+    claim_specs, evaluate, kendall_tau, load_all, load_preset, protocol_rows, report,
+    sigmoid_check, write_report, Claim, ClaimSpec, Judged, Verdict, PRESETS, SIGMOID_R2,
 };
 use std::fs;
 use std::path::Path;
@@ -86,6 +86,70 @@ fn nothing_there_is_no_data() {
     assert!(claims.iter().all(|c| c.verdict == Verdict::NoData));
     let text = report(tmp.path(), "");
     assert!(text.contains("No data (no protocol/conditions_summary.csv)"));
+}
+
+#[test]
+fn claim_table_rows_and_missing_presets() {
+    let specs = claim_specs();
+    let tmp = tempfile::tempdir().unwrap();
+    let claims = evaluate(tmp.path());
+    assert_eq!(claims.len(), specs.len());
+    let mut figures: Vec<&str> = specs.iter().map(|s| s.figure).collect();
+    figures.sort();
+    figures.dedup();
+    assert_eq!(figures.len(), specs.len(), "one row per figure panel");
+    for (s, c) in specs.iter().zip(&claims) {
+        assert!(!s.presets.is_empty(), "{}", s.figure);
+        assert!(
+            s.presets.iter().all(|p| PRESETS.contains(p)),
+            "{}",
+            s.figure
+        );
+        assert_eq!(
+            (c.figure.as_str(), c.claim.as_str(), c.rule.as_str()),
+            (s.figure, s.claim, s.rule.as_str())
+        );
+        // Missing data is the table's: the judge never runs, the text names the first preset.
+        assert_eq!(
+            c.measured,
+            format!("no {}/conditions_summary.csv", s.presets[0])
+        );
+    }
+}
+
+#[test]
+fn a_row_gets_its_presets_in_order() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = ClaimSpec {
+        figure: "Fig X",
+        claim: "two presets",
+        rule: "both there".into(),
+        presets: &["fig4", "fig2"],
+        judge: Box::new(|ps| {
+            let names: Vec<&str> = ps.iter().map(|p| p.name.as_str()).collect();
+            Judged::new(names.join(","), Verdict::Holds)
+        }),
+    };
+    fig2(tmp.path(), [(1.0, Some(3.0)); 3]);
+    let c = spec.evaluate(&load_all(tmp.path()));
+    assert_eq!(
+        (c.measured.as_str(), c.verdict),
+        ("no fig4/conditions_summary.csv", Verdict::NoData)
+    );
+    write_summary(
+        &tmp.path().join("fig4"),
+        &[N],
+        &[(&["5"], (10, 1.0, Some(6.0), 0.95, 0.4, 0.0))],
+    );
+    let c = spec.evaluate(&load_all(tmp.path()));
+    assert_eq!(
+        (c.measured.as_str(), c.verdict),
+        ("fig4,fig2", Verdict::Holds)
+    );
+    assert_eq!(
+        (c.figure.as_str(), c.rule.as_str()),
+        ("Fig X", "both there")
+    );
 }
 
 #[test]

@@ -1,0 +1,315 @@
+//! Loading a preset's data: a sweep directory's `conditions_summary.csv` (with t_max per point from
+//! `plan.json`), its `aggregate/` time series and its runs' `config.toml` and `summary.json`.
+
+use axonjam_io::sweep::{aggregate_file_name, Plan};
+use std::collections::BTreeMap;
+use std::fs;
+use std::io;
+use std::path::{Path, PathBuf};
+
+/// The preset (sweep directory) names, in report order.
+pub const PRESETS: [&str; 8] = [
+    "fig2",
+    "fig3",
+    "fig4",
+    "fig5_fission",
+    "fig5_fusion",
+    "fig5_grid",
+    "fig6",
+    "protocol",
+];
+
+/// t_max when a sweep directory does not say (the presets' 30 s).
+pub const DEFAULT_T_MAX_S: f64 = 30.0;
+
+/// The densities of Fig 2, 3, 4 and the protocol study, as fractions of φmax.
+pub(super) const DENS: [f64; 3] = [0.3, 0.6, 0.9];
+/// The varied keys the claims look up (the sweep's axis columns).
+pub(super) const DENSITY: &str = "mitochondria.density_fraction";
+pub(super) const KB: &str = "mitochondria.bending_rigidity_n_m2";
+pub(super) const NCHAIN: &str = "mitochondria.beads_per_mitochondrion";
+pub(super) const FISSION: &str = "lifecycle.fission_rate_per_s";
+pub(super) const FUSION: &str = "lifecycle.fusion_rate_per_s";
+
+/// The measured text of a claim whose preset has no data: "no fig2/conditions_summary.csv".
+pub(super) fn no_summary(preset: &str) -> String {
+    format!("no {preset}/conditions_summary.csv")
+}
+
+/// One row of `conditions_summary.csv`, with the point's t_max.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PointStats {
+    pub point: usize,
+    /// The varied-key columns as text (numbers in shortest form, strings as written).
+    pub values: BTreeMap<String, String>,
+    pub n: usize,
+    pub relieved_fraction: Option<f64>,
+    /// Over the relieved replicates only.
+    pub relief_mean_s: Option<f64>,
+    pub relief_std_s: Option<f64>,
+    /// Whole-run minimum of S_x (summary.json), mean over replicates.
+    pub min_nematic_mean: Option<f64>,
+    /// Minimum of S_x over the loaded window (n_beads ≥ N/2), mean over replicates.
+    pub min_nematic_loaded_mean: Option<f64>,
+    /// SF at the whole-run minimum of S_x, mean over replicates.
+    pub shape_factor_mean: Option<f64>,
+    /// SF at the loaded-window minimum of S_x, mean over replicates.
+    pub shape_factor_loaded_mean: Option<f64>,
+    pub max_dilation_mean: Option<f64>,
+    pub t_max_s: f64,
+}
+
+impl PointStats {
+    /// A varied key as a number.
+    pub fn num(&self, key: &str) -> Option<f64> {
+        self.values.get(key).and_then(|v| v.trim().parse().ok())
+    }
+    /// A varied key as text (quotes removed).
+    pub fn text(&self, key: &str) -> Option<&str> {
+        self.values.get(key).map(|v| v.trim().trim_matches('"'))
+    }
+    /// τ_c = f·τ̄_relieved + (1 − f)·t_max; `None` without complete replicates.
+    pub fn censored_relief_s(&self) -> Option<f64> {
+        if self.n == 0 {
+            return None;
+        }
+        let f = self.relieved_fraction?;
+        if f <= 0.0 {
+            return Some(self.t_max_s);
+        }
+        Some(f * self.relief_mean_s? + (1.0 - f) * self.t_max_s)
+    }
+    /// The standard error of τ_c: the sample std of the censored replicate values (relieved
+    /// ones as measured, unrelieved ones at t_max; reconstructed from n, f, τ̄ and its std) over
+    /// √n. `None` with fewer than 2 replicates, or 2 or more relieved without a std.
+    pub fn censored_relief_se_s(&self) -> Option<f64> {
+        let n = self.n;
+        if n < 2 {
+            return None;
+        }
+        let f = self.relieved_fraction?;
+        let k = (f * n as f64).round() as usize;
+        let t = self.t_max_s;
+        let (sum, ss) = if k == 0 {
+            (n as f64 * t, n as f64 * t * t)
+        } else {
+            let m = self.relief_mean_s?;
+            let var = match (k, self.relief_std_s) {
+                (1, _) => 0.0,
+                (_, Some(sd)) => sd * sd,
+                _ => return None,
+            };
+            let u = (n - k) as f64;
+            (
+                k as f64 * m + u * t,
+                (k - 1) as f64 * var + k as f64 * m * m + u * t * t,
+            )
+        };
+        let mean = sum / n as f64;
+        let var = ((ss - n as f64 * mean * mean) / (n - 1) as f64).max(0.0);
+        Some((var / n as f64).sqrt())
+    }
+    /// "τ_c 12.3 s (f 8/10, τ̄ 11.0 ± 2.0 s over relieved)".
+    pub fn relief_text(&self) -> String {
+        let Some(tc) = self.censored_relief_s() else {
+            return "no runs".into();
+        };
+        let f = self.relieved_fraction.unwrap_or(0.0);
+        let k = (f * self.n as f64).round() as usize;
+        let over = match (self.relief_mean_s, self.relief_std_s) {
+            (Some(m), Some(s)) => format!(", τ̄ {m:.2} ± {s:.2} s over relieved"),
+            (Some(m), None) => format!(", τ̄ {m:.2} s over relieved"),
+            _ => String::new(),
+        };
+        format!("τ_c {tc:.2} s (relieved {k}/{}{over})", self.n)
+    }
+}
+
+/// A sweep directory read back.
+#[derive(Clone, Debug)]
+pub struct Preset {
+    pub name: String,
+    pub dir: PathBuf,
+    pub points: Vec<PointStats>,
+}
+
+/// Equal within a relative 1e-9 (the sweep writes the keys in shortest form).
+pub(super) fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-30)
+}
+
+impl Preset {
+    /// The first point whose numeric keys equal `want` (relative 1e-9).
+    pub fn find(&self, want: &[(&str, f64)]) -> Option<&PointStats> {
+        self.points.iter().find(|p| {
+            want.iter()
+                .all(|(k, v)| p.num(k).is_some_and(|x| close(x, *v)))
+        })
+    }
+    /// The points matching `want`, sorted by `key`.
+    pub fn series(&self, key: &str, want: &[(&str, f64)]) -> Vec<&PointStats> {
+        let mut v: Vec<&PointStats> = self
+            .points
+            .iter()
+            .filter(|p| p.n > 0)
+            .filter(|p| {
+                want.iter()
+                    .all(|(k, x)| p.num(k).is_some_and(|y| close(y, *x)))
+            })
+            .filter(|p| p.num(key).is_some())
+            .collect();
+        v.sort_by(|a, b| a.num(key).unwrap().total_cmp(&b.num(key).unwrap()));
+        v
+    }
+    /// Mean over t ≥ `t0` and maximum of an aggregate column of a point (empty cells skipped).
+    pub fn late_mean_and_max(&self, point: usize, column: &str, t0: f64) -> Option<(f64, f64)> {
+        let table = Table::read(&self.dir.join(aggregate_file_name(point))).ok()?;
+        let ct = table.col("t_s")?;
+        let cc = table.col(column)?;
+        let (mut sum, mut k, mut max) = (0.0, 0usize, f64::NEG_INFINITY);
+        for row in &table.rows {
+            let (Some(t), Some(x)) = (cell_num(row, ct), cell_num(row, cc)) else {
+                continue;
+            };
+            max = max.max(x);
+            if t >= t0 - 1e-9 {
+                sum += x;
+                k += 1;
+            }
+        }
+        (k > 0).then(|| (sum / k as f64, max))
+    }
+    /// The bead count N of a point: the `# n_beads = N` line of its first run's config.toml.
+    pub fn target_beads(&self, point: usize) -> Option<usize> {
+        for r in 0..100 {
+            let path = self
+                .dir
+                .join(axonjam_io::sweep::run_dir_name(point, r))
+                .join("config.toml");
+            let Ok(text) = fs::read_to_string(&path) else {
+                continue;
+            };
+            for line in text.lines() {
+                let l = line.trim_start_matches('#').trim();
+                if let Some(rest) = l.strip_prefix("n_beads") {
+                    let v = rest.trim_start().trim_start_matches('=').trim();
+                    let v = v.split_whitespace().next().unwrap_or("");
+                    if let Ok(n) = v.parse() {
+                        return Some(n);
+                    }
+                }
+            }
+        }
+        None
+    }
+    /// Mean `generated_beads` of the point's complete runs (summary.json).
+    pub fn generated_beads_mean(&self, point: usize) -> Option<f64> {
+        let (mut sum, mut k) = (0.0, 0);
+        for r in 0..100 {
+            let path = self
+                .dir
+                .join(axonjam_io::sweep::run_dir_name(point, r))
+                .join("summary.json");
+            let Ok(text) = fs::read_to_string(&path) else {
+                continue;
+            };
+            let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else {
+                continue;
+            };
+            if let Some(g) = v.get("generated_beads").and_then(|g| g.as_f64()) {
+                sum += g;
+                k += 1;
+            }
+        }
+        (k > 0).then(|| sum / k as f64)
+    }
+}
+
+/// A CSV file as text cells.
+#[derive(Clone, Debug, Default)]
+pub struct Table {
+    pub header: Vec<String>,
+    pub rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    pub fn read(path: &Path) -> io::Result<Table> {
+        let text = fs::read_to_string(path)?;
+        let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+        let header = lines
+            .next()
+            .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidData, "empty CSV"))?
+            .split(',')
+            .map(|s| s.trim().to_string())
+            .collect();
+        let rows = lines
+            .map(|l| l.split(',').map(|s| s.trim().to_string()).collect())
+            .collect();
+        Ok(Table { header, rows })
+    }
+    pub fn col(&self, name: &str) -> Option<usize> {
+        self.header.iter().position(|h| h == name)
+    }
+}
+
+fn cell_num(row: &[String], c: usize) -> Option<f64> {
+    row.get(c)
+        .and_then(|s| s.parse::<f64>().ok())
+        .filter(|x| x.is_finite())
+}
+
+/// Reads `dir/conditions_summary.csv` (and t_max per point from `plan.json`, else 30 s).
+pub fn load_preset(dir: &Path, name: &str) -> io::Result<Preset> {
+    let table = Table::read(&dir.join("conditions_summary.csv"))?;
+    let fixed = axonjam_io::sweep::summary_stat_columns();
+    let plan = Plan::load(dir).ok();
+    let get = |row: &Vec<String>, name: &str| table.col(name).and_then(|c| cell_num(row, c));
+    let mut points = Vec::new();
+    for row in &table.rows {
+        let point = get(row, "point").unwrap_or(0.0) as usize;
+        let values = table
+            .header
+            .iter()
+            .zip(row)
+            .filter(|(h, _)| !fixed.contains(h))
+            .map(|(h, v)| (h.clone(), v.clone()))
+            .collect();
+        let t_max_s = plan
+            .as_ref()
+            .and_then(|p| p.runs.iter().find(|r| r.point == point))
+            .and_then(|r| r.overrides.get("run.t_max_s"))
+            .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
+            .unwrap_or(DEFAULT_T_MAX_S);
+        points.push(PointStats {
+            point,
+            values,
+            n: get(row, "n").unwrap_or(0.0) as usize,
+            relieved_fraction: get(row, "relieved_fraction"),
+            relief_mean_s: get(row, "relief_time_mean_s"),
+            relief_std_s: get(row, "relief_time_std_s"),
+            min_nematic_mean: get(row, "min_nematic_order_mean"),
+            min_nematic_loaded_mean: get(row, "min_nematic_order_loaded_mean"),
+            shape_factor_mean: get(row, "shape_factor_at_min_nematic_mean"),
+            shape_factor_loaded_mean: get(row, "shape_factor_at_min_nematic_loaded_mean"),
+            max_dilation_mean: get(row, "max_dilation_mean"),
+            t_max_s,
+        });
+    }
+    Ok(Preset {
+        name: name.to_string(),
+        dir: dir.to_path_buf(),
+        points,
+    })
+}
+
+/// All presets found under `root` (missing ones are left out).
+pub fn load_all(root: &Path) -> BTreeMap<String, Preset> {
+    PRESETS
+        .iter()
+        .filter_map(|name| {
+            load_preset(&root.join(name), name)
+                .ok()
+                .map(|p| (name.to_string(), p))
+        })
+        .collect()
+}

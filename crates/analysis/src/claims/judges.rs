@@ -1,0 +1,532 @@
+//! The judges: each reads the presets of its claim (in the order of the row's `presets`, all
+//! present: the table handles a missing one) and gives the measured text and the verdict. Judges
+//! shared by several rows are built from their parameters (`sigmoid_trend(FISSION, 1.0)`).
+
+use super::data::{
+    close, no_summary, PointStats, Preset, DENS, DENSITY, FISSION, FUSION, KB, NCHAIN,
+};
+use super::rules::{
+    Verdict, DILATION_N1, DILATION_N5, LATE_T_S, ORDER_KEPT, ORDER_SPREAD, RATIO_RANGE, SF_SPREAD,
+    TREND_TAU,
+};
+use super::stats::{kendall_tau, sigmoid_check, spread, strictly_increasing};
+use std::fmt::Write as _;
+
+/// What a judge found: the measured numbers as text and the verdict.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Judged {
+    pub measured: String,
+    pub verdict: Verdict,
+}
+
+impl Judged {
+    pub fn new(measured: String, verdict: Verdict) -> Judged {
+        Judged { measured, verdict }
+    }
+    /// No verdict possible; `why` is the measured text.
+    pub fn no_data(why: impl Into<String>) -> Judged {
+        Judged::new(why.into(), Verdict::NoData)
+    }
+}
+
+/// A judge: the presets of its row, in the row's order, to what it found.
+pub type Judge = Box<dyn Fn(&[&Preset]) -> Judged>;
+
+/// A value in 3 decimals, "—" without one.
+fn f2(x: Option<f64>) -> String {
+    x.map(|x| format!("{x:.3}")).unwrap_or_else(|| "—".into())
+}
+
+/// "min S_x loaded 0.951 (whole run 0.000)".
+fn order_text(p: Option<&PointStats>) -> String {
+    match p {
+        None => "—".into(),
+        Some(p) => format!(
+            "min S_x loaded {} (whole run {})",
+            f2(p.min_nematic_loaded_mean),
+            f2(p.min_nematic_mean)
+        ),
+    }
+}
+
+fn chain_text(vals: &[(String, Option<(f64, f64)>)]) -> String {
+    vals.iter()
+        .map(|(k, v)| match v {
+            Some((l, m)) => format!("k={k}: L̄ late {l:.2} (max {m:.2})"),
+            None => format!("k={k}: —"),
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// Relief-time trend over a key: (Kendall τ, measured text).
+fn relief_trend(series: &[&PointStats], key: &str) -> (Option<f64>, String) {
+    let xs: Vec<f64> = series.iter().map(|p| p.num(key).unwrap()).collect();
+    let ys: Vec<f64> = series
+        .iter()
+        .filter_map(|p| p.censored_relief_s())
+        .collect();
+    let text = series
+        .iter()
+        .map(|p| format!("k={}: {}", p.values[key], p.relief_text()))
+        .collect::<Vec<_>>()
+        .join("; ");
+    if ys.len() != xs.len() {
+        return (None, text);
+    }
+    (kendall_tau(&xs, &ys), text)
+}
+
+/// Table 1 / Fig 2: the resolved bead count N of each density is 81, 162, 243.
+pub fn bead_counts(ps: &[&Preset]) -> Judged {
+    let p = ps[0];
+    let got: Vec<(f64, Option<usize>, Option<f64>)> = DENS
+        .iter()
+        .map(|&d| {
+            let pt = p.find(&[(DENSITY, d)]);
+            (
+                d,
+                pt.and_then(|pt| p.target_beads(pt.point)),
+                pt.and_then(|pt| p.generated_beads_mean(pt.point)),
+            )
+        })
+        .collect();
+    let measured = got
+        .iter()
+        .map(|(d, n, g)| {
+            format!(
+                "φ {d}: N {} (generated {})",
+                n.map(|n| n.to_string()).unwrap_or("—".into()),
+                g.map(|g| format!("{g:.1}")).unwrap_or("—".into())
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ");
+    let verdict = if got.iter().any(|g| g.1.is_none()) {
+        Verdict::NoData
+    } else {
+        Verdict::of(got.iter().map(|g| g.1.unwrap()).eq([81, 162, 243]))
+    };
+    Judged::new(measured, verdict)
+}
+
+/// τ_c strictly rising over the densities [`DENS`] at the keys `fixed`.
+pub fn relief_rises_with_density(fixed: &'static [(&'static str, f64)]) -> Judge {
+    Box::new(move |ps| {
+        let p = ps[0];
+        let pts: Vec<Option<&PointStats>> = DENS
+            .iter()
+            .map(|&d| {
+                let mut want = fixed.to_vec();
+                want.push((DENSITY, d));
+                p.find(&want)
+            })
+            .collect();
+        let measured = DENS
+            .iter()
+            .zip(&pts)
+            .map(|(d, x)| {
+                format!(
+                    "φ {d}: {}",
+                    x.map(|x| x.relief_text()).unwrap_or("—".into())
+                )
+            })
+            .collect::<Vec<_>>()
+            .join("; ");
+        let tc: Vec<Option<f64>> = pts
+            .iter()
+            .map(|x| x.and_then(|x| x.censored_relief_s()))
+            .collect();
+        let verdict = if tc.iter().any(|x| x.is_none()) {
+            Verdict::NoData
+        } else {
+            Verdict::of(strictly_increasing(
+                &tc.iter().map(|x| x.unwrap()).collect::<Vec<_>>(),
+            ))
+        };
+        Judged::new(measured, verdict)
+    })
+}
+
+/// Loaded min S_x above [`ORDER_KEPT`] at every density [`DENS`], at the keys `fixed`.
+pub fn order_kept_at_every_density(fixed: &'static [(&'static str, f64)]) -> Judge {
+    Box::new(move |ps| {
+        let p = ps[0];
+        let pts: Vec<Option<&PointStats>> = DENS
+            .iter()
+            .map(|&d| {
+                let mut want = fixed.to_vec();
+                want.push((DENSITY, d));
+                p.find(&want)
+            })
+            .collect();
+        let v: Vec<Option<f64>> = pts
+            .iter()
+            .map(|x| x.and_then(|x| x.min_nematic_loaded_mean))
+            .collect();
+        let measured = DENS
+            .iter()
+            .zip(&pts)
+            .map(|(d, x)| format!("φ {d}: {}", order_text(*x)))
+            .collect::<Vec<_>>()
+            .join("; ");
+        let verdict = if v.iter().any(|x| x.is_none()) {
+            Verdict::NoData
+        } else {
+            Verdict::of(v.iter().all(|x| x.unwrap() > ORDER_KEPT))
+        };
+        Judged::new(measured, verdict)
+    })
+}
+
+/// Fig 3D: loaded min S_x of (k_b 1e-21, 0.9 φmax) below both (1e-21, 0.3) and (1e-19, 0.9).
+pub fn flexible_lose_order(ps: &[&Preset]) -> Judged {
+    let p = ps[0];
+    let pt = |kb: f64, d: f64| p.find(&[(KB, kb), (DENSITY, d)]);
+    let g = |kb: f64, d: f64| pt(kb, d).and_then(|x| x.min_nematic_loaded_mean);
+    let (a, b, s) = (g(1e-21, 0.9), g(1e-21, 0.3), g(1e-19, 0.9));
+    let measured = format!(
+        "1e-21 at 0.9: {}; 1e-21 at 0.3: {}; 1e-19 at 0.9: {}",
+        order_text(pt(1e-21, 0.9)),
+        order_text(pt(1e-21, 0.3)),
+        order_text(pt(1e-19, 0.9))
+    );
+    let verdict = match (a, b, s) {
+        (Some(a), Some(b), Some(s)) => Verdict::of(a < b && a < s),
+        _ => Verdict::NoData,
+    };
+    Judged::new(measured, verdict)
+}
+
+/// Fig 4B: at every density, loaded min S_x below [`ORDER_KEPT`] for N = 1, 2, 3 and at least
+/// it for N = 4, 5.
+pub fn order_by_chain_length(ps: &[&Preset]) -> Judged {
+    let p = ps[0];
+    let mut parts = Vec::new();
+    let mut ok = true;
+    let mut any_missing = false;
+    for &d in &DENS {
+        let pts: Vec<Option<&PointStats>> = (1..=5)
+            .map(|n| p.find(&[(NCHAIN, n as f64), (DENSITY, d)]))
+            .collect();
+        let v: Vec<Option<f64>> = pts
+            .iter()
+            .map(|x| x.and_then(|x| x.min_nematic_loaded_mean))
+            .collect();
+        any_missing |= v.iter().any(|x| x.is_none());
+        for (i, x) in v.iter().enumerate() {
+            if let Some(x) = x {
+                ok &= if i < 3 {
+                    *x < ORDER_KEPT
+                } else {
+                    *x >= ORDER_KEPT
+                };
+            }
+        }
+        parts.push(format!(
+            "φ {d}: N=1..5 loaded {} (whole run {})",
+            v.iter().map(|x| f2(*x)).collect::<Vec<_>>().join(", "),
+            pts.iter()
+                .map(|x| f2(x.and_then(|x| x.min_nematic_mean)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    let verdict = if any_missing {
+        Verdict::NoData
+    } else {
+        Verdict::of(ok)
+    };
+    Judged::new(parts.join("; "), verdict)
+}
+
+/// Fig 4C: SF at the loaded min S_x strictly rising in N = 1..5 at every density, and its spread
+/// over densities at most [`SF_SPREAD`] for every N.
+pub fn shape_factor_by_chain_length(ps: &[&Preset]) -> Judged {
+    let p = ps[0];
+    let grid: Vec<Vec<Option<f64>>> = DENS
+        .iter()
+        .map(|&d| {
+            (1..=5)
+                .map(|n| {
+                    p.find(&[(NCHAIN, n as f64), (DENSITY, d)])
+                        .and_then(|x| x.shape_factor_loaded_mean)
+                })
+                .collect()
+        })
+        .collect();
+    if grid.iter().flatten().any(|x| x.is_none()) {
+        return Judged::no_data("missing points in fig4");
+    }
+    let g: Vec<Vec<f64>> = grid
+        .iter()
+        .map(|r| r.iter().map(|x| x.unwrap()).collect())
+        .collect();
+    let rising = g.iter().all(|r| strictly_increasing(r));
+    let spreads: Vec<f64> = (0..5)
+        .map(|n| spread(&g.iter().map(|r| r[n]).collect::<Vec<f64>>()))
+        .collect();
+    let flat = spreads.iter().all(|s| *s <= SF_SPREAD);
+    let mut m = DENS
+        .iter()
+        .zip(&g)
+        .map(|(&d, r)| {
+            let whole = (1..=5)
+                .map(|n| {
+                    f2(p.find(&[(NCHAIN, n as f64), (DENSITY, d)])
+                        .and_then(|x| x.shape_factor_mean))
+                })
+                .collect::<Vec<_>>()
+                .join(", ");
+            format!(
+                "φ {d}: SF N=1..5 {} (at the whole-run min {whole})",
+                r.iter()
+                    .map(|x| format!("{x:.3}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ");
+    let _ = write!(
+        m,
+        "; spread over densities N=1..5 {}",
+        spreads
+            .iter()
+            .map(|x| format!("{x:.3}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    Judged::new(m, Verdict::of(rising && flat))
+}
+
+/// Fig 4D: τ_c(N = 1) / τ_c(N = 5) at 0.9 φmax inside [`RATIO_RANGE`].
+pub fn chain_relief_ratio(ps: &[&Preset]) -> Judged {
+    let p = ps[0];
+    let (Some(a), Some(b)) = (
+        p.find(&[(NCHAIN, 1.0), (DENSITY, 0.9)]),
+        p.find(&[(NCHAIN, 5.0), (DENSITY, 0.9)]),
+    ) else {
+        return Judged::no_data("missing N = 1 or N = 5 at 0.9 φmax");
+    };
+    let (Some(ta), Some(tb)) = (a.censored_relief_s(), b.censored_relief_s()) else {
+        return Judged::no_data("no complete runs");
+    };
+    let ratio = ta / tb;
+    let censored = a.relieved_fraction != Some(1.0) || b.relieved_fraction != Some(1.0);
+    let m = format!(
+        "N=1: {}; N=5: {}; ratio {ratio:.2}{}",
+        a.relief_text(),
+        b.relief_text(),
+        if censored {
+            " (censored: not every replicate relieved)"
+        } else {
+            ""
+        }
+    );
+    Judged::new(
+        m,
+        Verdict::of((RATIO_RANGE.0..=RATIO_RANGE.1).contains(&ratio)),
+    )
+}
+
+/// Fig 5A, D: the late mean chain length (mean over t ≥ [`LATE_T_S`] of the ensemble mean) at
+/// `key` = `at` passes `ok`; every rate of `key` is printed.
+pub fn late_chain_length(key: &'static str, at: f64, ok: fn(f64) -> bool) -> Judge {
+    Box::new(move |ps| {
+        let p = ps[0];
+        let late =
+            |pt: &PointStats| p.late_mean_and_max(pt.point, "mean_chain_length_mean", LATE_T_S);
+        let s = p.series(key, &[]);
+        let vals: Vec<(String, Option<(f64, f64)>)> = s
+            .iter()
+            .map(|pt| (pt.values[key].clone(), late(pt)))
+            .collect();
+        let m = chain_text(&vals);
+        let top = s
+            .iter()
+            .find(|pt| pt.num(key).is_some_and(|k| close(k, at)));
+        let verdict = match top.and_then(|pt| late(pt)) {
+            Some((l, _)) => Verdict::of(ok(l)),
+            None => Verdict::NoData,
+        };
+        Judged::new(m, verdict)
+    })
+}
+
+/// Kendall τ of `stat` along `key` at least [`TREND_TAU`] in the direction `sign`; `what` names
+/// the statistic and `whole` its whole-run counterpart, printed next to it.
+pub fn stat_trend(
+    key: &'static str,
+    sign: f64,
+    what: &'static str,
+    stat: fn(&PointStats) -> Option<f64>,
+    whole: fn(&PointStats) -> Option<f64>,
+) -> Judge {
+    Box::new(move |ps| {
+        let series = ps[0].series(key, &[]);
+        let xs: Vec<f64> = series.iter().map(|p| p.num(key).unwrap()).collect();
+        let ys: Vec<f64> = series.iter().filter_map(|p| stat(p)).collect();
+        let text = series
+            .iter()
+            .map(|p| {
+                format!(
+                    "k={}: {what} {} (whole run {})",
+                    p.values[key],
+                    f2(stat(p)),
+                    f2(whole(p))
+                )
+            })
+            .collect::<Vec<_>>()
+            .join("; ");
+        let tau = if ys.len() == xs.len() {
+            kendall_tau(&xs, &ys)
+        } else {
+            None
+        };
+        match tau {
+            None => Judged::new(text, Verdict::NoData),
+            Some(t) => Judged::new(
+                format!("Kendall τ {t:.2}; {text}"),
+                Verdict::of(sign * t >= TREND_TAU),
+            ),
+        }
+    })
+}
+
+/// Fig 5G, H: the sigmoid check of τ_c along `key` ([`sigmoid_check`], `sign` its direction),
+/// with the k = 0 reference, the Kendall τ and the per-rate numbers.
+pub fn sigmoid_trend(key: &'static str, sign: f64) -> Judge {
+    Box::new(move |ps| {
+        let series = ps[0].series(key, &[]);
+        let rates: Vec<f64> = series.iter().map(|p| p.num(key).unwrap()).collect();
+        let means: Vec<f64> = series
+            .iter()
+            .map(|p| p.censored_relief_s().unwrap_or(f64::NAN))
+            .collect();
+        let ses: Vec<Option<f64>> = series.iter().map(|p| p.censored_relief_se_s()).collect();
+        let check = sigmoid_check(&rates, &means, &ses, sign);
+        let (tau, per_rate) = relief_trend(&series, key);
+        let mut m = check.text();
+        if let Some(z) = series.iter().find(|p| p.num(key) == Some(0.0)) {
+            if let Some(t) = z.censored_relief_s() {
+                let _ = write!(m, "; k = 0 (not fitted): τ_c {t:.2} s");
+            }
+        }
+        let _ = write!(m, "; Kendall τ(k, τ_c) {}; {per_rate}", f2(tau));
+        Judged::new(m, check.verdict)
+    })
+}
+
+/// Spread (max − min) of the loaded min S_x over the values of `key` at most [`ORDER_SPREAD`].
+pub fn order_insensitive_to(key: &'static str) -> Judge {
+    Box::new(move |ps| {
+        let s = ps[0].series(key, &[]);
+        let v: Vec<f64> = s.iter().filter_map(|x| x.min_nematic_loaded_mean).collect();
+        let m = s
+            .iter()
+            .map(|x| format!("k={}: {}", x.values[key], order_text(Some(x))))
+            .collect::<Vec<_>>()
+            .join("; ");
+        let verdict = if v.len() < 2 || v.len() != s.len() {
+            Verdict::NoData
+        } else {
+            Verdict::of(spread(&v) <= ORDER_SPREAD)
+        };
+        Judged::new(m, verdict)
+    })
+}
+
+/// Fig 5I: the mean Kendall τ(k_fission, τ_c) over the fusion rates > 0 and the mean
+/// τ(k_fusion, τ_c) over the fission rates < 0; the τ_c grid is printed.
+pub fn phase_diagram(ps: &[&Preset]) -> Judged {
+    let p = ps[0];
+    let mut fis: Vec<f64> = p.points.iter().filter_map(|x| x.num(FISSION)).collect();
+    let mut fus: Vec<f64> = p.points.iter().filter_map(|x| x.num(FUSION)).collect();
+    for v in [&mut fis, &mut fus] {
+        v.sort_by(f64::total_cmp);
+        v.dedup_by(|a, b| close(*a, *b));
+    }
+    let mean_tau = |key: &str, other: &str, others: &[f64]| {
+        let taus: Vec<f64> = others
+            .iter()
+            .filter_map(|&o| relief_trend(&p.series(key, &[(other, o)]), key).0)
+            .collect();
+        (!taus.is_empty()).then(|| taus.iter().sum::<f64>() / taus.len() as f64)
+    };
+    let a = mean_tau(FISSION, FUSION, &fus);
+    let b = mean_tau(FUSION, FISSION, &fis);
+    let mut m = format!(
+        "mean Kendall τ along fission {}, along fusion {}; τ_c (s) rows k_fission, columns \
+         k_fusion {:?}:",
+        f2(a),
+        f2(b),
+        fus
+    );
+    for &kf in &fis {
+        let row: Vec<String> = fus
+            .iter()
+            .map(|&ku| {
+                p.find(&[(FISSION, kf), (FUSION, ku)])
+                    .and_then(|x| x.censored_relief_s())
+                    .map(|t| format!("{t:.1}"))
+                    .unwrap_or("—".into())
+            })
+            .collect();
+        let _ = write!(m, " [{kf}: {}]", row.join(", "));
+    }
+    let verdict = match (a, b) {
+        (Some(a), Some(b)) => Verdict::of(a > 0.0 && b < 0.0),
+        _ => Verdict::NoData,
+    };
+    Judged::new(m, verdict)
+}
+
+/// Fig 6: the conditions N = 5 and N = 1 without fission.
+fn fig6_pair(p: &Preset) -> (Option<&PointStats>, Option<&PointStats>) {
+    (
+        p.find(&[(NCHAIN, 5.0), (FISSION, 0.0)]),
+        p.find(&[(NCHAIN, 1.0), (FISSION, 0.0)]),
+    )
+}
+
+/// Fig 6B: max dilation of N = 5 (no fission) in [`DILATION_N5`], of N = 1 in [`DILATION_N1`],
+/// and N = 1 above N = 5; the N = 5 fission rates are printed.
+pub fn dilation(ps: &[&Preset]) -> Judged {
+    let p = ps[0];
+    let (n5, n1) = fig6_pair(p);
+    let (a, b) = (
+        n5.and_then(|x| x.max_dilation_mean),
+        n1.and_then(|x| x.max_dilation_mean),
+    );
+    let mut m = format!("max dilation: N=5 {}, N=1 {}", f2(a), f2(b));
+    for k in [0.1, 1.0, 10.0] {
+        if let Some(x) = p.find(&[(NCHAIN, 5.0), (FISSION, k)]) {
+            let _ = write!(m, "; N=5 fission {k}: {}", f2(x.max_dilation_mean));
+        }
+    }
+    let verdict = match (a, b) {
+        (Some(a), Some(b)) => Verdict::of(
+            (DILATION_N5.0..=DILATION_N5.1).contains(&a)
+                && (DILATION_N1.0..=DILATION_N1.1).contains(&b)
+                && b > a,
+        ),
+        _ => Verdict::NoData,
+    };
+    Judged::new(m, verdict)
+}
+
+/// Fig 6D: τ_c(N = 1) above τ_c(N = 5, no fission). Without either condition the measured text
+/// is the missing-preset one.
+pub fn deformable_relief(ps: &[&Preset]) -> Judged {
+    let p = ps[0];
+    let (Some(a), Some(b)) = fig6_pair(p) else {
+        return Judged::no_data(no_summary(&p.name));
+    };
+    let m = format!("N=5: {}; N=1: {}", a.relief_text(), b.relief_text());
+    let verdict = match (a.censored_relief_s(), b.censored_relief_s()) {
+        (Some(x), Some(y)) => Verdict::of(y > x),
+        _ => Verdict::NoData,
+    };
+    Judged::new(m, verdict)
+}

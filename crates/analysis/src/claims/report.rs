@@ -1,0 +1,213 @@
+//! The Markdown report `REPRODUCTION.md`: the claims table ([`evaluate`]) and the
+//! protocol-sensitivity table of the `protocol` preset.
+
+use super::data::{close, load_preset, PointStats, Preset, DENSITY, NCHAIN};
+use super::rules::Verdict;
+use super::spec::evaluate;
+use super::stats::strictly_increasing;
+use std::fmt::Write as _;
+use std::io;
+use std::path::{Path, PathBuf};
+
+/// Name of the report file.
+pub const REPORT_FILE: &str = "REPRODUCTION.md";
+
+/// One combination of the protocol study with its two trends.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProtocolRow {
+    pub stop_generation: String,
+    pub exit: String,
+    pub spacing_s_per_bead: f64,
+    /// τ_c text at 0.3, 0.6, 0.9 φmax (N = 5), and N = 1 at 0.9.
+    pub cells: Vec<String>,
+    /// Relief time rising with density.
+    pub density_trend: Verdict,
+    /// N = 5 faster than N = 1 at 0.9 φmax.
+    pub chain_trend: Verdict,
+}
+
+/// The protocol-sensitivity table (`protocol` preset), one row per combination.
+pub fn protocol_rows(p: &Preset) -> Vec<ProtocolRow> {
+    let mut combos: Vec<(String, String, f64)> = Vec::new();
+    for x in &p.points {
+        let key = (
+            x.text("protocol.stop_generation")
+                .unwrap_or("generated")
+                .to_string(),
+            x.text("protocol.exit").unwrap_or("any").to_string(),
+            x.num("protocol.injection_interval_s_per_bead")
+                .unwrap_or(0.01),
+        );
+        if !combos.contains(&key) {
+            combos.push(key);
+        }
+    }
+    combos
+        .into_iter()
+        .map(|(sg, ex, sp)| {
+            let pts: Vec<&PointStats> = p
+                .points
+                .iter()
+                .filter(|x| {
+                    x.text("protocol.stop_generation").unwrap_or("generated") == sg
+                        && x.text("protocol.exit").unwrap_or("any") == ex
+                        && close(
+                            x.num("protocol.injection_interval_s_per_bead")
+                                .unwrap_or(0.01),
+                            sp,
+                        )
+                })
+                .collect();
+            let find = |d: f64, n: f64| {
+                pts.iter()
+                    .find(|x| {
+                        x.num(DENSITY).is_some_and(|v| close(v, d))
+                            && x.num(NCHAIN).is_some_and(|v| close(v, n))
+                    })
+                    .copied()
+            };
+            let conds = [(0.3, 5.0), (0.6, 5.0), (0.9, 5.0), (0.9, 1.0)];
+            let found: Vec<Option<&PointStats>> = conds.iter().map(|&(d, n)| find(d, n)).collect();
+            let tc: Vec<Option<f64>> = found
+                .iter()
+                .map(|x| x.and_then(|x| x.censored_relief_s()))
+                .collect();
+            let cells = found
+                .iter()
+                .map(|x| x.map(|x| x.relief_text()).unwrap_or("—".into()))
+                .collect();
+            let density_trend = if tc[..3].iter().any(|x| x.is_none()) {
+                Verdict::NoData
+            } else {
+                Verdict::of(strictly_increasing(
+                    &tc[..3].iter().map(|x| x.unwrap()).collect::<Vec<_>>(),
+                ))
+            };
+            let chain_trend = match (tc[2], tc[3]) {
+                (Some(a), Some(b)) => Verdict::of(a < b),
+                _ => Verdict::NoData,
+            };
+            ProtocolRow {
+                stop_generation: sg,
+                exit: ex,
+                spacing_s_per_bead: sp,
+                cells,
+                density_trend,
+                chain_trend,
+            }
+        })
+        .collect()
+}
+
+fn md_escape(s: &str) -> String {
+    s.replace('|', "\\|")
+}
+
+/// The whole report as Markdown. `header`: lines placed under the title (how it was produced).
+pub fn report(root: &Path, header: &str) -> String {
+    let claims = evaluate(root);
+    let mut s = String::from("# Reproduction of the paper's claims\n\n");
+    if !header.is_empty() {
+        s.push_str(header.trim_end());
+        s.push_str("\n\n");
+    }
+    let count = |v: Verdict| claims.iter().filter(|c| c.verdict == v).count();
+    let _ = writeln!(
+        s,
+        "{} claims: {} hold, {} differ, {} without data.\n",
+        claims.len(),
+        count(Verdict::Holds),
+        count(Verdict::Differs),
+        count(Verdict::NoData)
+    );
+    s.push_str(
+        "How to read the numbers. Means are over the complete replicates of a condition. A \
+         relief time is the first time after the minimum of ⟨|v_x|⟩ at which ⟨|v_x|⟩ ≥ 0.95 v0; \
+         a replicate that never gets there within t_max is *unrelieved*. \"relieved k/n\" is the \
+         relieved fraction; \"τ̄ … over relieved\" is the mean (± sample std) **over the relieved \
+         replicates only**; τ_c = f·τ̄ + (1 − f)·t_max counts every unrelieved replicate as t_max \
+         (a lower bound of the true mean), and trends and ratios use τ_c. S_x is the nematic \
+         order (0 by definition without bonds). \"Loaded min S_x\" is the minimum of S_x over \
+         the samples with at least half of the run's configured bead count N in the axon \
+         (`min_nematic_order_loaded`), which leaves out the filling start and the draining tail \
+         where a few beads remain and S_x is noise; the order rows judge it and print the \
+         whole-run minimum next to it. SF is the shape factor at that minimum. Kendall τ is the \
+         rank correlation (+1: strictly rising, −1: strictly falling). Fig 5G, H fit a sigmoid \
+         in log10 k to τ_c of the rates k > 0 (Levenberg–Marquardt, `axonjam_io::fit`; the \
+         plots' fig5g/h_sigmoid.json fit the relieved replicates instead, so their numbers \
+         differ); R² is on the condition means, the slope is dτ/dlog10 k at the midpoint, SE \
+         the pooled standard error of τ_c over the replicates; with 5 rates and 4 parameters \
+         R² alone is a weak test, hence the step and midpoint conditions.\n\n",
+    );
+    s.push_str(
+        "| panel | claim of the paper | rule | measured | verdict |\n|---|---|---|---|---|\n",
+    );
+    for c in &claims {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | **{}** |",
+            md_escape(&c.figure),
+            md_escape(&c.claim),
+            md_escape(&c.rule),
+            md_escape(&c.measured),
+            c.verdict.as_str()
+        );
+    }
+    s.push_str("\n## Protocol sensitivity (not in the paper)\n\n");
+    match load_preset(&root.join("protocol"), "protocol") {
+        Err(_) => s.push_str("No data (no protocol/conditions_summary.csv).\n"),
+        Ok(p) => {
+            let rows = protocol_rows(&p);
+            s.push_str(
+                "Fig 2's densities (N_chain = 5) and Fig 4D's N_chain = 1 vs 5 at 0.9 φmax under \
+                 every combination of `protocol.stop_generation`, `protocol.exit` and the \
+                 injection spacing (`protocol.injection_interval_s_per_bead`: 0.01 s, the \
+                 paper's, and 0.5 s, one chain length per chain, run for 90 s). Trends: \
+                 **density** = τ_c(0.3) < τ_c(0.6) < τ_c(0.9); **N** = τ_c(N = 5) < τ_c(N = 1) \
+                 at 0.9 φmax. The defaults are not tuned.\n\n\
+                 | stop_generation | exit | spacing (s/bead) | 0.3 φmax, N=5 | 0.6 φmax, N=5 \
+                 | 0.9 φmax, N=5 | 0.9 φmax, N=1 | density trend | N trend |\n\
+                 |---|---|---|---|---|---|---|---|---|\n",
+            );
+            for r in &rows {
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {} | {} | **{}** | **{}** |",
+                    r.stop_generation,
+                    r.exit,
+                    r.spacing_s_per_bead,
+                    r.cells.join(" | "),
+                    r.density_trend.as_str(),
+                    r.chain_trend.as_str()
+                );
+            }
+            let both: Vec<String> = rows
+                .iter()
+                .filter(|r| r.density_trend == Verdict::Holds && r.chain_trend == Verdict::Holds)
+                .map(|r| {
+                    format!(
+                        "({}, {}, {})",
+                        r.stop_generation, r.exit, r.spacing_s_per_bead
+                    )
+                })
+                .collect();
+            let _ = writeln!(
+                s,
+                "\nCombinations reproducing both of the paper's trends: {}.",
+                if both.is_empty() {
+                    "none".to_string()
+                } else {
+                    both.join(", ")
+                }
+            );
+        }
+    }
+    s
+}
+
+/// Writes `root/REPRODUCTION.md` (atomically) and returns its path.
+pub fn write_report(root: &Path, header: &str) -> io::Result<PathBuf> {
+    let path = root.join(REPORT_FILE);
+    axonjam_io::run_dir::write_atomic(&path, report(root, header).as_bytes())?;
+    Ok(path)
+}

@@ -1,0 +1,262 @@
+//! The claims as data: one [`ClaimSpec`] row per claim of the paper (figure panel, what the paper
+//! says, the rule, the presets it reads, the judge), in report order. A row whose preset has no
+//! data gives "no data" here, before its judge runs. Adding a claim is adding a row, and a judge
+//! in `judges.rs` when none of the existing ones fits.
+
+use super::data::{load_all, no_summary, Preset, FISSION, FUSION, KB};
+use super::judges::{self, Judge, Judged};
+use super::rules::{
+    Verdict, DILATION_N1, DILATION_N5, FRAGMENTED, LATE_T_S, ORDER_KEPT, ORDER_SPREAD, RATIO_RANGE,
+    SF_SPREAD, SIGMOID_R2, SIGMOID_STEP_SE, TREND_TAU,
+};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// One row of the report.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Claim {
+    /// Figure panel, e.g. "Fig 2D".
+    pub figure: String,
+    /// What the paper says.
+    pub claim: String,
+    /// The rule the verdict applies.
+    pub rule: String,
+    /// The measured numbers.
+    pub measured: String,
+    pub verdict: Verdict,
+}
+
+/// One claim of the paper and how it is judged.
+pub struct ClaimSpec {
+    /// Figure panel, e.g. "Fig 2D".
+    pub figure: &'static str,
+    /// What the paper says.
+    pub claim: &'static str,
+    /// The rule the verdict applies, with its thresholds.
+    pub rule: String,
+    /// The presets (sweep directories) the judge reads, in the order it gets them.
+    pub presets: &'static [&'static str],
+    pub judge: Judge,
+}
+
+impl ClaimSpec {
+    /// The claim judged on `presets` (by name); "no data" naming the first missing preset.
+    pub fn evaluate(&self, presets: &BTreeMap<String, Preset>) -> Claim {
+        let found: Result<Vec<&Preset>, &str> = self
+            .presets
+            .iter()
+            .map(|name| presets.get(*name).ok_or(*name))
+            .collect();
+        let judged = match found {
+            Ok(found) => (self.judge)(&found),
+            Err(missing) => Judged::no_data(no_summary(missing)),
+        };
+        Claim {
+            figure: self.figure.into(),
+            claim: self.claim.into(),
+            rule: self.rule.clone(),
+            measured: judged.measured,
+            verdict: judged.verdict,
+        }
+    }
+}
+
+fn row(
+    figure: &'static str,
+    claim: &'static str,
+    rule: impl Into<String>,
+    presets: &'static [&'static str],
+    judge: Judge,
+) -> ClaimSpec {
+    ClaimSpec {
+        figure,
+        claim,
+        rule: rule.into(),
+        presets,
+        judge,
+    }
+}
+
+/// The rule text of Fig 5G, H.
+fn sigmoid_rule(direction: &str) -> String {
+    format!(
+        "fit τ(x) = τ_lo + (τ_hi − τ_lo)/(1 + exp(−(x − x0)/w)), x = log10 k, to τ_c of the rates \
+         k > 0 (k = 0 is off the log axis: printed, not fitted); holds iff R² ≥ {SIGMOID_R2} on \
+         the condition means, the midpoint 10^x0 inside the swept rates, the fitted change over \
+         them ≥ {SIGMOID_STEP_SE} pooled SE of τ_c, w below its bound (the x range) and \
+         {direction}"
+    )
+}
+
+/// Every claim of the report, in report order.
+pub fn claim_specs() -> Vec<ClaimSpec> {
+    vec![
+        // --- Fig 2 ---
+        row(
+            "Table 1 / Fig 2",
+            "N = 81, 162, 243 beads at φ = 0.3, 0.6, 0.9 φmax",
+            "N (the runs' resolved `n_beads`) equals 81, 162, 243 exactly",
+            &["fig2"],
+            Box::new(judges::bead_counts),
+        ),
+        row(
+            "Fig 2D",
+            "relief time rises with density",
+            "τ_c(0.3) < τ_c(0.6) < τ_c(0.9) φmax (N_chain = 5)",
+            &["fig2"],
+            judges::relief_rises_with_density(&[]),
+        ),
+        // --- Fig 3 ---
+        row(
+            "Fig 3C",
+            "stiff chains (k_b = 1e-19 N·m²) keep S_x ≈ 1",
+            format!("loaded min S_x (mean) > {ORDER_KEPT} at every density"),
+            &["fig3"],
+            judges::order_kept_at_every_density(&[(KB, 1e-19)]),
+        ),
+        row(
+            "Fig 3D / S2",
+            "flexible chains (k_b = 1e-21) lose more order at high density",
+            "loaded min S_x: (1e-21, 0.9 φmax) < (1e-21, 0.3 φmax) and < (1e-19, 0.9 φmax)",
+            &["fig3"],
+            Box::new(judges::flexible_lose_order),
+        ),
+        // --- Fig 4 ---
+        row(
+            "Fig 4B / S3",
+            "N_chain ≤ 3 loses nematic order, N_chain > 3 retains it",
+            format!(
+                "at every density: loaded min S_x < {ORDER_KEPT} for N = 1, 2, 3 (N = 1 has no \
+                 bonds: S_x ≡ 0) and ≥ {ORDER_KEPT} for N = 4, 5"
+            ),
+            &["fig4"],
+            Box::new(judges::order_by_chain_length),
+        ),
+        row(
+            "Fig 4C",
+            "shape factor at min S_x scales with N_chain and is insensitive to density",
+            format!(
+                "SF at the loaded min S_x: at every density strictly increasing in N = 1..5, \
+                 and for every N the spread (max − min) over densities ≤ {SF_SPREAD}"
+            ),
+            &["fig4"],
+            Box::new(judges::shape_factor_by_chain_length),
+        ),
+        row(
+            "Fig 4D",
+            "N_chain = 5 relieves 3–4× faster than N_chain = 1 (0.9 φmax)",
+            format!(
+                "τ_c(N = 1) / τ_c(N = 5) in [{}, {}] (τ_c = the mean relief time when every \
+                 replicate relieved)",
+                RATIO_RANGE.0, RATIO_RANGE.1
+            ),
+            &["fig4"],
+            Box::new(judges::chain_relief_ratio),
+        ),
+        // --- Fig 5 ---
+        row(
+            "Fig 5A",
+            "fission fragments chains (mean chain length → 1 at high rate)",
+            format!(
+                "late mean chain length (mean over t ≥ {LATE_T_S} s of the ensemble mean) ≤ \
+                 {FRAGMENTED} at k_fission = 100 s⁻¹"
+            ),
+            &["fig5_fission"],
+            judges::late_chain_length(FISSION, 100.0, |l| l <= FRAGMENTED),
+        ),
+        row(
+            "Fig 5C",
+            "shape factor falls as fission speeds up",
+            format!("Kendall τ(k_fission, SF at the loaded min S_x) ≤ −{TREND_TAU}"),
+            &["fig5_fission"],
+            judges::stat_trend(
+                FISSION,
+                -1.0,
+                "SF",
+                |x| x.shape_factor_loaded_mean,
+                |x| x.shape_factor_mean,
+            ),
+        ),
+        row(
+            "Fig 5G",
+            "fission prolongs relief, sigmoidally in log k_fission",
+            sigmoid_rule("τ_hi > τ_lo (fission prolongs relief)"),
+            &["fig5_fission"],
+            judges::sigmoid_trend(FISSION, 1.0),
+        ),
+        row(
+            "Fig 5D",
+            "fusion elongates chains beyond the initial N_chain = 5",
+            format!(
+                "late mean chain length (mean over t ≥ {LATE_T_S} s) > 5 at k_fusion = 100 s⁻¹"
+            ),
+            &["fig5_fusion"],
+            judges::late_chain_length(FUSION, 100.0, |l| l > 5.0),
+        ),
+        row(
+            "Fig 5E",
+            "minimum nematic order insensitive to fusion rate",
+            format!(
+                "spread (max − min) of the loaded min S_x over the fusion rates ≤ {ORDER_SPREAD}"
+            ),
+            &["fig5_fusion"],
+            judges::order_insensitive_to(FUSION),
+        ),
+        row(
+            "Fig 5F",
+            "shape factor rises with fusion rate",
+            format!("Kendall τ(k_fusion, SF at the loaded min S_x) ≥ {TREND_TAU}"),
+            &["fig5_fusion"],
+            judges::stat_trend(
+                FUSION,
+                1.0,
+                "SF",
+                |x| x.shape_factor_loaded_mean,
+                |x| x.shape_factor_mean,
+            ),
+        ),
+        row(
+            "Fig 5H",
+            "fusion shortens relief, sigmoidally in log k_fusion",
+            sigmoid_rule("τ_hi < τ_lo (fusion shortens relief)"),
+            &["fig5_fusion"],
+            judges::sigmoid_trend(FUSION, -1.0),
+        ),
+        row(
+            "Fig 5I",
+            "phase diagram: fission prolongs jams, fusion shortens them",
+            "mean over fusion rates of Kendall τ(k_fission, τ_c) > 0 and mean over fission rates \
+             of Kendall τ(k_fusion, τ_c) < 0",
+            &["fig5_grid"],
+            Box::new(judges::phase_diagram),
+        ),
+        // --- Fig 6 ---
+        row(
+            "Fig 6B",
+            "deformable axon: chains dilate it ≈ 30 %, granular mitochondria ≈ 60 %",
+            format!(
+                "max dilation (mean) of N = 5 without fission in [{}, {}], of N = 1 in [{}, {}], \
+                 and N = 1 > N = 5",
+                DILATION_N5.0, DILATION_N5.1, DILATION_N1.0, DILATION_N1.1
+            ),
+            &["fig6"],
+            Box::new(judges::dilation),
+        ),
+        row(
+            "Fig 6D",
+            "deformable axon: granular mitochondria stay jammed longest",
+            "τ_c(N = 1) > τ_c(N = 5, no fission)",
+            &["fig6"],
+            Box::new(judges::deformable_relief),
+        ),
+    ]
+}
+
+/// Evaluates every claim from the presets under `root`.
+pub fn evaluate(root: &Path) -> Vec<Claim> {
+    let presets = load_all(root);
+    claim_specs()
+        .iter()
+        .map(|spec| spec.evaluate(&presets))
+        .collect()
+}
