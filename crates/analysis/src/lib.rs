@@ -1,2 +1,8 @@
+//! axonjam analysis: what the results say, above the file formats of `axonjam-io`: a run's
+//! `summary.json` from its samples, the sweep aggregates (`conditions.csv`,
+//! `conditions_summary.csv`, `aggregate/`), the claims report `REPRODUCTION.md` and the
+//! relief-time sigmoid fit it and the plots use.
+pub mod claims;
+pub mod fit;
 pub mod summary;
 pub mod sweep;
