@@ -413,7 +413,7 @@ pub fn emit(sweep: &SweepArgs, kind: &str, dir: &Path, slurm: &SlurmOptions) -> 
     let plan = spec
         .expand()
         .map_err(|e| anyhow!("{}: {}", sweep.file.display(), e.message()))?;
-    check_existing_plan(&dir, &plan, &sweep.file)?;
+    check_existing_plan(dir, &plan, &sweep.file)?;
     std::fs::create_dir_all(dir.join(LOGS_DIR))
         .with_context(|| format!("cannot create {}", dir.join(LOGS_DIR).display()))?;
     let dir = dir
