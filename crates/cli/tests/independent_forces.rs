@@ -1,5 +1,5 @@
 //! Drives `tests/python/independent_forces.py`, an implementation of every force term written
-//! from DESIGN.md alone (numpy, brute force), against `axonjam forces`.
+//! from docs/design.md alone (numpy, brute force), against `axonjam forces`.
 //!
 //! Without numpy the tests print a note and pass, unless `AXONJAM_REQUIRE_PYTHON=1`, in which case
 //! they fail.
@@ -100,7 +100,7 @@ fn example_state_matches_independent_forces() {
     let dir = tempfile::tempdir().unwrap();
     let state = example_state(dir.path(), "state.json", &[]).expect("--example-state must work");
     check(&state, &["--shuffle", "1"]);
-    // The same beads inside the DESIGN.md mesh built by the script (the fixed-axon example state
+    // The same beads inside the docs/design.md mesh built by the script (the fixed-axon example state
     // carries no membrane, so this is where the bead-node WCA of a real jam is checked).
     let with_mesh = make_state(
         dir.path(),

@@ -1,5 +1,5 @@
 //! The force check: every force term per bead and per node, and every energy, for any state
-//! (DESIGN.md "Force check interface"). Outside checks feed states built by other programs, with
+//! (docs/design.md "Force check interface"). Outside checks feed states built by other programs, with
 //! other mesh layouts and shuffled indices, so nothing here assumes the program's own layout:
 //! neighbours are found through cell lists over whatever positions are given.
 

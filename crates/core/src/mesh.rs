@@ -1,6 +1,6 @@
 //! The axon membrane: a triangulated cylinder with its spectrin lattice and actin rings.
 //!
-//! Layout (DESIGN.md "Axon membrane mesh"): an equilateral-ish triangular lattice with one lattice
+//! Layout (docs/design.md "Axon membrane mesh"): an equilateral-ish triangular lattice with one lattice
 //! direction along the axon. Column `c` (of `columns`) sits at x = c·L/(columns − 1) and holds
 //! `nodes_per_column` nodes on the circle of radius R, odd columns rotated by half an angular step.
 //! Triangles join nodes (c, k) and (c + 2, k) (axial edge, 38 nm) with the two nodes of column c + 1
@@ -57,7 +57,7 @@ pub struct Mesh {
 }
 
 impl Mesh {
-    /// The cylinder of DESIGN.md for `spec`.
+    /// The cylinder of docs/design.md for `spec`.
     pub fn cylinder(spec: &AxonSpec) -> Self {
         let n = spec.nodes_per_column;
         let cols = spec.columns;

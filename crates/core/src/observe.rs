@@ -1,4 +1,4 @@
-//! Observables (DESIGN.md "Observables"), each a pure function with a case of known answer in the
+//! Observables (docs/design.md "Observables"), each a pure function with a case of known answer in the
 //! tests below.
 
 use crate::mesh::Mesh;

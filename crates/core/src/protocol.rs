@@ -1,4 +1,4 @@
-//! The simulation protocol (DESIGN.md "Protocol"): injection from both ends, removal at the ends.
+//! The simulation protocol (docs/design.md "Protocol"): injection from both ends, removal at the ends.
 //!
 //! Injection events happen at t = n·Δ, Δ = injection_interval_per_bead · N_chain (the paper's
 //! 10·N_chain steps at dt = 1e-3). Each event generates one anterograde mitochondrion (rear bead at

@@ -233,7 +233,7 @@ pub enum SimError {
     Unsupported(String),
 }
 
-/// One sample of the observables (DESIGN.md "Observables").
+/// One sample of the observables (docs/design.md "Observables").
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sample {
     pub t: f64,

@@ -61,7 +61,7 @@ pub fn drag_from_kg_per_s(kg_per_s: f64) -> f64 {
 mod tests {
     use super::*;
 
-    /// The reduced defaults DESIGN.md lists follow from the paper's table.
+    /// The reduced defaults docs/design.md lists follow from the paper's table.
     #[test]
     fn paper_defaults_in_reduced_units() {
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1.0);

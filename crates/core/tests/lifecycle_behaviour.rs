@@ -1,7 +1,7 @@
-//! Fission and fusion in the full simulation (paper Module 2; DESIGN.md "Fission and fusion"):
+//! Fission and fusion in the full simulation (paper Module 2; docs/design.md "Fission and fusion"):
 //! what the rates do to the chains of the default dense (0.9 φmax) fixed axon, that the fission
 //! count follows the stated per-step probability, and that the random streams keep the promises
-//! of DESIGN.md (fusion does not shift the injection sequence; the thread count does not matter).
+//! of docs/design.md (fusion does not shift the injection sequence; the thread count does not matter).
 //!
 //! Every run uses the fixed seed of `Model::paper()`, so the statistical checks (4σ) are
 //! deterministic. Each test takes well under 5 s in the test profile (opt-level 2).
@@ -181,7 +181,7 @@ fn injections(mut sim: Simulation) -> (Vec<Injected>, u64) {
     (out, sim.counters.fusions)
 }
 
-/// DESIGN.md: injection, fission and fusion draw from separate streams, so switching fusion on
+/// docs/design.md: injection, fission and fusion draw from separate streams, so switching fusion on
 /// leaves the injection sequence alone: the same chains enter at the same steps at bitwise the
 /// same (x, y, z), with fission off and with fission on in both runs. Fusion does happen in the
 /// runs with it on, so the two trajectories really differ.
@@ -231,7 +231,7 @@ fn snapshot(sim: &Simulation) -> Snapshot {
     }
 }
 
-/// DESIGN.md: a result never depends on how many threads ran. The same fission + fusion run
+/// docs/design.md: a result never depends on how many threads ran. The same fission + fusion run
 /// (k = 10 s⁻¹ each, 2 s) inside rayon pools of 1 and 2 threads gives bitwise the same state
 /// every 250 steps. (Today only the membrane forces use rayon, and the fixed axon does not
 /// evaluate them, so this guards against a future parallel bead or lifecycle path.)

@@ -223,7 +223,7 @@ pub fn write_csv<R: Serialize>(path: &Path, header: &[String], rows: &[R]) -> io
 // A run: timeseries.csv and summary.json
 // ---------------------------------------------------------------------------------------------
 
-/// One row of `timeseries.csv`: DESIGN.md's columns, then per-direction speeds, exits and leaks.
+/// One row of `timeseries.csv`: docs/design.md's columns, then per-direction speeds, exits and leaks.
 /// Speeds in units of v0; counts cumulative.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct TimeseriesRow {
@@ -325,7 +325,7 @@ pub struct Summary {
     pub steps: u64,
     #[serde(deserialize_with = "cell::null_as_nan")]
     pub wall_s: f64,
-    // ---- beyond DESIGN.md's keys ----
+    // ---- beyond docs/design.md's keys ----
     pub seed: u64,
     #[serde(deserialize_with = "cell::null_as_nan")]
     pub t_end_s: f64,

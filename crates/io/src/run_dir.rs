@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! config.toml         resolved configuration (physical units; reduced values as comments)
-//! timeseries.csv      one row per sample (DESIGN.md columns, then extra ones)
+//! timeseries.csv      one row per sample (docs/design.md columns, then extra ones)
 //! chain_lengths.csv   chain-length histogram per sample, tidy: t_s, length, count
 //! radius_profile.csv  deformable axon: per sample and actin period, mean and max radius (µm)
 //! trajectory.gsd      beads per frame (HOOMD schema; OVITO, freud, gsd)

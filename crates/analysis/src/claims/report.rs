@@ -133,7 +133,7 @@ pub fn report(root: &Path, header: &str) -> String {
          where a few beads remain and S_x is noise; the order rows judge it and print the \
          whole-run minimum next to it. SF is the shape factor at that minimum. Kendall τ is the \
          rank correlation (+1: strictly rising, −1: strictly falling). Fig 5G, H fit a sigmoid \
-         in log10 k to τ_c of the rates k > 0 (Levenberg–Marquardt, `axonjam_io::fit`; the \
+         in log10 k to τ_c of the rates k > 0 (Levenberg–Marquardt, `axonjam_analysis::fit`; the \
          plots' fig5g/h_sigmoid.json fit the relieved replicates instead, so their numbers \
          differ); R² is on the condition means, the slope is dτ/dlog10 k at the midpoint, SE \
          the pooled standard error of τ_c over the replicates; with 5 rates and 4 parameters \

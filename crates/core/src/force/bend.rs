@@ -1,6 +1,6 @@
 //! Mitochondrial bending at each interior bead i with chain neighbours j (before) and k (after):
 //! U = K θ²/2, K = k_b,mito/(4 r_m), θ the angle between t1 = r_i − r_j and t2 = r_k − r_i
-//! (DESIGN.md "Forces"; paper Eq. 4 with its prefactor and the restoring sign).
+//! (docs/design.md "Forces"; paper Eq. 4 with its prefactor and the restoring sign).
 //!
 //! θ = atan2(|t1×t2|, t1·t2) is accurate at every angle. With s = |t1×t2|, d = t1·t2,
 //! ∂θ/∂t1 = (d t1/|t1|² − t2)/s and symmetrically for t2; the factor θ/s = (θ/sinθ)/(|t1||t2|)

@@ -1,5 +1,5 @@
 //! Mitochondrial spring between consecutive beads of a chain:
-//! U = k_s,mito/2 · (|r_ij| − 2 r_m)² (DESIGN.md "Forces"; paper Eq. 5).
+//! U = k_s,mito/2 · (|r_ij| − 2 r_m)² (docs/design.md "Forces"; paper Eq. 5).
 
 use super::bond;
 use crate::model::ForceParams;

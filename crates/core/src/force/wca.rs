@@ -1,4 +1,4 @@
-//! WCA repulsion between a bead and a membrane node (paper Eq. 7, DESIGN.md "Forces"):
+//! WCA repulsion between a bead and a membrane node (paper Eq. 7, docs/design.md "Forces"):
 //! U = 4φ0[(σ/r)¹² − (σ/r)⁶] + φ0 for r < 2^(1/6) σ, σ = r_m; the node feels the exact opposite
 //! of the force on the bead.
 

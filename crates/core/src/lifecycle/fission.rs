@@ -10,7 +10,7 @@
 //!
 //! at one of its n − 1 bonds chosen uniformly (probability 1/(n − 1) each). This is the paper's
 //! rule ("fission occurs if k_fission·Δt ≥ p_i", p_i uniform in [0, 1)), with the split point
-//! chosen among bonds as DESIGN.md settles. It is the first-order (Δt → 0) form of the Poisson
+//! chosen among bonds as docs/design.md settles. It is the first-order (Δt → 0) form of the Poisson
 //! probability 1 − exp(−k_fission·Δt); for p_split ≥ 1 every eligible mitochondrion splits every
 //! step. Both parts keep the direction of the parent and get new, distinct chain ids.
 //!
