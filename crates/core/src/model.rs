@@ -136,7 +136,8 @@ pub struct Protocol {
     /// Time between injections per bead of a chain (0.01 = the paper's 10 steps at dt = 1e-3);
     /// the interval between injection events is this times N_chain.
     pub injection_interval_per_bead: f64,
-    /// Radius of the disc the chains' (y, z) are drawn from (R − 2^(1/6) r_m by default).
+    /// Radius of the disc the chains' (y, z) are drawn from
+    /// ([`Protocol::default_injection_disc_radius`] by default).
     pub injection_disc_radius: f64,
 }
 
@@ -148,8 +149,14 @@ impl Protocol {
             stop_generation: StopGeneration::Generated,
             exit: ExitRule::Any,
             injection_interval_per_bead: 0.01,
-            injection_disc_radius: axon.radius - force.wca_cutoff(),
+            injection_disc_radius: Self::default_injection_disc_radius(force, axon),
         }
+    }
+
+    /// The injection disc radius when none is configured: R − 2^(1/6) r_m, the largest disc whose
+    /// beads start outside the membrane's WCA range.
+    pub fn default_injection_disc_radius(force: &ForceParams, axon: &AxonSpec) -> f64 {
+        axon.radius - force.wca_cutoff()
     }
 
     /// N = floor(x·φmax·πR²L / (4/3·π r_m³)).

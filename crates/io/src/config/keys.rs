@@ -1,0 +1,171 @@
+//! Every configuration key, declared once: name, type, default (the paper's dense fixed-axon
+//! case), unit, range and documentation. The line under each key's documentation reads
+//! `name: type = default, "unit", range;` (see [`config_keys!`](super::schema)); the unit is the
+//! one written after a number in messages and the range is a [`Range`](super::Range).
+
+use axonjam_core::model::{ExitRule, StopGeneration};
+
+#[allow(clippy::enum_glob_use)]
+use super::schema::Range::*;
+
+choice_key! {
+    /// `protocol.stop_generation`.
+    pub enum StopGenerationKey -> StopGeneration {
+        /// `"generated"`: N_mito generated in total.
+        Generated = "generated" => StopGeneration::Generated,
+        /// `"present"`: until the beads present first reach N.
+        Present = "present" => StopGeneration::Present,
+    }
+}
+
+choice_key! {
+    /// `protocol.exit`.
+    pub enum ExitKey -> ExitRule {
+        /// `"any"`: either end.
+        Any = "any" => ExitRule::Any,
+        /// `"far"`: only the end a bead moves towards.
+        Far = "far" => ExitRule::Far,
+    }
+}
+
+config_keys! {
+    /// A complete configuration in the paper's physical units; `Default` is the paper's dense
+    /// fixed-axon case (φ = 0.9 φmax, N_chain = 5, k_b,mito = 1e-19 N·m², no fission or fusion).
+    pub struct Config {
+        /// Master random seed (non-negative integer): keys the injection, fission and fusion random
+        /// streams. Not in the paper (docs/design.md "Fission and fusion").
+        seed: u64 = 1, "", Any;
+    }
+
+    /// Time integration and output.
+    [run] pub struct RunConfig {
+        /// Time step Δt [s] of the overdamped forward-Euler integrator; must stay below the
+        /// explicit-Euler stability bound of the stiffest term. docs/design.md (the paper does not
+        /// state Δt).
+        dt_s: f64 = 1e-3, "s", Positive;
+        /// Maximum simulated time [s]; a run also stops once every generated bead has left.
+        /// docs/design.md default.
+        t_max_s: f64 = 30.0, "s", Positive;
+        /// Interval between observable samples (timeseries.csv) [s], at least dt. Not in the paper
+        /// (docs/design.md "Observables").
+        sample_interval_s: f64 = 0.05, "s", Positive;
+        /// Interval between trajectory frames (trajectory.gsd) [s], at least dt. Not in the paper
+        /// (docs/design.md).
+        frame_interval_s: f64 = 0.1, "s", Positive;
+        /// Interval between membrane frames (.vtu + legacy .vtk, ~2 MB each) of a deformable axon
+        /// [s], at least dt. Not in the paper.
+        membrane_frame_interval_s: f64 = 0.5, "s", Positive;
+    }
+
+    /// Axon geometry and the membrane mesh (docs/design.md "Axon membrane mesh").
+    [axon] pub struct AxonConfig {
+        /// Initial axon radius r_0,a [nm] (the reduced length unit stays 500 nm). Paper Table 1
+        /// (Perge 2012).
+        radius_nm: f64 = 500.0, "nm", Positive;
+        /// Axon length L [µm]. Paper "Simulation Protocol" (3.8 µm cylinder).
+        length_um: f64 = 3.8, "µm", Positive;
+        /// Whether membrane nodes move (paper Module 3, Fig. 6) or the axon is a fixed cylinder
+        /// (Figs. 2-5). Paper "Results".
+        deformable: bool = false, "", Any;
+        /// Hinge rest angle: false = flat, φ0 = 0 (the paper: no spontaneous curvature); true = the
+        /// initial dihedral, so the undeformed cylinder is bending-free. docs/design.md option.
+        rest_dihedral: bool = false, "", Any;
+        /// Spectrin/actin rest lengths: false = each bond's initial length (stress-free axon,
+        /// docs/design.md); true = membrane.spectrin_rest_nm and membrane.actin_rest_nm (paper
+        /// Table 1).
+        literal_rest_lengths: bool = false, "", Any;
+        /// Membrane nodes around each lattice column (at least 3). docs/design.md mesh layout: 48
+        /// on the 500 nm circle gives the paper's 38 nm spectrin edges (Table 1, l_0).
+        nodes_per_column: usize = 48, "", AtLeast(3);
+        /// Lattice columns along the axon (at least 5), spaced L/(columns - 1) = 19 nm.
+        /// docs/design.md mesh layout (9,648 nodes with 48 per column).
+        columns: usize = 201, "", AtLeast(5);
+        /// An actin ring every this many columns (10: every 190 nm, 21 rings of 65 nm chords).
+        /// docs/design.md mesh layout; the paper's periodic actin-spectrin skeleton.
+        actin_ring_every: usize = 10, "", AtLeast(1);
+        /// Columns clamped at each end of a deformable axon. docs/design.md (not in the paper).
+        clamped_columns: usize = 2, "", Any;
+    }
+
+    /// Mitochondrial density, chains and the bead force field (paper Module 1).
+    [mitochondria] pub struct MitochondriaConfig {
+        /// Density φ as a fraction x of φmax = 0.7405, in (0, 1]; N = floor(x·φmax·πR²L /
+        /// (4/3·π·r_m³)) beads. Paper Table 1 (0.3-0.9 φmax); default the dense case 0.9.
+        density_fraction: f64 = 0.9, "(a fraction of φmax)", OpenClosed(0.0, 1.0);
+        /// Beads per injected mitochondrion N_chain (at least 1). Paper Table 1 (1-5).
+        beads_per_mitochondrion: usize = 5, "", AtLeast(1);
+        /// Mitochondrial bead radius r_m [nm]. Paper Table 1 (Teixeira 2024).
+        bead_radius_nm: f64 = 125.0, "nm", Positive;
+        /// Anterograde self-propulsion speed v_a [µm/s] (the reduced velocity unit stays v0 = 0.5
+        /// µm/s). Paper Table 1 (Kang 2008).
+        anterograde_velocity_um_per_s: f64 = 0.5, "µm/s", NonNegative;
+        /// Retrograde self-propulsion speed v_r [µm/s]. Paper Table 1 (Kang 2008).
+        retrograde_velocity_um_per_s: f64 = 0.5, "µm/s", NonNegative;
+        /// Mitochondrial drag coefficient γ_m [kg/s]. Paper Table 1.
+        drag_kg_per_s: f64 = 1.0, "kg/s", Positive;
+        /// Intra-chain spring constant k_s,mito [N/m], rest length 2 r_m. Paper Table 1.
+        spring_n_per_m: f64 = 100.0, "N/m", Positive;
+        /// Chain bending rigidity k_b,mito [N·m²]; angular constant K = k_b,mito/(4 r_m). Paper
+        /// Table 1 (1e-21 to 1e-19); default 1e-19.
+        bending_rigidity_n_m2: f64 = 1e-19, "N·m²", NonNegative;
+        /// Steric (Hookean overlap) constant k_M between beads not bonded in one chain [N/m]. Paper
+        /// Table 1.
+        steric_n_per_m: f64 = 40.0, "N/m", NonNegative;
+    }
+
+    /// Fission and fusion (paper Module 2).
+    [lifecycle] pub struct LifecycleConfig {
+        /// Fission rate k_fission per mitochondrion [1/s]; probability k·dt per step, so k·dt <= 1.
+        /// Paper Table 1 (0.01-100, Arkfeld 2025); default 0 (no fission).
+        fission_rate_per_s: f64 = 0.0, "1/s", NonNegative;
+        /// Fusion rate k_fusion per candidate pair of end beads [1/s]; probability k·dt per step,
+        /// so k·dt <= 1. Paper Table 1 (0.01-100, Arkfeld 2025); default 0 (no fusion).
+        fusion_rate_per_s: f64 = 0.0, "1/s", NonNegative;
+        /// Fusion threshold distance r_fusion in units of 2 r_m. Paper Table 1 (1.1 × 2 r_m).
+        fusion_distance_factor: f64 = 1.1, "", Positive;
+        /// Fusion orientation threshold θ_cutoff [degrees], in [0, 90]. Paper Table 1.
+        fusion_angle_deg: f64 = 30.0, "degrees", Closed(0.0, 90.0);
+    }
+
+    /// Injection and exit rules (paper "Simulation Protocol"; docs/design.md "Protocol").
+    [protocol] pub struct ProtocolConfig {
+        /// When injection stops: "generated" = N_mito = round(N/N_chain) generated in total (the
+        /// paper's wording); "present" = until the beads present first reach N. docs/design.md
+        /// "Protocol".
+        stop_generation: StopGenerationKey = StopGenerationKey::Generated, "", Any;
+        /// Exit rule: "any" = beads leave through either end; "far" = only through the end they
+        /// move towards (the other end is a wall). docs/design.md "Protocol" (not in the paper).
+        exit: ExitKey = ExitKey::Any, "", Any;
+        /// Time between injections per bead of a chain [s]; one pair is injected every N_chain
+        /// times this. Paper "Simulation Protocol" (every 10·N_chain steps; docs/design.md: at dt =
+        /// 1e-3).
+        injection_interval_s_per_bead: f64 = 0.01, "s", Positive;
+        /// Radius of the disc the chains' (y, z) are drawn from [nm], in (0, R - r_m]. Absent: R -
+        /// 2^(1/6)·r_m. docs/design.md "Protocol" (not in the paper).
+        injection_disc_radius_nm: Option<f64> = None, "nm", Any;
+    }
+
+    /// Membrane mechanics (paper Module 3; only a deformable axon uses them, except the WCA energy,
+    /// which always confines the beads).
+    [membrane] pub struct MembraneConfig {
+        /// Membrane bending rigidity k_b [J]. Paper Table 1 (Bochicchio 2016, Simson 1998, Lang
+        /// 2017).
+        bending_rigidity_j: f64 = 5e-19, "J", NonNegative;
+        /// Global area-elasticity modulus k_AE [J]. Paper Table 1 (Runser 2024).
+        area_modulus_j: f64 = 1e-15, "J", NonNegative;
+        /// Spectrin spring constant k_S [N/m]. Paper Table 1 (Hossain 2024).
+        spectrin_n_per_m: f64 = 2.06e-4, "N/m", NonNegative;
+        /// Actin spring constant k_A [N/m]. Paper Table 1 (Zhang 2017).
+        actin_n_per_m: f64 = 0.26, "N/m", NonNegative;
+        /// Bead-membrane WCA energy φ0 [J]. Paper Table 1.
+        wca_energy_j: f64 = 5e-15, "J", Positive;
+        /// Membrane-node drag coefficient γ_a [kg/s]. Paper Table 1.
+        drag_kg_per_s: f64 = 1.0, "kg/s", Positive;
+        /// Spectrin rest length l_0 [nm], used only with axon.literal_rest_lengths = true. Paper
+        /// Table 1.
+        spectrin_rest_nm: f64 = 38.0, "nm", Positive;
+        /// Actin rest length l_a [nm], used only with axon.literal_rest_lengths = true. Paper
+        /// Table 1.
+        actin_rest_nm: f64 = 65.0, "nm", Positive;
+    }
+}

@@ -1,0 +1,250 @@
+//! [`Config::to_model`]: every key's declared range, the checks that involve several keys, and
+//! the conversion to reduced units (through [`axonjam_core::units`] only).
+
+use axonjam_core::model::{AxonSpec, ForceParams, Lifecycle, Model, Protocol, RunSpec};
+use axonjam_core::units;
+
+use super::fmt::{fmt_float, fmt_sig};
+use super::schema::bad_float;
+use super::{err, Config, ConfigError};
+
+/// The WCA cutoff 2^(1/6)·r_m in units of r_m.
+pub(super) fn wca_factor() -> f64 {
+    2f64.powf(1.0 / 6.0)
+}
+
+impl Config {
+    /// Validates and converts to the reduced-unit [`Model`]: first every key's declared range, in
+    /// file order, then the checks that involve several keys (mesh size, beads inside the axon,
+    /// bead counts, the explicit-Euler stability bound of `run.dt_s`, event probabilities and
+    /// intervals per step).
+    pub fn to_model(&self) -> Result<Model, ConfigError> {
+        self.check_ranges()?;
+        self.check_geometry()?;
+        let model = self.reduced();
+        self.check_against_model(&model)?;
+        Ok(model)
+    }
+
+    /// Checks between the mesh, bead and axon keys.
+    fn check_geometry(&self) -> Result<(), ConfigError> {
+        let a = &self.axon;
+        let m = &self.mitochondria;
+        const MAX_NODES: usize = 10_000_000;
+        if a.nodes_per_column.saturating_mul(a.columns) > MAX_NODES {
+            return err(format!(
+                "axon.nodes_per_column = {}: with axon.columns = {} the mesh has more than \
+                 {MAX_NODES} nodes",
+                a.nodes_per_column, a.columns
+            ));
+        }
+        if a.clamped_columns.saturating_mul(2) >= a.columns {
+            return err(format!(
+                "axon.clamped_columns = {}: must leave free columns, at most {} with \
+                 axon.columns = {}",
+                a.clamped_columns,
+                (a.columns - 1) / 2,
+                a.columns
+            ));
+        }
+        if m.bead_radius_nm * wca_factor() >= a.radius_nm {
+            return err(format!(
+                "mitochondria.bead_radius_nm = {}: must be below axon.radius_nm / 2^(1/6) = {} nm \
+                 so that beads fit inside the membrane's WCA range",
+                fmt_float(m.bead_radius_nm),
+                fmt_sig(a.radius_nm / wca_factor())
+            ));
+        }
+        let chain_span_nm = 2.0 * m.bead_radius_nm * (m.beads_per_mitochondrion - 1) as f64;
+        if chain_span_nm >= a.length_um * 1e3 {
+            return err(format!(
+                "mitochondria.beads_per_mitochondrion = {}: a chain spans {} nm, longer than \
+                 axon.length_um = {} µm",
+                m.beads_per_mitochondrion,
+                fmt_sig(chain_span_nm),
+                fmt_float(a.length_um)
+            ));
+        }
+        if let Some(disc) = self.protocol.injection_disc_radius_nm {
+            let max = a.radius_nm - m.bead_radius_nm;
+            if !(disc > 0.0 && disc <= max) {
+                return bad_float(
+                    "protocol.injection_disc_radius_nm",
+                    disc,
+                    &format!(
+                        "must be in (0, {}] nm (axon.radius_nm - mitochondria.bead_radius_nm)",
+                        fmt_sig(max)
+                    ),
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// The model in reduced units: one line per model field.
+    fn reduced(&self) -> Model {
+        let m = &self.mitochondria;
+        let a = &self.axon;
+        let mem = &self.membrane;
+        let l = &self.lifecycle;
+        let p = &self.protocol;
+        let r = &self.run;
+        let force = ForceParams {
+            r_m: units::length_from_nm(m.bead_radius_nm),
+            k_s_mito: units::stiffness_from_n_per_m(m.spring_n_per_m),
+            k_b_mito: units::rigidity_from_n_m2(m.bending_rigidity_n_m2),
+            k_m: units::stiffness_from_n_per_m(m.steric_n_per_m),
+            phi0: units::energy_from_j(mem.wca_energy_j),
+            k_b: units::energy_from_j(mem.bending_rigidity_j),
+            k_ae: units::energy_from_j(mem.area_modulus_j),
+            k_s: units::stiffness_from_n_per_m(mem.spectrin_n_per_m),
+            k_a: units::stiffness_from_n_per_m(mem.actin_n_per_m),
+            v_a: units::velocity_from_um_per_s(m.anterograde_velocity_um_per_s),
+            v_r: units::velocity_from_um_per_s(m.retrograde_velocity_um_per_s),
+            gamma_m: units::drag_from_kg_per_s(m.drag_kg_per_s),
+            gamma_a: units::drag_from_kg_per_s(mem.drag_kg_per_s),
+        };
+        let axon = AxonSpec {
+            radius: units::length_from_nm(a.radius_nm),
+            length: units::length_from_um(a.length_um),
+            deformable: a.deformable,
+            nodes_per_column: a.nodes_per_column,
+            columns: a.columns,
+            actin_ring_every: a.actin_ring_every,
+            clamped_columns: a.clamped_columns,
+            rest_dihedral: a.rest_dihedral,
+            literal_rest_lengths: a.literal_rest_lengths.then(|| {
+                (
+                    units::length_from_nm(mem.spectrin_rest_nm),
+                    units::length_from_nm(mem.actin_rest_nm),
+                )
+            }),
+        };
+        let protocol = Protocol {
+            density_fraction: m.density_fraction,
+            beads_per_mitochondrion: m.beads_per_mitochondrion,
+            stop_generation: p.stop_generation.into(),
+            exit: p.exit.into(),
+            injection_interval_per_bead: units::time_from_s(p.injection_interval_s_per_bead),
+            injection_disc_radius: match p.injection_disc_radius_nm {
+                Some(nm) => units::length_from_nm(nm),
+                None => Protocol::default_injection_disc_radius(&force, &axon),
+            },
+        };
+        let lifecycle = Lifecycle {
+            fission_rate: units::rate_from_per_s(l.fission_rate_per_s),
+            fusion_rate: units::rate_from_per_s(l.fusion_rate_per_s),
+            fusion_distance_factor: l.fusion_distance_factor,
+            fusion_angle: l.fusion_angle_deg.to_radians(),
+        };
+        let run = RunSpec {
+            dt: units::time_from_s(r.dt_s),
+            t_max: units::time_from_s(r.t_max_s),
+            sample_interval: units::time_from_s(r.sample_interval_s),
+            frame_interval: units::time_from_s(r.frame_interval_s),
+            membrane_frame_interval: units::time_from_s(r.membrane_frame_interval_s),
+        };
+        Model {
+            seed: self.seed,
+            force,
+            axon,
+            protocol,
+            lifecycle,
+            run,
+        }
+    }
+
+    /// Checks that need the converted model or the time step: bead counts, the stability bound,
+    /// event probabilities and intervals per step.
+    fn check_against_model(&self, model: &Model) -> Result<(), ConfigError> {
+        let m = &self.mitochondria;
+        let l = &self.lifecycle;
+        let p = &self.protocol;
+        let r = &self.run;
+
+        const MAX_BEADS: usize = 10_000_000;
+        let n_beads = model.protocol.target_beads(&model.force, &model.axon);
+        let n_mito = model
+            .protocol
+            .target_mitochondria(&model.force, &model.axon);
+        if n_beads > MAX_BEADS {
+            return err(format!(
+                "mitochondria.density_fraction = {}: gives N = {n_beads} beads, more than \
+                 {MAX_BEADS} (check mitochondria.bead_radius_nm and the axon size)",
+                fmt_float(m.density_fraction)
+            ));
+        }
+        if n_mito < 1 {
+            return err(format!(
+                "mitochondria.density_fraction = {}: gives N = {n_beads} beads, \
+                 N_mito = round(N / N_chain) = 0 mitochondria; need at least 1",
+                fmt_float(m.density_fraction)
+            ));
+        }
+
+        // Stability of explicit Euler.
+        let (bound, term) = model.max_stable_dt();
+        let bound_s = units::time_to_s(bound);
+        if r.dt_s.partial_cmp(&bound_s) != Some(std::cmp::Ordering::Less) {
+            return err(format!(
+                "run.dt_s = {}: must be below the explicit-Euler stability bound {} s set by {}",
+                fmt_float(r.dt_s),
+                fmt_sig(bound_s),
+                term
+            ));
+        }
+
+        // Event probabilities per step.
+        for (key, rate) in [
+            ("lifecycle.fission_rate_per_s", l.fission_rate_per_s),
+            ("lifecycle.fusion_rate_per_s", l.fusion_rate_per_s),
+        ] {
+            if rate * r.dt_s > 1.0 {
+                return err(format!(
+                    "{key} = {}: probability per step k·dt = {} exceeds 1 with run.dt_s = {}; \
+                     the maximum allowed rate is 1/dt = {} 1/s",
+                    fmt_float(rate),
+                    fmt_sig(rate * r.dt_s),
+                    fmt_float(r.dt_s),
+                    fmt_sig(1.0 / r.dt_s)
+                ));
+            }
+        }
+
+        // Intervals.
+        for (key, value) in [
+            ("run.sample_interval_s", r.sample_interval_s),
+            ("run.frame_interval_s", r.frame_interval_s),
+            ("run.membrane_frame_interval_s", r.membrane_frame_interval_s),
+        ] {
+            if value < r.dt_s {
+                return err(format!(
+                    "{key} = {}: must be at least run.dt_s = {} s",
+                    fmt_float(value),
+                    fmt_float(r.dt_s)
+                ));
+            }
+        }
+        let event_interval = p.injection_interval_s_per_bead * m.beads_per_mitochondrion as f64;
+        if event_interval < r.dt_s {
+            return err(format!(
+                "protocol.injection_interval_s_per_bead = {}: the interval between injections \
+                 ({} × N_chain = {} s) must be at least run.dt_s = {} s",
+                fmt_float(p.injection_interval_s_per_bead),
+                fmt_float(p.injection_interval_s_per_bead),
+                fmt_sig(event_interval),
+                fmt_float(r.dt_s)
+            ));
+        }
+        let steps = r.t_max_s / r.dt_s;
+        if steps > 1e12 {
+            return err(format!(
+                "run.t_max_s = {}: {} steps of run.dt_s = {} s, more than 1e12",
+                fmt_float(r.t_max_s),
+                fmt_sig(steps),
+                fmt_float(r.dt_s)
+            ));
+        }
+        Ok(())
+    }
+}
