@@ -21,26 +21,31 @@ use axonjam_core::DVec3;
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
 
-#[derive(Serialize, Deserialize, Clone, Debug)]
-#[serde(deny_unknown_fields)]
-pub struct ParamsJson {
-    pub r_m: f64,
-    pub k_s_mito: f64,
-    pub k_b_mito: f64,
+/// The `params` object is [`ForceParams`]; serde's messages call it by this name.
+type ParamsJson = ForceParams;
+
+/// How `params` is read and written: [`ForceParams`] field for field (the compiler checks that
+/// the two agree), four of them under the paper's capitalised names.
+#[derive(Serialize, Deserialize)]
+#[serde(remote = "ParamsJson", deny_unknown_fields)]
+struct ParamsDef {
+    r_m: f64,
+    k_s_mito: f64,
+    k_b_mito: f64,
     #[serde(rename = "k_M")]
-    pub k_m: f64,
-    pub phi0: f64,
-    pub k_b: f64,
+    k_m: f64,
+    phi0: f64,
+    k_b: f64,
     #[serde(rename = "k_AE")]
-    pub k_ae: f64,
+    k_ae: f64,
     #[serde(rename = "k_S")]
-    pub k_s: f64,
+    k_s: f64,
     #[serde(rename = "k_A")]
-    pub k_a: f64,
-    pub v_a: f64,
-    pub v_r: f64,
-    pub gamma_m: f64,
-    pub gamma_a: f64,
+    k_a: f64,
+    v_a: f64,
+    v_r: f64,
+    gamma_m: f64,
+    gamma_a: f64,
 }
 
 #[derive(Serialize, Deserialize, Clone, Debug)]
@@ -64,39 +69,13 @@ pub struct MembraneJson {
 #[derive(Serialize, Deserialize, Clone, Debug)]
 #[serde(deny_unknown_fields)]
 pub struct StateJson {
-    pub params: ParamsJson,
+    #[serde(with = "ParamsDef")]
+    pub params: ForceParams,
     pub beads: Vec<[f64; 3]>,
     pub chains: Vec<ChainJson>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub membrane: Option<MembraneJson>,
 }
-
-/// Field-for-field copies between the JSON and the core struct (the same names, reduced units).
-macro_rules! copy_params {
-    ($from:ty => $to:ident) => {
-        impl From<&$from> for $to {
-            fn from(p: &$from) -> Self {
-                $to {
-                    r_m: p.r_m,
-                    k_s_mito: p.k_s_mito,
-                    k_b_mito: p.k_b_mito,
-                    k_m: p.k_m,
-                    phi0: p.phi0,
-                    k_b: p.k_b,
-                    k_ae: p.k_ae,
-                    k_s: p.k_s,
-                    k_a: p.k_a,
-                    v_a: p.v_a,
-                    v_r: p.v_r,
-                    gamma_m: p.gamma_m,
-                    gamma_a: p.gamma_a,
-                }
-            }
-        }
-    };
-}
-copy_params!(ParamsJson => ForceParams);
-copy_params!(ForceParams => ParamsJson);
 
 fn v3(p: &[f64; 3]) -> DVec3 {
     DVec3::from_array(*p)
@@ -110,7 +89,7 @@ impl StateJson {
     }
 
     pub fn to_check_state(&self) -> Result<CheckState, String> {
-        let params = ForceParams::from(&self.params);
+        let params = self.params.clone();
         if params.r_m.is_nan() || params.r_m <= 0.0 {
             return Err(format!("params.r_m = {}: must be > 0", params.r_m));
         }
@@ -140,7 +119,7 @@ impl StateJson {
     /// The state of a running simulation (used for runaway dumps and `--example-state`).
     pub fn from_simulation(sim: &Simulation, with_membrane: bool) -> StateJson {
         StateJson {
-            params: ParamsJson::from(&sim.model.force),
+            params: sim.model.force.clone(),
             beads: sim.mito.pos.iter().map(|p| p.to_array()).collect(),
             chains: sim
                 .mito
@@ -291,5 +270,34 @@ mod tests {
         assert!(StateJson::parse("{")
             .unwrap_err()
             .contains("invalid state JSON"));
+        let e = StateJson::parse(r#"{"params": [1, 2]}"#).unwrap_err();
+        assert!(
+            e.contains("expected struct ParamsJson with 13 elements"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn params_round_trip_under_the_paper_names() {
+        let state = StateJson {
+            params: ForceParams::paper(),
+            beads: vec![],
+            chains: vec![],
+            membrane: None,
+        };
+        let text = serde_json::to_string(&state).unwrap();
+        assert!(
+            text.starts_with(
+                r#"{"params":{"r_m":0.25,"k_s_mito":100.0,"k_b_mito":0.8,"k_M":40.0,"phi0":0.02,"#
+            ),
+            "{text}"
+        );
+        for name in ["\"k_AE\"", "\"k_S\"", "\"k_A\"", "\"gamma_a\""] {
+            assert!(text.contains(name), "{text}");
+        }
+        assert_eq!(
+            StateJson::parse(&text).unwrap().params,
+            ForceParams::paper()
+        );
     }
 }
