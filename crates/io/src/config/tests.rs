@@ -33,6 +33,25 @@ fn assert_models_close(a: &Model, b: &Model) {
     }
 }
 
+#[test]
+fn assert_models_close_sees_every_kind_of_field() {
+    let paper = Model::paper();
+    assert_models_close(&paper, &paper.clone());
+    let changes: [fn(&mut Model); 5] = [
+        |m| m.seed += 1,
+        |m| m.force.k_a *= 1.0 + 1e-9,
+        |m| m.axon.deformable = true,
+        |m| m.axon.literal_rest_lengths = Some((0.076, 0.13)),
+        |m| m.protocol.exit = axonjam_core::model::ExitRule::Far,
+    ];
+    for change in changes {
+        let mut other = paper.clone();
+        change(&mut other);
+        let caught = std::panic::catch_unwind(|| assert_models_close(&paper, &other));
+        assert!(caught.is_err(), "{other:?}");
+    }
+}
+
 fn message(r: Result<impl std::fmt::Debug, ConfigError>) -> String {
     let e = r.expect_err("expected an error");
     let m = e.to_string();
