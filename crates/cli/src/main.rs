@@ -1,4 +1,7 @@
 //! `axonjam`: mitochondrial traffic in axons. See README.md.
+// The doc comments of the argument structs are the `--help` text, printed as written: `<NAME>`
+// and `[base]` there are placeholders and TOML tables, not HTML or intra-doc links.
+#![allow(rustdoc::invalid_html_tags, rustdoc::broken_intra_doc_links)]
 
 mod bench;
 mod collect;

@@ -107,7 +107,7 @@ impl AxonSpec {
     }
 }
 
-/// When injection stops (DESIGN.md "Protocol").
+/// When injection stops (docs/design.md "Protocol").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StopGeneration {
     /// N_mito mitochondria generated in total (default; the paper's wording).

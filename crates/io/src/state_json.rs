@@ -1,4 +1,4 @@
-//! The JSON of the force-check interface (DESIGN.md "Force check interface"), exactly:
+//! The JSON of the force-check interface (docs/design.md "Force check interface"), exactly:
 //!
 //! ```text
 //! STATE.json: {"params": {"r_m", "k_s_mito", "k_b_mito", "k_M", "phi0", "k_b", "k_AE", "k_S", "k_A",
