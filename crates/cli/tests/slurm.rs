@@ -7,15 +7,13 @@
 //! the same sweep run locally; a task whose runs are deleted (as if killed) must be named by
 //! `collect`, and the command it prints must fill the gap.
 
-use axonjam_io::column;
-use axonjam_io::results::{RunConditions, Table, CONDITIONS_FILE};
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 mod common;
-use common::{axonjam, ok, read, s};
+use common::{axonjam, conditions_without_wall, ok, read, s};
 const JOB_TIMEOUT: Duration = Duration::from_secs(60);
 
 fn script() -> PathBuf {
@@ -108,22 +106,6 @@ impl Cluster {
             std::thread::sleep(Duration::from_millis(250));
         }
     }
-}
-
-/// conditions.csv without its wall_s column, header first.
-fn conditions_without_wall(sweep: &Path) -> Vec<Vec<String>> {
-    let t = Table::read(&sweep.join(CONDITIONS_FILE)).unwrap();
-    let wall = t.col(column!(RunConditions, wall_s)).unwrap();
-    std::iter::once(&t.header)
-        .chain(&t.rows)
-        .map(|r| {
-            r.iter()
-                .enumerate()
-                .filter(|(i, _)| *i != wall)
-                .map(|(_, c)| c.to_string())
-                .collect()
-        })
-        .collect()
 }
 
 /// Everything of a sweep directory that must not depend on where it ran: conditions.csv

@@ -1,15 +1,13 @@
 //! `axonjam sweep`: outputs, resume after a kill, serial vs parallel, incompatible plans, failed
 //! runs. Sweep files in tests/data/sweep/.
 
-use axonjam_io::column;
-use axonjam_io::results::{RunConditions, Table, CONDITIONS_FILE};
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 mod common;
-use common::{axonjam, ok, read, s, BIN};
+use common::{axonjam, conditions_without_wall, ok, read, s, BIN};
 
 fn data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -25,23 +23,6 @@ fn run_dirs(sweep: &Path) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = entries.map(|e| e.unwrap().path()).collect();
     v.sort();
     v
-}
-
-/// conditions.csv without its wall_s column (the only one that differs between identical runs),
-/// header first.
-fn conditions_without_wall(sweep: &Path) -> Vec<Vec<String>> {
-    let t = Table::read(&sweep.join(CONDITIONS_FILE)).unwrap();
-    let wall = t.col(column!(RunConditions, wall_s)).unwrap();
-    std::iter::once(&t.header)
-        .chain(&t.rows)
-        .map(|r| {
-            r.iter()
-                .enumerate()
-                .filter(|(i, _)| *i != wall)
-                .map(|(_, c)| c.to_string())
-                .collect()
-        })
-        .collect()
 }
 
 #[test]

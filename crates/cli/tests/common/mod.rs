@@ -1,6 +1,8 @@
 //! Helpers shared by the CLI integration tests that drive the `axonjam` binary.
 #![allow(dead_code)] // each test binary uses its own subset
 
+use axonjam_io::column;
+use axonjam_io::results::{RunConditions, Table, CONDITIONS_FILE};
 use std::fs;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
@@ -35,4 +37,21 @@ pub fn ok(args: &[&str], cwd: &Path) -> String {
 
 pub fn read(p: &Path) -> Vec<u8> {
     fs::read(p).unwrap_or_else(|e| panic!("cannot read {}: {e}", p.display()))
+}
+
+/// conditions.csv without its wall_s column (the only one that differs between identical runs),
+/// header first.
+pub fn conditions_without_wall(sweep: &Path) -> Vec<Vec<String>> {
+    let t = Table::read(&sweep.join(CONDITIONS_FILE)).unwrap();
+    let wall = t.col(column!(RunConditions, wall_s)).unwrap();
+    std::iter::once(&t.header)
+        .chain(&t.rows)
+        .map(|r| {
+            r.iter()
+                .enumerate()
+                .filter(|(i, _)| *i != wall)
+                .map(|(_, c)| c.to_string())
+                .collect()
+        })
+        .collect()
 }
