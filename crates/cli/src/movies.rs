@@ -11,7 +11,7 @@
 use crate::run::{execute_run, load_config};
 use anyhow::{Context, Result};
 use axonjam_io::config::resolved_toml;
-use axonjam_io::results::Summary;
+use axonjam_io::results::{Summary, SUMMARY_FILE};
 use axonjam_viz::render::{render_run, snapshot_path_in_view, RenderOptions, View};
 use std::path::{Path, PathBuf};
 
@@ -193,15 +193,19 @@ pub fn reproduce_movies(out: &Path, jobs: Option<usize>, t_max_s: Option<f64>) -
 }
 
 fn read_summary(dir: &Path) -> Result<Summary> {
-    let path = dir.join("summary.json");
-    let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("cannot read {}", path.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("invalid {}", path.display()))
+    Summary::read(dir).map_err(|e| {
+        let what = match e.kind() {
+            std::io::ErrorKind::InvalidData => "invalid",
+            _ => "cannot read",
+        };
+        let path = dir.join(SUMMARY_FILE);
+        anyhow::Error::new(e).context(format!("{what} {}", path.display()))
+    })
 }
 
 /// Makes the run in `dir` unless it is complete already.
 fn ensure_run(dir: &Path, overrides: &[&str], t_max_s: Option<f64>) -> Result<()> {
-    if dir.join("summary.json").exists() {
+    if dir.join(SUMMARY_FILE).exists() {
         return Ok(());
     }
     let mut set: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();

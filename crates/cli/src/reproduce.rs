@@ -6,6 +6,7 @@
 use crate::sweep::{sweep, SweepArgs};
 use anyhow::{bail, Context, Result};
 use axonjam_analysis::claims::{write_report, PRESETS};
+use axonjam_io::results::Summary;
 use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -127,9 +128,8 @@ fn run_seconds(sweep_dir: &Path) -> (usize, f64) {
     };
     entries
         .filter_map(|e| {
-            let text = std::fs::read_to_string(e.ok()?.path().join("summary.json")).ok()?;
-            let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-            v.get("wall_s")?.as_f64()
+            let wall_s = Summary::read(&e.ok()?.path()).ok()?.wall_s;
+            wall_s.is_finite().then_some(wall_s)
         })
         .fold((0, 0.0), |(n, s), w| (n + 1, s + w))
 }

@@ -48,6 +48,12 @@ pub mod axis {
     pub const FISSION: &str = "lifecycle.fission_rate_per_s";
     /// Fusion rate [1/s].
     pub const FUSION: &str = "lifecycle.fusion_rate_per_s";
+    /// When injection stops ("generated" or "present").
+    pub const STOP_GENERATION: &str = "protocol.stop_generation";
+    /// The exit rule ("any" or "far").
+    pub const EXIT: &str = "protocol.exit";
+    /// Injection spacing [s per bead].
+    pub const INJECTION_SPACING: &str = "protocol.injection_interval_s_per_bead";
 }
 
 /// The name of a column of a row type, checked against the type's fields at compile time:

@@ -1,11 +1,21 @@
-//! Loading a preset's data: a sweep directory's `conditions_summary.csv` (with t_max per point from
-//! `plan.json`), its `aggregate/` time series and its runs' `config.toml` and `summary.json`.
+//! Loading a preset's data through the results schema ([`axonjam_io::results`]): a sweep
+//! directory's `conditions_summary.csv` ([`PointConditions`], with t_max per point from
+//! `plan.json`), its `aggregate/` time series ([`Ensemble`]) and its runs' `config.toml` and
+//! `summary.json` ([`Summary`]).
 
-use axonjam_io::sweep::{aggregate_file_name, Plan};
+use axonjam_io::results::{
+    stat, Ensemble, PointConditions, PointRow, Stat, Summary, CONDITIONS_SUMMARY_FILE,
+};
+use axonjam_io::sweep::{aggregate_file_name, run_dir_name, Plan};
 use std::collections::BTreeMap;
 use std::fs;
 use std::io;
 use std::path::{Path, PathBuf};
+
+/// The sweep axes the claims look up.
+pub(super) use axonjam_io::results::axis::{
+    CHAIN, DENSITY, EXIT, FISSION, FUSION, INJECTION_SPACING, STIFFNESS, STOP_GENERATION,
+};
 
 /// The preset (sweep directory) names, in report order.
 pub const PRESETS: [&str; 8] = [
@@ -24,16 +34,10 @@ pub const DEFAULT_T_MAX_S: f64 = 30.0;
 
 /// The densities of Fig 2, 3, 4 and the protocol study, as fractions of φmax.
 pub(super) const DENS: [f64; 3] = [0.3, 0.6, 0.9];
-/// The varied keys the claims look up (the sweep's axis columns).
-pub(super) const DENSITY: &str = "mitochondria.density_fraction";
-pub(super) const KB: &str = "mitochondria.bending_rigidity_n_m2";
-pub(super) const NCHAIN: &str = "mitochondria.beads_per_mitochondrion";
-pub(super) const FISSION: &str = "lifecycle.fission_rate_per_s";
-pub(super) const FUSION: &str = "lifecycle.fusion_rate_per_s";
 
 /// The measured text of a claim whose preset has no data: "no fig2/conditions_summary.csv".
 pub(super) fn no_summary(preset: &str) -> String {
-    format!("no {preset}/conditions_summary.csv")
+    format!("no {preset}/{CONDITIONS_SUMMARY_FILE}")
 }
 
 /// One row of `conditions_summary.csv`, with the point's t_max.
@@ -161,14 +165,14 @@ impl Preset {
         v.sort_by(|a, b| a.num(key).unwrap().total_cmp(&b.num(key).unwrap()));
         v
     }
-    /// Mean over t ≥ `t0` and maximum of an aggregate column of a point (empty cells skipped).
+    /// Mean over t ≥ `t0` and maximum of the ensemble mean of time series column `column` at a
+    /// point (`aggregate/pPPP.csv`; empty cells skipped).
     pub fn late_mean_and_max(&self, point: usize, column: &str, t0: f64) -> Option<(f64, f64)> {
-        let table = Table::read(&self.dir.join(aggregate_file_name(point))).ok()?;
-        let ct = table.col("t_s")?;
-        let cc = table.col(column)?;
+        let ens = Ensemble::read(&self.dir.join(aggregate_file_name(point))).ok()?;
+        let (ts, xs) = (ens.t_s()?, ens.mean(column)?);
         let (mut sum, mut k, mut max) = (0.0, 0usize, f64::NEG_INFINITY);
-        for row in &table.rows {
-            let (Some(t), Some(x)) = (cell_num(row, ct), cell_num(row, cc)) else {
+        for (t, x) in ts.into_iter().zip(xs) {
+            let (Some(t), Some(x)) = (finite(t), finite(x)) else {
                 continue;
             };
             max = max.max(x);
@@ -182,10 +186,7 @@ impl Preset {
     /// The bead count N of a point: the `# n_beads = N` line of its first run's config.toml.
     pub fn target_beads(&self, point: usize) -> Option<usize> {
         for r in 0..100 {
-            let path = self
-                .dir
-                .join(axonjam_io::sweep::run_dir_name(point, r))
-                .join("config.toml");
+            let path = self.dir.join(run_dir_name(point, r)).join("config.toml");
             let Ok(text) = fs::read_to_string(&path) else {
                 continue;
             };
@@ -206,95 +207,60 @@ impl Preset {
     pub fn generated_beads_mean(&self, point: usize) -> Option<f64> {
         let (mut sum, mut k) = (0.0, 0);
         for r in 0..100 {
-            let path = self
-                .dir
-                .join(axonjam_io::sweep::run_dir_name(point, r))
-                .join("summary.json");
-            let Ok(text) = fs::read_to_string(&path) else {
+            let Ok(summary) = Summary::read(&self.dir.join(run_dir_name(point, r))) else {
                 continue;
             };
-            let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else {
-                continue;
-            };
-            if let Some(g) = v.get("generated_beads").and_then(|g| g.as_f64()) {
-                sum += g;
-                k += 1;
-            }
+            sum += summary.generated_beads as f64;
+            k += 1;
         }
         (k > 0).then(|| sum / k as f64)
     }
 }
 
-/// A CSV file as text cells.
-#[derive(Clone, Debug, Default)]
-pub struct Table {
-    pub header: Vec<String>,
-    pub rows: Vec<Vec<String>>,
+/// A finite number (an empty, non-numeric or non-finite cell is missing).
+fn finite(x: Option<f64>) -> Option<f64> {
+    x.filter(|x| x.is_finite())
 }
 
-impl Table {
-    pub fn read(path: &Path) -> io::Result<Table> {
-        let text = fs::read_to_string(path)?;
-        let mut lines = text.lines().filter(|l| !l.trim().is_empty());
-        let header = lines
-            .next()
-            .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidData, "empty CSV"))?
-            .split(',')
-            .map(|s| s.trim().to_string())
-            .collect();
-        let rows = lines
-            .map(|l| l.split(',').map(|s| s.trim().to_string()).collect())
-            .collect();
-        Ok(Table { header, rows })
+/// One row of `conditions_summary.csv` as the claims read it, with the point's t_max.
+fn point_stats(axes: &[String], row: PointRow<PointConditions>, t_max_s: f64) -> PointStats {
+    let relief = &row.row.relief;
+    let mean = |s: Stat| finite(row.row.get(s).mean);
+    PointStats {
+        point: row.point,
+        values: axes.iter().cloned().zip(row.axes.iter().cloned()).collect(),
+        n: relief.n,
+        relieved_fraction: finite(relief.relieved_fraction),
+        relief_mean_s: finite(relief.relief_time_mean_s),
+        relief_std_s: finite(relief.relief_time_std_s),
+        min_nematic_mean: mean(stat::MIN_NEMATIC_ORDER),
+        min_nematic_loaded_mean: mean(stat::MIN_NEMATIC_ORDER_LOADED),
+        shape_factor_mean: mean(stat::SHAPE_FACTOR_AT_MIN_NEMATIC),
+        shape_factor_loaded_mean: mean(stat::SHAPE_FACTOR_AT_MIN_NEMATIC_LOADED),
+        max_dilation_mean: mean(stat::MAX_DILATION),
+        t_max_s,
     }
-    pub fn col(&self, name: &str) -> Option<usize> {
-        self.header.iter().position(|h| h == name)
-    }
-}
-
-fn cell_num(row: &[String], c: usize) -> Option<f64> {
-    row.get(c)
-        .and_then(|s| s.parse::<f64>().ok())
-        .filter(|x| x.is_finite())
 }
 
 /// Reads `dir/conditions_summary.csv` (and t_max per point from `plan.json`, else 30 s).
 pub fn load_preset(dir: &Path, name: &str) -> io::Result<Preset> {
-    let table = Table::read(&dir.join("conditions_summary.csv"))?;
-    let fixed = axonjam_io::results::summary_stat_columns();
+    let table = PointConditions::read(dir)?;
     let plan = Plan::load(dir).ok();
-    let get = |row: &Vec<String>, name: &str| table.col(name).and_then(|c| cell_num(row, c));
-    let mut points = Vec::new();
-    for row in &table.rows {
-        let point = get(row, "point").unwrap_or(0.0) as usize;
-        let values = table
-            .header
-            .iter()
-            .zip(row)
-            .filter(|(h, _)| !fixed.contains(h))
-            .map(|(h, v)| (h.clone(), v.clone()))
-            .collect();
-        let t_max_s = plan
-            .as_ref()
+    let t_max_s = |point: usize| {
+        plan.as_ref()
             .and_then(|p| p.runs.iter().find(|r| r.point == point))
             .and_then(|r| r.overrides.get("run.t_max_s"))
             .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
-            .unwrap_or(DEFAULT_T_MAX_S);
-        points.push(PointStats {
-            point,
-            values,
-            n: get(row, "n").unwrap_or(0.0) as usize,
-            relieved_fraction: get(row, "relieved_fraction"),
-            relief_mean_s: get(row, "relief_time_mean_s"),
-            relief_std_s: get(row, "relief_time_std_s"),
-            min_nematic_mean: get(row, "min_nematic_order_mean"),
-            min_nematic_loaded_mean: get(row, "min_nematic_order_loaded_mean"),
-            shape_factor_mean: get(row, "shape_factor_at_min_nematic_mean"),
-            shape_factor_loaded_mean: get(row, "shape_factor_at_min_nematic_loaded_mean"),
-            max_dilation_mean: get(row, "max_dilation_mean"),
-            t_max_s,
-        });
-    }
+            .unwrap_or(DEFAULT_T_MAX_S)
+    };
+    let points = table
+        .rows
+        .into_iter()
+        .map(|row| {
+            let t = t_max_s(row.point);
+            point_stats(&table.axes, row, t)
+        })
+        .collect();
     Ok(Preset {
         name: name.to_string(),
         dir: dir.to_path_buf(),

@@ -3,13 +3,15 @@
 //! shared by several rows are built from their parameters (`sigmoid_trend(FISSION, 1.0)`).
 
 use super::data::{
-    close, no_summary, PointStats, Preset, DENS, DENSITY, FISSION, FUSION, KB, NCHAIN,
+    close, no_summary, PointStats, Preset, CHAIN, DENS, DENSITY, FISSION, FUSION, STIFFNESS,
 };
 use super::rules::{
     Verdict, DILATION_N1, DILATION_N5, LATE_T_S, ORDER_KEPT, ORDER_SPREAD, RATIO_RANGE, SF_SPREAD,
     TREND_TAU,
 };
 use super::stats::{kendall_tau, sigmoid_check, spread, strictly_increasing};
+use axonjam_io::column;
+use axonjam_io::results::TimeseriesRow;
 use std::fmt::Write as _;
 
 /// What a judge found: the measured numbers as text and the verdict.
@@ -182,7 +184,7 @@ pub fn order_kept_at_every_density(fixed: &'static [(&'static str, f64)]) -> Jud
 /// Fig 3D: loaded min S_x of (k_b 1e-21, 0.9 φmax) below both (1e-21, 0.3) and (1e-19, 0.9).
 pub fn flexible_lose_order(ps: &[&Preset]) -> Judged {
     let p = ps[0];
-    let pt = |kb: f64, d: f64| p.find(&[(KB, kb), (DENSITY, d)]);
+    let pt = |kb: f64, d: f64| p.find(&[(STIFFNESS, kb), (DENSITY, d)]);
     let g = |kb: f64, d: f64| pt(kb, d).and_then(|x| x.min_nematic_loaded_mean);
     let (a, b, s) = (g(1e-21, 0.9), g(1e-21, 0.3), g(1e-19, 0.9));
     let measured = format!(
@@ -207,7 +209,7 @@ pub fn order_by_chain_length(ps: &[&Preset]) -> Judged {
     let mut any_missing = false;
     for &d in &DENS {
         let pts: Vec<Option<&PointStats>> = (1..=5)
-            .map(|n| p.find(&[(NCHAIN, n as f64), (DENSITY, d)]))
+            .map(|n| p.find(&[(CHAIN, n as f64), (DENSITY, d)]))
             .collect();
         let v: Vec<Option<f64>> = pts
             .iter()
@@ -249,7 +251,7 @@ pub fn shape_factor_by_chain_length(ps: &[&Preset]) -> Judged {
         .map(|&d| {
             (1..=5)
                 .map(|n| {
-                    p.find(&[(NCHAIN, n as f64), (DENSITY, d)])
+                    p.find(&[(CHAIN, n as f64), (DENSITY, d)])
                         .and_then(|x| x.shape_factor_loaded_mean)
                 })
                 .collect()
@@ -273,7 +275,7 @@ pub fn shape_factor_by_chain_length(ps: &[&Preset]) -> Judged {
         .map(|(&d, r)| {
             let whole = (1..=5)
                 .map(|n| {
-                    f2(p.find(&[(NCHAIN, n as f64), (DENSITY, d)])
+                    f2(p.find(&[(CHAIN, n as f64), (DENSITY, d)])
                         .and_then(|x| x.shape_factor_mean))
                 })
                 .collect::<Vec<_>>()
@@ -304,8 +306,8 @@ pub fn shape_factor_by_chain_length(ps: &[&Preset]) -> Judged {
 pub fn chain_relief_ratio(ps: &[&Preset]) -> Judged {
     let p = ps[0];
     let (Some(a), Some(b)) = (
-        p.find(&[(NCHAIN, 1.0), (DENSITY, 0.9)]),
-        p.find(&[(NCHAIN, 5.0), (DENSITY, 0.9)]),
+        p.find(&[(CHAIN, 1.0), (DENSITY, 0.9)]),
+        p.find(&[(CHAIN, 5.0), (DENSITY, 0.9)]),
     ) else {
         return Judged::no_data("missing N = 1 or N = 5 at 0.9 φmax");
     };
@@ -335,8 +337,13 @@ pub fn chain_relief_ratio(ps: &[&Preset]) -> Judged {
 pub fn late_chain_length(key: &'static str, at: f64, ok: fn(f64) -> bool) -> Judge {
     Box::new(move |ps| {
         let p = ps[0];
-        let late =
-            |pt: &PointStats| p.late_mean_and_max(pt.point, "mean_chain_length_mean", LATE_T_S);
+        let late = |pt: &PointStats| {
+            p.late_mean_and_max(
+                pt.point,
+                column!(TimeseriesRow, mean_chain_length),
+                LATE_T_S,
+            )
+        };
         let s = p.series(key, &[]);
         let vals: Vec<(String, Option<(f64, f64)>)> = s
             .iter()
@@ -485,8 +492,8 @@ pub fn phase_diagram(ps: &[&Preset]) -> Judged {
 /// Fig 6: the conditions N = 5 and N = 1 without fission.
 fn fig6_pair(p: &Preset) -> (Option<&PointStats>, Option<&PointStats>) {
     (
-        p.find(&[(NCHAIN, 5.0), (FISSION, 0.0)]),
-        p.find(&[(NCHAIN, 1.0), (FISSION, 0.0)]),
+        p.find(&[(CHAIN, 5.0), (FISSION, 0.0)]),
+        p.find(&[(CHAIN, 1.0), (FISSION, 0.0)]),
     )
 }
 
@@ -501,7 +508,7 @@ pub fn dilation(ps: &[&Preset]) -> Judged {
     );
     let mut m = format!("max dilation: N=5 {}, N=1 {}", f2(a), f2(b));
     for k in [0.1, 1.0, 10.0] {
-        if let Some(x) = p.find(&[(NCHAIN, 5.0), (FISSION, k)]) {
+        if let Some(x) = p.find(&[(CHAIN, 5.0), (FISSION, k)]) {
             let _ = write!(m, "; N=5 fission {k}: {}", f2(x.max_dilation_mean));
         }
     }

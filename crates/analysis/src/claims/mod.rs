@@ -21,7 +21,7 @@ mod rules;
 mod spec;
 mod stats;
 
-pub use data::{load_all, load_preset, PointStats, Preset, Table, DEFAULT_T_MAX_S, PRESETS};
+pub use data::{load_all, load_preset, PointStats, Preset, DEFAULT_T_MAX_S, PRESETS};
 pub use judges::{Judge, Judged};
 pub use report::{protocol_rows, report, write_report, ProtocolRow, REPORT_FILE};
 pub use rules::{

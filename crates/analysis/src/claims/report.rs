@@ -1,7 +1,10 @@
 //! The Markdown report `REPRODUCTION.md`: the claims table ([`evaluate`]) and the
 //! protocol-sensitivity table of the `protocol` preset.
 
-use super::data::{close, load_preset, PointStats, Preset, DENSITY, NCHAIN};
+use super::data::{
+    close, load_preset, no_summary, PointStats, Preset, CHAIN, DENSITY, EXIT, INJECTION_SPACING,
+    STOP_GENERATION,
+};
 use super::rules::Verdict;
 use super::spec::evaluate;
 use super::stats::strictly_increasing;
@@ -26,18 +29,21 @@ pub struct ProtocolRow {
     pub chain_trend: Verdict,
 }
 
+/// The protocol combination of a point: stop generation, exit rule, injection spacing (the
+/// configuration defaults where the point does not vary them).
+fn combination(x: &PointStats) -> (String, String, f64) {
+    (
+        x.text(STOP_GENERATION).unwrap_or("generated").to_string(),
+        x.text(EXIT).unwrap_or("any").to_string(),
+        x.num(INJECTION_SPACING).unwrap_or(0.01),
+    )
+}
+
 /// The protocol-sensitivity table (`protocol` preset), one row per combination.
 pub fn protocol_rows(p: &Preset) -> Vec<ProtocolRow> {
     let mut combos: Vec<(String, String, f64)> = Vec::new();
     for x in &p.points {
-        let key = (
-            x.text("protocol.stop_generation")
-                .unwrap_or("generated")
-                .to_string(),
-            x.text("protocol.exit").unwrap_or("any").to_string(),
-            x.num("protocol.injection_interval_s_per_bead")
-                .unwrap_or(0.01),
-        );
+        let key = combination(x);
         if !combos.contains(&key) {
             combos.push(key);
         }
@@ -49,20 +55,15 @@ pub fn protocol_rows(p: &Preset) -> Vec<ProtocolRow> {
                 .points
                 .iter()
                 .filter(|x| {
-                    x.text("protocol.stop_generation").unwrap_or("generated") == sg
-                        && x.text("protocol.exit").unwrap_or("any") == ex
-                        && close(
-                            x.num("protocol.injection_interval_s_per_bead")
-                                .unwrap_or(0.01),
-                            sp,
-                        )
+                    let (g, e, s) = combination(x);
+                    g == sg && e == ex && close(s, sp)
                 })
                 .collect();
             let find = |d: f64, n: f64| {
                 pts.iter()
                     .find(|x| {
                         x.num(DENSITY).is_some_and(|v| close(v, d))
-                            && x.num(NCHAIN).is_some_and(|v| close(v, n))
+                            && x.num(CHAIN).is_some_and(|v| close(v, n))
                     })
                     .copied()
             };
@@ -155,7 +156,9 @@ pub fn report(root: &Path, header: &str) -> String {
     }
     s.push_str("\n## Protocol sensitivity (not in the paper)\n\n");
     match load_preset(&root.join("protocol"), "protocol") {
-        Err(_) => s.push_str("No data (no protocol/conditions_summary.csv).\n"),
+        Err(_) => {
+            let _ = writeln!(s, "No data ({}).", no_summary("protocol"));
+        }
         Ok(p) => {
             let rows = protocol_rows(&p);
             s.push_str(

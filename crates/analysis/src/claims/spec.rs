@@ -3,7 +3,7 @@
 //! data gives "no data" here, before its judge runs. Adding a claim is adding a row, and a judge
 //! in `judges.rs` when none of the existing ones fits.
 
-use super::data::{load_all, no_summary, Preset, FISSION, FUSION, KB};
+use super::data::{load_all, no_summary, Preset, FISSION, FUSION, STIFFNESS};
 use super::judges::{self, Judge, Judged};
 use super::rules::{
     Verdict, DILATION_N1, DILATION_N5, FRAGMENTED, LATE_T_S, ORDER_KEPT, ORDER_SPREAD, RATIO_RANGE,
@@ -112,7 +112,7 @@ pub fn claim_specs() -> Vec<ClaimSpec> {
             "stiff chains (k_b = 1e-19 N·m²) keep S_x ≈ 1",
             format!("loaded min S_x (mean) > {ORDER_KEPT} at every density"),
             &["fig3"],
-            judges::order_kept_at_every_density(&[(KB, 1e-19)]),
+            judges::order_kept_at_every_density(&[(STIFFNESS, 1e-19)]),
         ),
         row(
             "Fig 3D / S2",
