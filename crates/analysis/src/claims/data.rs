@@ -44,7 +44,7 @@ pub(super) fn no_summary(preset: &str) -> String {
 #[derive(Clone, Debug, PartialEq)]
 pub struct PointStats {
     pub point: usize,
-    /// The varied-key columns as text (numbers in shortest form, strings as written).
+    /// The varied-key columns as text (numbers in shortest form, strings without quotes).
     pub values: BTreeMap<String, String>,
     pub n: usize,
     pub relieved_fraction: Option<f64>,
