@@ -134,6 +134,11 @@ mod cell {
     pub fn null_as_nan<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
         Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
     }
+
+    /// A float key missing from a JSON file: NaN (an empty cell), not 0.
+    pub fn missing_nan() -> f64 {
+        f64::NAN
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -312,34 +317,34 @@ pub const PER_BEAD_COLUMNS: [&str; 7] = [
     column!(TimeseriesRow, mean_abs_vx_retro),
 ];
 
-/// `summary.json`. Keys missing from a file (one written by an older version) read as 0, empty
-/// or null; a null float reads as NaN.
+/// `summary.json`. A float key that is null or missing from a file (one written by an older
+/// version) reads as NaN, an empty cell in the aggregates; other missing keys read as 0 or empty.
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 #[serde(default)]
 pub struct Summary {
     /// First time after the minimum of ⟨|v_x|⟩ at which ⟨|v_x|⟩ ≥ 0.95 v0; null if never.
     pub relief_time_s: Option<f64>,
-    #[serde(deserialize_with = "cell::null_as_nan")]
+    #[serde(deserialize_with = "cell::null_as_nan", default = "cell::missing_nan")]
     pub min_nematic_order: f64,
-    #[serde(deserialize_with = "cell::null_as_nan")]
+    #[serde(deserialize_with = "cell::null_as_nan", default = "cell::missing_nan")]
     pub t_min_nematic_order_s: f64,
-    #[serde(deserialize_with = "cell::null_as_nan")]
+    #[serde(deserialize_with = "cell::null_as_nan", default = "cell::missing_nan")]
     pub shape_factor_at_min_nematic: f64,
     /// Max over samples of the max radial dilation (0 for a fixed axon).
-    #[serde(deserialize_with = "cell::null_as_nan")]
+    #[serde(deserialize_with = "cell::null_as_nan", default = "cell::missing_nan")]
     pub max_dilation: f64,
     pub steps: u64,
-    #[serde(deserialize_with = "cell::null_as_nan")]
+    #[serde(deserialize_with = "cell::null_as_nan", default = "cell::missing_nan")]
     pub wall_s: f64,
     // ---- beyond docs/design.md's keys ----
     pub seed: u64,
-    #[serde(deserialize_with = "cell::null_as_nan")]
+    #[serde(deserialize_with = "cell::null_as_nan", default = "cell::missing_nan")]
     pub t_end_s: f64,
     /// "all_beads_left" or "t_max".
     pub ended_by: String,
-    #[serde(deserialize_with = "cell::null_as_nan")]
+    #[serde(deserialize_with = "cell::null_as_nan", default = "cell::missing_nan")]
     pub min_mean_abs_vx: f64,
-    #[serde(deserialize_with = "cell::null_as_nan")]
+    #[serde(deserialize_with = "cell::null_as_nan", default = "cell::missing_nan")]
     pub t_min_mean_abs_vx_s: f64,
     pub generated_mitochondria: usize,
     pub generated_beads: usize,
@@ -741,6 +746,24 @@ impl SweepSummary {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn summary_floats_missing_or_null_read_as_nan_not_zero() {
+        let s: Summary = serde_json::from_str(
+            r#"{"relief_time_s": 2.5, "min_nematic_order": null, "steps": 7}"#,
+        )
+        .unwrap();
+        assert_eq!(s.relief_time_s, Some(2.5));
+        assert_eq!(s.steps, 7);
+        assert!(s.min_nematic_order.is_nan());
+        assert!(
+            s.wall_s.is_nan(),
+            "a missing float is NaN, not {}",
+            s.wall_s
+        );
+        assert!(s.max_dilation.is_nan());
+        assert_eq!(s.generated_beads, 0);
+    }
 
     #[test]
     fn per_bead_columns_are_timeseries_columns() {
