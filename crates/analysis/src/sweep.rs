@@ -66,7 +66,7 @@ pub fn run_target_beads(run_dir: &Path) -> Option<usize> {
 
 /// The model a run directory's `config.toml` resolves to (`None` if missing or invalid).
 fn run_model(run_dir: &Path) -> Option<Model> {
-    let config = Config::load::<&str>(&run_dir.join("config.toml"), &[]).ok()?;
+    let config = Config::load::<&str>(&run_dir.join(axonjam_io::results::CONFIG_FILE), &[]).ok()?;
     config.to_model().ok()
 }
 

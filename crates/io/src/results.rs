@@ -25,6 +25,8 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::io;
 use std::path::Path;
 
+/// `config.toml` of a run directory: the resolved configuration.
+pub const CONFIG_FILE: &str = "config.toml";
 /// `timeseries.csv` of a run directory.
 pub const TIMESERIES_FILE: &str = "timeseries.csv";
 /// `summary.json` of a run directory (written last: its presence marks a complete run).

@@ -15,7 +15,7 @@
 //! complete.
 
 use crate::gsd::{GsdWriter, TrajectoryFrame};
-use crate::results::{Summary, TimeseriesRow, SUMMARY_FILE, TIMESERIES_FILE};
+use crate::results::{Summary, TimeseriesRow, CONFIG_FILE, SUMMARY_FILE, TIMESERIES_FILE};
 use crate::vtk::MembraneFrames;
 use axonjam_core::observe;
 use axonjam_core::sim::{Sample, Simulation};
@@ -94,7 +94,7 @@ impl RunWriter {
         if stale.exists() {
             fs::remove_file(&stale)?;
         }
-        write_atomic(&dir.join("config.toml"), resolved_config.as_bytes())?;
+        write_atomic(&dir.join(CONFIG_FILE), resolved_config.as_bytes())?;
         let mut timeseries = csv_part(dir, TIMESERIES_FILE)?;
         timeseries
             .write_record(TimeseriesRow::columns())

@@ -31,7 +31,7 @@
 //! seed a pure function of (master seed, point, replicate).
 
 use crate::config::{check_key, parse_toml, set_value, Config, ConfigError};
-use crate::results::fmt_f64;
+use crate::results::{fmt_f64, SUMMARY_FILE};
 use crate::run_dir::{read_json, write_atomic};
 use axonjam_core::rng::derive_seed;
 use serde::{Deserialize, Serialize};
@@ -636,7 +636,7 @@ pub enum RunStatus {
 
 /// The state of the run directory `dir`.
 pub fn run_status(dir: &Path) -> RunStatus {
-    if dir.join("summary.json").is_file() {
+    if dir.join(SUMMARY_FILE).is_file() {
         RunStatus::Complete
     } else if let Ok(msg) = fs::read_to_string(dir.join(FAILED_FILE)) {
         RunStatus::Failed(msg.trim().to_string())

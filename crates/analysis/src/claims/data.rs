@@ -186,7 +186,10 @@ impl Preset {
     /// The bead count N of a point: the `# n_beads = N` line of its first run's config.toml.
     pub fn target_beads(&self, point: usize) -> Option<usize> {
         for r in 0..100 {
-            let path = self.dir.join(run_dir_name(point, r)).join("config.toml");
+            let path = self
+                .dir
+                .join(run_dir_name(point, r))
+                .join(axonjam_io::results::CONFIG_FILE);
             let Ok(text) = fs::read_to_string(&path) else {
                 continue;
             };

@@ -335,7 +335,7 @@ impl RunData {
     /// Opens `dir`: `config.toml`, `trajectory.gsd` (or `trajectory.gsd.part` of a run still going
     /// or killed, with a note), and `membrane.pvd` when present.
     pub fn open(dir: &Path) -> io::Result<Self> {
-        let cfg_path = dir.join("config.toml");
+        let cfg_path = dir.join(axonjam_io::results::CONFIG_FILE);
         let text = std::fs::read_to_string(&cfg_path).map_err(|e| {
             io::Error::new(
                 e.kind(),
