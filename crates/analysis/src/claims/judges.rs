@@ -112,18 +112,24 @@ pub fn bead_counts(ps: &[&Preset]) -> Judged {
     Judged::new(measured, verdict)
 }
 
+/// The points of `p` at each density of [`DENS`] with the keys `fixed`, in density order.
+fn at_each_density<'a>(
+    p: &'a Preset,
+    fixed: &[(&'static str, f64)],
+) -> Vec<Option<&'a PointStats>> {
+    DENS.iter()
+        .map(|&d| {
+            let mut want = fixed.to_vec();
+            want.push((DENSITY, d));
+            p.find(&want)
+        })
+        .collect()
+}
+
 /// τ_c strictly rising over the densities [`DENS`] at the keys `fixed`.
 pub fn relief_rises_with_density(fixed: &'static [(&'static str, f64)]) -> Judge {
     Box::new(move |ps| {
-        let p = ps[0];
-        let pts: Vec<Option<&PointStats>> = DENS
-            .iter()
-            .map(|&d| {
-                let mut want = fixed.to_vec();
-                want.push((DENSITY, d));
-                p.find(&want)
-            })
-            .collect();
+        let pts = at_each_density(ps[0], fixed);
         let measured = DENS
             .iter()
             .zip(&pts)
@@ -153,15 +159,7 @@ pub fn relief_rises_with_density(fixed: &'static [(&'static str, f64)]) -> Judge
 /// Loaded min S_x above [`ORDER_KEPT`] at every density [`DENS`], at the keys `fixed`.
 pub fn order_kept_at_every_density(fixed: &'static [(&'static str, f64)]) -> Judge {
     Box::new(move |ps| {
-        let p = ps[0];
-        let pts: Vec<Option<&PointStats>> = DENS
-            .iter()
-            .map(|&d| {
-                let mut want = fixed.to_vec();
-                want.push((DENSITY, d));
-                p.find(&want)
-            })
-            .collect();
+        let pts = at_each_density(ps[0], fixed);
         let v: Vec<Option<f64>> = pts
             .iter()
             .map(|x| x.and_then(|x| x.min_nematic_loaded_mean))
