@@ -2,6 +2,7 @@
 
 use anyhow::{Context, Result};
 use axonjam_core::check::evaluate;
+use axonjam_core::force::membrane::Method;
 use axonjam_core::model::Model;
 use axonjam_core::sim::Simulation;
 use axonjam_io::state_json::{report_json, StateJson};
@@ -40,6 +41,16 @@ pub fn forces(args: ForcesArgs) -> Result<()> {
     let parsed = StateJson::parse(&text).map_err(anyhow::Error::msg)?;
     let check = parsed.to_check_state().map_err(anyhow::Error::msg)?;
     let report = evaluate(&check);
+    if let Some(method) = report.membrane_method {
+        // Which of the two membrane evaluations ran (the column path is the one a run takes).
+        eprintln!(
+            "membrane forces: {}",
+            match method {
+                Method::Columns => "column path (nodes numbered ring by ring, as in a run)",
+                Method::Blocks => "block path (nodes not numbered ring by ring)",
+            }
+        );
+    }
     crate::emit(&serde_json::to_string(&report_json(&report))?)?;
     Ok(())
 }

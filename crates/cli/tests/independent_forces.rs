@@ -54,25 +54,23 @@ fn check(state: &Path, extra: &[&str]) {
     assert!(stdout.contains("RESULT: PASS"), "{stdout}");
 }
 
-/// `axonjam forces --example-state [extra]` written to `dir/name`; None if the binary refuses.
-fn example_state(dir: &Path, name: &str, extra: &[&str]) -> Option<PathBuf> {
+/// `axonjam forces --example-state [extra]` written to `dir/name`.
+fn example_state(dir: &Path, name: &str, extra: &[&str]) -> PathBuf {
     let out = Command::new(BIN)
         .args(["forces", "--example-state"])
         .args(extra)
         .output()
         .expect("cannot run axonjam");
-    if !out.status.success() {
-        eprintln!(
-            "note: `axonjam forces --example-state {}` exits with {}: {}",
-            extra.join(" "),
-            out.status,
-            String::from_utf8_lossy(&out.stderr).trim()
-        );
-        return None;
-    }
+    assert!(
+        out.status.success(),
+        "`axonjam forces --example-state {}` exits with {}: {}",
+        extra.join(" "),
+        out.status,
+        String::from_utf8_lossy(&out.stderr).trim()
+    );
     let path = dir.join(name);
     std::fs::write(&path, &out.stdout).unwrap();
-    Some(path)
+    path
 }
 
 fn make_state(dir: &Path, name: &str, extra: &[&str]) -> PathBuf {
@@ -98,7 +96,7 @@ fn example_state_matches_independent_forces() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    let state = example_state(dir.path(), "state.json", &[]).expect("--example-state must work");
+    let state = example_state(dir.path(), "state.json", &[]);
     check(&state, &["--shuffle", "1"]);
     // The same beads inside the docs/design.md mesh built by the script (the fixed-axon example state
     // carries no membrane, so this is where the bead-node WCA of a real jam is checked).
@@ -123,13 +121,11 @@ fn hand_made_membrane_state_matches_independent_forces() {
 }
 
 #[test]
-fn deformable_example_state_matches_independent_forces_when_available() {
+fn deformable_example_state_matches_independent_forces() {
     if !python_has("numpy") {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    match example_state(dir.path(), "deformable.json", &["--deformable"]) {
-        Some(state) => check(&state, &["--shuffle", "4"]),
-        None => eprintln!("note: deformable example state not available yet; skipped"),
-    }
+    let state = example_state(dir.path(), "deformable.json", &["--deformable"]);
+    check(&state, &["--shuffle", "4"]);
 }

@@ -1,11 +1,14 @@
 //! `axonjam render` on real runs: a tiny fixed-axon run (movie, snapshots, note, determinism),
-//! a short deformable run (membrane drawn), MP4 without ffmpeg, bad arguments.
+//! a short deformable run (membrane drawn), MP4 (through ffmpeg; without it a clear error, and
+//! the encoding check fails when `AXONJAM_REQUIRE_FFMPEG=1`), bad arguments.
 
 use axonjam_viz::render::movie::read_gif;
 use axonjam_viz::render::scene::{ANTEROGRADE, RETROGRADE};
 use axonjam_viz::render::Pixmap;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
+
+mod common;
 
 const BIN: &str = env!("CARGO_BIN_EXE_axonjam");
 
@@ -130,7 +133,12 @@ fn fixed_run_movie_snapshots_and_note() {
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(e.contains("ffmpeg") && e.contains("m.gif"), "{e}");
     assert!(!mp4.exists());
-    if axonjam_viz::render::movie::find_ffmpeg().is_some() {
+    if axonjam_viz::render::movie::find_ffmpeg().is_none() {
+        common::cannot_run(
+            "FFMPEG",
+            "ffmpeg is not on the PATH (apt-get install ffmpeg): the MP4 check did not run",
+        );
+    } else {
         ok(&[
             "render",
             s(&run),

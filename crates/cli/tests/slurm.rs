@@ -1,7 +1,8 @@
 //! `axonjam sweep --emit slurm`, `sweep --task` and `collect` against a real SLURM: a
 //! single-node cluster (munged, slurmctld, slurmd) started by scripts/slurm-test-cluster, as
-//! root. Without SLURM installed the test prints a note and passes, unless
-//! AXONJAM_REQUIRE_SLURM=1 (CI sets it when `apt-get install slurm-wlm munge` succeeded).
+//! root. Without SLURM installed (or when the cluster cannot start) the test prints a note and
+//! passes, unless AXONJAM_REQUIRE_SLURM=1: then it fails. `.ci/run` installs slurm-wlm and munge
+//! and sets it, so CI cannot pass without this test having run.
 //!
 //! The array of a tiny sweep (4 runs of 0.5 s, 2 runs per task) must give the same results as
 //! the same sweep run locally; a task whose runs are deleted (as if killed) must be named by
@@ -13,7 +14,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 mod common;
-use common::{axonjam, conditions_without_wall, ok, read, s};
+use common::{axonjam, cannot_run, conditions_without_wall, ok, read, s};
 const JOB_TIMEOUT: Duration = Duration::from_secs(60);
 
 fn script() -> PathBuf {
@@ -25,10 +26,6 @@ fn installed(name: &str) -> bool {
         .map(|p| std::env::split_paths(&p).any(|d| d.join(name).is_file()))
         .unwrap_or(false);
     on_path || Path::new("/usr/sbin").join(name).is_file()
-}
-
-fn required() -> bool {
-    std::env::var("AXONJAM_REQUIRE_SLURM").is_ok_and(|v| v == "1")
 }
 
 /// Stops the daemons scripts/slurm-test-cluster started (by the pids it recorded), also when the
@@ -162,14 +159,10 @@ master_seed = 7
 fn a_job_array_on_a_real_slurm_matches_the_local_sweep_and_collect_fills_gaps() {
     let start = Instant::now();
     if !(installed("sbatch") && installed("slurmctld") && installed("munged")) {
-        assert!(
-            !required(),
-            "AXONJAM_REQUIRE_SLURM=1 but sbatch, slurmctld or munged is not installed \
-             (apt-get install slurm-wlm munge)"
-        );
-        eprintln!(
-            "note: SLURM is not installed (apt-get install slurm-wlm munge); the SLURM test \
-             did not run"
+        cannot_run(
+            "SLURM",
+            "sbatch, slurmctld or munged is not installed (apt-get install slurm-wlm munge): \
+             the SLURM test did not run",
         );
         return;
     }
@@ -191,8 +184,7 @@ fn a_job_array_on_a_real_slurm_matches_the_local_sweep_and_collect_fills_gaps() 
             stdout,
             String::from_utf8_lossy(&out.stderr)
         );
-        assert!(!required(), "AXONJAM_REQUIRE_SLURM=1 but {why}");
-        eprintln!("note: the SLURM test did not run: {why}");
+        cannot_run("SLURM", &format!("the SLURM test did not run: {why}"));
         return;
     }
     eprint!("{stdout}");

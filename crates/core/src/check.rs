@@ -3,7 +3,7 @@
 //! other mesh layouts and shuffled indices, so nothing here assumes the program's own layout:
 //! neighbours are found through cell lists over whatever positions are given.
 
-use crate::force::membrane::{membrane_forces, MembraneForces};
+use crate::force::membrane::{MembraneEvaluator, MembraneForces, Method};
 use crate::mesh::Mesh;
 use crate::model::ForceParams;
 use crate::neighbor::{cell_cross, cell_pairs, CellGrid, CrossList, VerletLists};
@@ -29,6 +29,52 @@ pub struct CheckReport {
     pub membrane: Option<MembraneForces>,
     /// Reaction of the bead–node WCA on each node (exactly opposite to the force on the beads).
     pub node_wca: Vec<DVec3>,
+    /// The evaluation the membrane terms took (see [`membrane_evaluator`]).
+    pub membrane_method: Option<Method>,
+}
+
+/// The membrane evaluator for a state's mesh, and the mesh it evaluates. A state file does not
+/// carry the ring layout (`column_of`, `column_x`), so it is found here: when the nodes are
+/// numbered ring by ring, as in the program's cylinder and therefore in every state exported from
+/// a run or by `axonjam forces --example-state`, the evaluation takes the column path, the one a
+/// run takes; any other numbering (a shuffled state, another program's mesh) takes the block path.
+///
+/// The ring size tried are the divisors n ≥ 3 of the node count, smallest first, for which every
+/// triangle spans at most three consecutive rings (ring = index / n); the first the column path
+/// accepts wins (the path itself checks that every ring is complete).
+pub fn membrane_evaluator(mesh: &Mesh) -> (MembraneEvaluator, Mesh) {
+    let total = mesh.nodes.len();
+    if mesh.column_of.is_empty() && total > 0 {
+        for n in (3..=total / 2).filter(|n| total.is_multiple_of(*n)) {
+            let spans_few_rings = mesh.triangles.iter().all(|t| {
+                let ring = t.map(|i| i as usize / n);
+                ring.iter().max().unwrap() - ring.iter().min().unwrap() <= 2
+            });
+            if !spans_few_rings {
+                continue;
+            }
+            let rings = total / n;
+            let column_x = (0..rings)
+                .map(|c| {
+                    mesh.nodes[c * n..(c + 1) * n]
+                        .iter()
+                        .map(|p| p.x)
+                        .sum::<f64>()
+                        / n as f64
+                })
+                .collect();
+            let candidate = Mesh {
+                column_of: (0..total).map(|i| (i / n) as u32).collect(),
+                column_x,
+                ..mesh.clone()
+            };
+            let ev = MembraneEvaluator::new(&candidate);
+            if ev.method() == Method::Columns {
+                return (ev, candidate);
+            }
+        }
+    }
+    (MembraneEvaluator::new(mesh), mesh.clone())
 }
 
 /// Evaluates `state`.
@@ -58,12 +104,19 @@ pub fn evaluate(state: &CheckState) -> CheckReport {
         &mut beads,
         Some(&mut node_wca),
     );
-    let membrane = state.membrane.as_ref().map(|m| membrane_forces(m, p));
+    let (membrane, membrane_method) = match &state.membrane {
+        None => (None, None),
+        Some(m) => {
+            let (mut ev, mesh) = membrane_evaluator(m);
+            (Some(ev.compute(&mesh, p)), Some(ev.method()))
+        }
+    };
     CheckReport {
         beads,
         bead_energy,
         membrane,
         node_wca,
+        membrane_method,
     }
 }
 
@@ -72,6 +125,69 @@ mod tests {
     use super::*;
     use crate::model::AxonSpec;
     use crate::state::Direction;
+
+    /// A paper mesh read without its ring layout (as from a state file) gets it back and takes
+    /// the column path, with the forces of the evaluator a run builds; the same mesh with two
+    /// nodes swapped takes the block path, with the same forces to rounding.
+    #[test]
+    fn a_mesh_numbered_ring_by_ring_takes_the_column_path() {
+        use crate::force::membrane::membrane_forces;
+        let mut run_mesh = Mesh::cylinder(&AxonSpec::paper());
+        let d = crate::force::testing::random_points(5, run_mesh.len(), 1.0);
+        for (r, d) in run_mesh.nodes.iter_mut().zip(d) {
+            *r += (d - DVec3::splat(0.5)) * 0.0076;
+        }
+        let p = ForceParams::paper();
+        let from_file = Mesh {
+            column_of: Vec::new(),
+            column_x: Vec::new(),
+            ..run_mesh.clone()
+        };
+        let (mut ev, mesh) = membrane_evaluator(&from_file);
+        assert_eq!(ev.method(), Method::Columns);
+        assert_eq!(mesh.column_of, run_mesh.column_of);
+        assert_eq!(mesh.column_x.len(), run_mesh.column_x.len());
+        let got = ev.compute(&mesh, &p);
+        let want = membrane_forces(&run_mesh, &p);
+        assert_eq!(MembraneEvaluator::new(&run_mesh).method(), Method::Columns);
+        for (a, b) in [
+            (&got.bending, &want.bending),
+            (&got.area, &want.area),
+            (&got.spectrin, &want.spectrin),
+            (&got.actin, &want.actin),
+        ] {
+            assert!(a.iter().zip(b).all(|(x, y)| x.to_array() == y.to_array()));
+        }
+
+        // Swap nodes 0 and 1 (and every reference to them): no ring layout any more.
+        let mut swapped = from_file.clone();
+        swapped.nodes.swap(0, 1);
+        let swap = |i: &mut u32| {
+            *i = match *i {
+                0 => 1,
+                1 => 0,
+                x => x,
+            }
+        };
+        swapped.triangles.iter_mut().flatten().for_each(swap);
+        for b in swapped.spectrin.iter_mut().chain(&mut swapped.actin) {
+            swap(&mut b.i);
+            swap(&mut b.j);
+        }
+        for h in &mut swapped.hinges {
+            for i in [&mut h.i, &mut h.j, &mut h.k, &mut h.l] {
+                swap(i);
+            }
+        }
+        let (mut ev, mesh) = membrane_evaluator(&swapped);
+        assert_eq!(ev.method(), Method::Blocks);
+        let blocks = ev.compute(&mesh, &p);
+        let scale = want.bending.iter().map(|f| f.length()).fold(0.0, f64::max);
+        for i in 2..mesh.len() {
+            assert!((blocks.bending[i] - want.bending[i]).length() <= 1e-12 * scale);
+        }
+        assert!((blocks.bending[0] - want.bending[1]).length() <= 1e-12 * scale);
+    }
 
     /// Shuffling bead and node indices permutes the forces and leaves energies unchanged.
     #[test]

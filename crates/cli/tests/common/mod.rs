@@ -4,6 +4,7 @@
 use axonjam_io::column;
 use axonjam_io::results::{RunConditions, Table, CONDITIONS_FILE};
 use std::fs;
+use std::io::Write;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
@@ -54,4 +55,25 @@ pub fn conditions_without_wall(sweep: &Path) -> Vec<Vec<String>> {
                 .collect()
         })
         .collect()
+}
+
+/// True when `AXONJAM_REQUIRE_<WHAT>=1`: a check that cannot run what it needs must then fail
+/// instead of passing with a note. `.ci/run` sets `AXONJAM_REQUIRE_SLURM` and
+/// `AXONJAM_REQUIRE_FFMPEG` after installing SLURM and ffmpeg; `scripts/test` sets
+/// `AXONJAM_REQUIRE_PYTHON`.
+pub fn required(what: &str) -> bool {
+    std::env::var(format!("AXONJAM_REQUIRE_{what}")).is_ok_and(|v| v == "1")
+}
+
+/// A check that cannot run (`why`): fails the test when `AXONJAM_REQUIRE_<WHAT>=1`, else writes
+/// a note straight to stderr, so it shows in `cargo test`'s output even for a passing test.
+pub fn cannot_run(what: &str, why: &str) {
+    assert!(
+        !required(what),
+        "AXONJAM_REQUIRE_{what}=1 but the check cannot run: {why}"
+    );
+    let _ = writeln!(
+        std::io::stderr(),
+        "note: skipped ({why}); set AXONJAM_REQUIRE_{what}=1 to make this a failure"
+    );
 }

@@ -107,6 +107,9 @@ pub enum Isa {
 }
 
 impl Isa {
+    /// All three, from the narrowest to the widest.
+    pub const ALL: [Isa; 3] = [Isa::Baseline, Isa::Avx2, Isa::Avx512];
+
     /// The widest of the three this CPU supports.
     pub fn detect() -> Self {
         #[cfg(target_arch = "x86_64")]
@@ -124,7 +127,7 @@ impl Isa {
     /// Every level this CPU can run (for tests and benchmarks).
     pub fn available() -> Vec<Self> {
         let best = Self::detect();
-        [Isa::Baseline, Isa::Avx2, Isa::Avx512]
+        Self::ALL
             .into_iter()
             .filter(|&i| i as u8 <= best as u8)
             .collect()

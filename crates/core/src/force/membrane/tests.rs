@@ -137,6 +137,28 @@ fn column_path_agrees_with_the_block_path() {
     }
 }
 
+/// The instruction sets this CPU runs, for a bit-identity test: names them, and the ones it
+/// cannot cover because the CPU lacks them, on stderr directly (so the line shows in `cargo
+/// test`'s output even when the test passes).
+fn isas_covered_by(test: &str) -> Vec<Isa> {
+    use std::io::Write;
+    let covered = Isa::available();
+    let skipped: Vec<Isa> = Isa::ALL
+        .into_iter()
+        .filter(|i| !covered.contains(i))
+        .collect();
+    let _ = writeln!(
+        std::io::stderr(),
+        "{test}: covers {covered:?}; skipped because this CPU lacks them: {}",
+        if skipped.is_empty() {
+            "none".to_string()
+        } else {
+            format!("{skipped:?}")
+        }
+    );
+    covered
+}
+
 #[test]
 fn column_path_gives_the_same_bits_with_every_instruction_set() {
     let m = perturbed_paper_mesh(true);
@@ -145,7 +167,7 @@ fn column_path_gives_the_same_bits_with_every_instruction_set() {
         .with_isa(Isa::Baseline)
         .with_parallel(false)
         .compute(&m, &p);
-    for isa in Isa::available() {
+    for isa in isas_covered_by("column_path_gives_the_same_bits_with_every_instruction_set") {
         let f = MembraneEvaluator::new(&m)
             .with_isa(isa)
             .with_parallel(false)
@@ -223,7 +245,8 @@ fn step_forces_have_the_same_bits_for_any_thread_count_and_instruction_set() {
         .with_isa(Isa::Baseline)
         .with_parallel(false);
     let reference = step_bits(&step_forces(&mut serial, &m, &p));
-    for isa in Isa::available() {
+    let test = "step_forces_have_the_same_bits_for_any_thread_count_and_instruction_set";
+    for isa in isas_covered_by(test) {
         for threads in [1, 2, 3] {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
