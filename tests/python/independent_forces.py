@@ -12,9 +12,17 @@ docs/design.md (201 x 48 nodes) built by this script, nodes perturbed by 0.01.
 The first form evaluates every term of STATE.json here (numpy, brute force over all pairs, no
 neighbour lists), runs `BINARY forces STATE.json`, and compares:
 
-  * forces per bead / per node: max_i |F_ref,i - F_bin,i| <= 1e-6 * max(max_i |F_ref,i|, 1e-12)
-    + 1e-14 (the last term admits rounding residue of terms that are zero in the state)
-  * energies: |E_ref - E_bin| <= 1e-9 * |E_ref| + 1e-14
+  * forces per bead / per node: max_i |F_ref,i - F_bin,i| <= FORCE_RTOL * max(max_i |F_ref,i|,
+    1e-12) + 1e-14 (the last term admits rounding residue of terms that are zero in the state);
+    FORCE_RTOL = 1e-10, the figure README.md and docs/design.md quote (scripts/check-docs keeps
+    them equal). Measured on the states of crates/cli/tests/independent_forces.rs: at most 2e-11
+    (the bending of the folded deformable example state, where nearly flat triangles amplify
+    rounding), every other term at most 3e-12.
+  * energies: |E_ref - E_bin| <= 1e-12 * |E_ref| + 1e-14 (measured: at most 1.3e-13, the area
+    energy of the hand-made states)
+
+The binary's note on which membrane evaluation it ran (column path for nodes numbered ring by ring,
+as in a run; block path otherwise) is printed with each comparison.
 
 With --shuffle SEED it also permutes the bead indices, the chain order and the direction in which
 each chain is listed, the node indices (remapping triangles, with their vertices rotated
@@ -42,18 +50,20 @@ import tempfile
 
 import numpy as np
 
-FORCE_RTOL = 1e-6
+FORCE_RTOL = 1e-10
 FORCE_FLOOR = 1e-12
 # Absolute allowance for a term that is zero up to rounding in the state (e.g. spectrin and actin
 # of an undeformed mesh: (|r_ij| - l0) is ~1e-17, not 0): far below any physical force here.
 FORCE_ATOL = 1e-14
-ENERGY_RTOL = 1e-9
+ENERGY_RTOL = 1e-12
 ENERGY_FLOOR = 1e-14
 PERM_RTOL = 1e-9
 # Central-difference truncation error h^2/6 |U'''| does not shrink with the force: for the stiffest
 # spring (k = 100, r ~ 2 r_m) it is ~ h^2 k / r / 6 ~ 1e-8 at h = 1e-5, hence this absolute floor
 # of the self-check (only; the comparison with the binary uses FORCE_FLOOR).
 SELF_CHECK_FLOOR = 1e-8
+# The self-check's relative tolerance: central differences are good to ~1e-10 relative at best.
+SELF_CHECK_RTOL = 1e-6
 
 BEAD_TERMS = ["spring", "bend", "steric", "wca"]
 MEMBRANE_TERMS = ["bending", "area", "spectrin", "actin", "wca"]
@@ -371,7 +381,7 @@ def self_check(s, ref, rng, h=1e-5, samples=60):
                 xm[a, c] -= h
                 g[c] = (e_a(xp) - e_a(xm)) / (2 * h)
             dev = max(dev, float(norm(-g - forces[a])))
-        rows.append((term, dev, scale, dev <= FORCE_RTOL * scale + SELF_CHECK_FLOOR))
+        rows.append((term, dev, scale, dev <= SELF_CHECK_RTOL * scale + SELF_CHECK_FLOOR))
 
     # energy_of(a) returns a function of the coordinates giving every part of the energy that
     # depends on bead / node a (the elements not touching a are dropped, which leaves the
@@ -479,6 +489,8 @@ def run_binary(binary, state_path):
     if p.returncode != 0:
         sys.stderr.write(f"`{binary} forces {state_path}` failed ({p.returncode}):\n{p.stderr}")
         sys.exit(2)
+    for line in p.stderr.splitlines():
+        print(f"binary on {os.path.basename(state_path)}: {line}")
     o = json.loads(p.stdout)
     out = {"beads": {}, "membrane": {}, "energy": {}}
     for t in BEAD_TERMS:

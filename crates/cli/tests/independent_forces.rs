@@ -1,5 +1,8 @@
 //! Drives `tests/python/independent_forces.py`, an implementation of every force term written
-//! from docs/design.md alone (numpy, brute force), against `axonjam forces`.
+//! from docs/design.md alone (numpy, brute force), against `axonjam forces`: on the paper mesh of
+//! the program's own example states (fixed and deformed) and of a mesh the script builds, and on
+//! small hand-made meshes. The membrane of each paper-mesh state is evaluated by the column path
+//! (nodes numbered ring by ring, as in a run) and, shuffled, by the block path; both are asserted.
 //!
 //! Without numpy the tests print a note and pass, unless `AXONJAM_REQUIRE_PYTHON=1`, in which case
 //! they fail.
@@ -33,8 +36,8 @@ fn python_has(module: &str) -> bool {
     ok
 }
 
-/// Runs the script on `state` (plus `extra` arguments) and asserts it passes.
-fn check(state: &Path, extra: &[&str]) {
+/// Runs the script on `state` (plus `extra` arguments), asserts it passes and returns its output.
+fn check(state: &Path, extra: &[&str]) -> String {
     let out = Command::new("python3")
         .arg(SCRIPT)
         .arg(state)
@@ -52,6 +55,17 @@ fn check(state: &Path, extra: &[&str]) {
         out.status
     );
     assert!(stdout.contains("RESULT: PASS"), "{stdout}");
+    stdout.into_owned()
+}
+
+/// Asserts that the binary evaluated the membrane of the state file `name` by the column path
+/// (the one a run takes) and, when the check shuffled it, the shuffled copy by the block path.
+fn assert_paths(output: &str, name: &str) {
+    let note = |file: &str, path: &str| format!("binary on {file}: membrane forces: {path} path");
+    assert!(output.contains(&note(name, "column")), "{output}");
+    if output.contains("binary on shuffled.json") {
+        assert!(output.contains(&note("shuffled.json", "block")), "{output}");
+    }
 }
 
 /// `axonjam forces --example-state [extra]` written to `dir/name`.
@@ -97,7 +111,7 @@ fn example_state_matches_independent_forces() {
     }
     let dir = tempfile::tempdir().unwrap();
     let state = example_state(dir.path(), "state.json", &[]);
-    check(&state, &["--shuffle", "1"]);
+    assert_paths(&check(&state, &["--shuffle", "1"]), "state.json");
     // The same beads inside the docs/design.md mesh built by the script (the fixed-axon example state
     // carries no membrane, so this is where the bead-node WCA of a real jam is checked).
     let with_mesh = make_state(
@@ -105,7 +119,7 @@ fn example_state_matches_independent_forces() {
         "with_mesh.json",
         &["--from", state.to_str().unwrap(), "--seed", "3"],
     );
-    check(&with_mesh, &["--shuffle", "2"]);
+    assert_paths(&check(&with_mesh, &["--shuffle", "2"]), "with_mesh.json");
 }
 
 #[test]
@@ -116,6 +130,7 @@ fn hand_made_membrane_state_matches_independent_forces() {
     let dir = tempfile::tempdir().unwrap();
     for seed in ["7", "8"] {
         let state = make_state(dir.path(), &format!("small{seed}.json"), &["--seed", seed]);
+        // Hinges listed in random orientation: the block path even unshuffled.
         check(&state, &["--shuffle", seed]);
     }
 }
@@ -127,5 +142,5 @@ fn deformable_example_state_matches_independent_forces() {
     }
     let dir = tempfile::tempdir().unwrap();
     let state = example_state(dir.path(), "deformable.json", &["--deformable"]);
-    check(&state, &["--shuffle", "4"]);
+    assert_paths(&check(&state, &["--shuffle", "4"]), "deformable.json");
 }
