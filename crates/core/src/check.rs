@@ -39,13 +39,22 @@ pub struct CheckReport {
 /// a run or by `axonjam forces --example-state`, the evaluation takes the column path, the one a
 /// run takes; any other numbering (a shuffled state, another program's mesh) takes the block path.
 ///
-/// The ring size tried are the divisors n ≥ 3 of the node count, smallest first, for which every
-/// triangle spans at most three consecutive rings (ring = index / n); the first the column path
-/// accepts wins (the path itself checks that every ring is complete).
+/// The ring sizes tried are the divisors n ≥ 3 of the node count, smallest first, that also
+/// divide the number of triangles, hinges, spectrin and actin bonds (each element type of the
+/// column path fills whole rings) and for which every triangle spans at most three consecutive
+/// rings (ring = index / n); the first the column path accepts wins (the path itself checks that
+/// every ring is complete).
 pub fn membrane_evaluator(mesh: &Mesh) -> (MembraneEvaluator, Mesh) {
     let total = mesh.nodes.len();
-    if mesh.column_of.is_empty() && total > 0 {
-        for n in (3..=total / 2).filter(|n| total.is_multiple_of(*n)) {
+    if mesh.column_of.is_empty() && total > 0 && !mesh.triangles.is_empty() {
+        let counts = [
+            total,
+            mesh.triangles.len(),
+            mesh.hinges.len(),
+            mesh.spectrin.len(),
+            mesh.actin.len(),
+        ];
+        for n in (3..=total / 2).filter(|&n| counts.iter().all(|c| c.is_multiple_of(n))) {
             let spans_few_rings = mesh.triangles.iter().all(|t| {
                 let ring = t.map(|i| i as usize / n);
                 ring.iter().max().unwrap() - ring.iter().min().unwrap() <= 2
