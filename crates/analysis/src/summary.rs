@@ -9,15 +9,22 @@ use axonjam_io::results::Summary;
 /// trajectory frames recorded.
 pub fn summarize(samples: &[Sample], sim: &Simulation, wall_s: f64, frames: u64) -> Summary {
     let t: Vec<f64> = samples.iter().map(|s| units::time_to_s(s.t)).collect();
-    let vx: Vec<f64> = samples.iter().map(|s| s.speeds.mean_abs_vx).collect();
     // Samples without beads carry no speed or order: leave them out of minima.
     let with_beads: Vec<usize> = (0..samples.len())
-        .filter(|&i| samples[i].n_beads > 0)
+        .filter(|&i| samples[i].n_beads > 0 && samples[i].speeds.mean_abs_vx.is_some())
         .collect();
     let tb: Vec<f64> = with_beads.iter().map(|&i| t[i]).collect();
-    let vb: Vec<f64> = with_beads.iter().map(|&i| vx[i]).collect();
+    let vb: Vec<f64> = with_beads
+        .iter()
+        .map(|&i| samples[i].speeds.mean_abs_vx.unwrap_or(f64::NAN))
+        .collect();
     let threshold = RELIEF_FRACTION * sim.reference_speed();
-    let relief = observe::relief_time(&tb, &vb, threshold);
+    // Jam and relief from the samples after t = 0, whose velocities come from forces (those at
+    // t = 0 are the free ones by construction).
+    let after_start: Vec<usize> = (0..tb.len()).filter(|&k| tb[k] > 0.0).collect();
+    let (ta, va): (Vec<f64>, Vec<f64>) = after_start.iter().map(|&k| (tb[k], vb[k])).unzip();
+    let jammed = observe::jammed(&va, threshold);
+    let relief = observe::relief_time(&ta, &va, threshold);
     let sx: Vec<f64> = with_beads
         .iter()
         .map(|&i| samples[i].nematic_order)
@@ -27,6 +34,7 @@ pub fn summarize(samples: &[Sample], sim: &Simulation, wall_s: f64, frames: u64)
     let e = sim.counters.exits;
     Summary {
         relief_time_s: relief,
+        jammed: Some(jammed),
         min_nematic_order: i_s.map_or(0.0, |i| sx[i]),
         t_min_nematic_order_s: i_s.map_or(0.0, |i| tb[i]),
         shape_factor_at_min_nematic: i_s.map_or(0.0, |i| samples[with_beads[i]].shape_factor),
@@ -54,6 +62,10 @@ pub fn summarize(samples: &[Sample], sim: &Simulation, wall_s: f64, frames: u64)
         fusions: sim.counters.fusions,
         mixed_fusions: sim.counters.mixed_fusions,
         max_leaked_beads: samples.iter().map(|s| s.leaked_beads).max().unwrap_or(0),
+        first_leak_t_s: samples
+            .iter()
+            .find(|s| s.leaked_beads > 0)
+            .map(|s| units::time_to_s(s.t)),
         samples: samples.len(),
         frames,
     }

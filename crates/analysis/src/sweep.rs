@@ -4,6 +4,7 @@
 //! [`axonjam_io::results`].
 
 use axonjam_core::model::Model;
+use axonjam_core::observe::RELIEF_FRACTION;
 use axonjam_io::column;
 use axonjam_io::config::Config;
 use axonjam_io::results::{
@@ -214,12 +215,19 @@ fn aggregate_series(series: &[(String, Series)]) -> io::Result<(Vec<String>, Vec
         }
     }
     let ncol = first.header.len();
-    // Numeric columns: every cell of every replicate parses (t_s must).
+    let per_bead: Vec<bool> = first
+        .header
+        .iter()
+        .map(|h| PER_BEAD_COLUMNS.contains(&h.as_str()))
+        .collect();
+    // Numeric columns: every cell of every replicate parses (t_s must), but for the per-bead
+    // means, whose cell is empty where there were no beads to average over.
     let numeric: Vec<usize> = (1..ncol)
         .filter(|&c| {
-            series
-                .iter()
-                .all(|(_, s)| s.rows.iter().all(|r| r.get(c).copied().flatten().is_some()))
+            per_bead[c]
+                || series
+                    .iter()
+                    .all(|(_, s)| s.rows.iter().all(|r| r.get(c).copied().flatten().is_some()))
         })
         .collect();
     let mut times: Vec<f64> = Vec::new();
@@ -245,11 +253,6 @@ fn aggregate_series(series: &[(String, Series)]) -> io::Result<(Vec<String>, Vec
         .header
         .iter()
         .position(|h| h == column!(TimeseriesRow, n_beads));
-    let per_bead: Vec<bool> = first
-        .header
-        .iter()
-        .map(|h| PER_BEAD_COLUMNS.contains(&h.as_str()))
-        .collect();
     let mut rows = Vec::with_capacity(times.len());
     for t in times {
         let present: Vec<&Vec<Option<f64>>> = series
@@ -279,6 +282,13 @@ fn aggregate_series(series: &[(String, Series)]) -> io::Result<(Vec<String>, Vec
     Ok((columns, rows))
 }
 
+/// Whether a run jammed: summary.json's `jammed`, or for a file of an older version (without the
+/// key) whether its minimum ⟨|v_x|⟩ (in units of v0) fell below [`RELIEF_FRACTION`].
+pub fn run_jammed(s: &Summary) -> bool {
+    s.jammed
+        .unwrap_or(s.min_mean_abs_vx < RELIEF_FRACTION || s.relief_time_s.is_some())
+}
+
 /// The `conditions.csv` row of a complete run: its summary and its loaded window.
 fn run_conditions(
     replicate: usize,
@@ -291,6 +301,7 @@ fn run_conditions(
         seed,
         relief_time_s: s.relief_time_s,
         relieved: s.relief_time_s.is_some() as u8,
+        jammed: run_jammed(s) as u8,
         min_nematic_order: present(s.min_nematic_order),
         t_min_nematic_order_s: present(s.t_min_nematic_order_s),
         shape_factor_at_min_nematic: present(s.shape_factor_at_min_nematic),
@@ -303,19 +314,25 @@ fn run_conditions(
         min_mean_abs_vx: present(s.min_mean_abs_vx),
         exits_back: Some(s.exits_back_antero + s.exits_back_retro),
         exits_far: Some(s.exits_far_antero + s.exits_far_retro),
+        max_leaked_beads: Some(s.max_leaked_beads),
         steps: Some(s.steps),
         wall_s: present(s.wall_s),
     }
 }
 
-/// The `conditions_summary.csv` columns of a point from the rows of its complete runs.
-fn point_conditions(done: &[&RunConditions]) -> PointConditions {
-    let relief: Vec<f64> = done.iter().filter_map(|r| r.relief_time_s).collect();
+/// The `conditions_summary.csv` columns of a point from the rows of its complete runs. The
+/// relieved fraction is over the runs that jammed (a run that never slowed down was neither
+/// relieved nor not); the relief time statistics over the relieved ones.
+pub fn point_conditions(done: &[&RunConditions]) -> PointConditions {
+    let jammed: Vec<&&RunConditions> = done.iter().filter(|r| r.jammed == 1).collect();
+    let relief: Vec<f64> = jammed.iter().filter_map(|r| r.relief_time_s).collect();
     let MeanStd { mean, std } = mean_std(&relief);
     PointConditions {
         relief: ReliefConditions {
             n: done.len(),
-            relieved_fraction: (!done.is_empty()).then(|| relief.len() as f64 / done.len() as f64),
+            jammed: Some(jammed.len()),
+            relieved_fraction: (!jammed.is_empty())
+                .then(|| relief.len() as f64 / jammed.len() as f64),
             relief_time_mean_s: mean,
             relief_time_std_s: std,
         },

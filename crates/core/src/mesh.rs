@@ -293,4 +293,56 @@ mod tests {
         let down = dihedral(i, j, k, DVec3::new(0.5, -1.0, -0.3));
         assert!((up + down).abs() < 1e-12 && up.abs() > 0.1);
     }
+
+    /// The farthest a point of the mesh's triangles lies from every node, sampled on a
+    /// barycentric grid of each triangle (a lower bound of the true value, converging to it).
+    fn sampled_hole_radius(m: &Mesh, grid: usize) -> f64 {
+        let mut worst = 0.0f64;
+        for t in &m.triangles {
+            let [a, b, c] = t.map(|i| m.nodes[i as usize]);
+            let centre = (a + b + c) / 3.0;
+            let reach = 3.0 * a.distance(b).max(b.distance(c)).max(c.distance(a));
+            let near: Vec<DVec3> = m
+                .nodes
+                .iter()
+                .copied()
+                .filter(|q| q.distance(centre) < reach)
+                .collect();
+            for i in 0..=grid {
+                for j in 0..=grid - i {
+                    let (u, v) = (i as f64 / grid as f64, j as f64 / grid as f64);
+                    let p = a + (b - a) * u + (c - a) * v;
+                    let d = near
+                        .iter()
+                        .map(|q| q.distance_squared(p))
+                        .fold(f64::INFINITY, f64::min);
+                    worst = worst.max(d.sqrt());
+                }
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn mesh_hole_radius_matches_the_largest_gap_of_the_built_mesh() {
+        // Columns closer than the half-step chord (acute triangles: the circumradius) and farther
+        // (obtuse: the gap sits on the axial edge); the paper's layout is the first kind.
+        for (n, cols) in [(12, 41), (12, 21), (16, 31), (6, 9)] {
+            let spec = AxonSpec {
+                nodes_per_column: n,
+                columns: cols,
+                ..AxonSpec::paper()
+            };
+            let m = Mesh::cylinder(&spec);
+            let want = spec.mesh_hole_radius();
+            let got = sampled_hole_radius(&m, 64);
+            assert!(
+                got <= want * (1.0 + 1e-9) && got > want * 0.99,
+                "{n} x {cols}: sampled {got}, formula {want}"
+            );
+        }
+        // The paper's layout: 21.88 nm (Δx = 19 nm, q = 32.7 nm), far below r_m = 125 nm.
+        let paper = AxonSpec::paper().mesh_hole_radius() * 500.0;
+        assert!((paper - 21.88).abs() < 0.01, "{paper}");
+    }
 }

@@ -105,6 +105,26 @@ impl AxonSpec {
             literal_rest_lengths: None,
         }
     }
+
+    /// Spacing of the mesh columns along the axon, L/(columns − 1).
+    pub fn column_spacing(&self) -> f64 {
+        self.length / (self.columns.max(2) - 1) as f64
+    }
+
+    /// Distance across the axon from a node to the nodes of the next column, which sit half an
+    /// angular step away: the chord 2R·sin(π/(2·nodes_per_column)).
+    pub fn half_step_chord(&self) -> f64 {
+        2.0 * self.radius * (std::f64::consts::PI / (2 * self.nodes_per_column.max(1)) as f64).sin()
+    }
+
+    /// Radius of the largest node-free disc on the membrane of [`crate::mesh::Mesh::cylinder`]:
+    /// the farthest any point of its triangles lies from the nearest node. The nodes form a
+    /// centred rectangular lattice with half-periods Δx (column spacing) and q (half-step chord),
+    /// whose largest empty circle has radius (Δx² + q²)/(2·max(Δx, q)).
+    pub fn mesh_hole_radius(&self) -> f64 {
+        let (dx, q) = (self.column_spacing(), self.half_step_chord());
+        (dx * dx + q * q) / (2.0 * dx.max(q))
+    }
 }
 
 /// When injection stops (docs/design.md "Protocol").
@@ -196,6 +216,29 @@ impl Lifecycle {
     }
 }
 
+/// What a run does when a bead has leaked through the membrane (`run.leak_policy`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LeakPolicy {
+    /// `Error` on a fixed axon (where a leak is a bug of the mesh or the WCA), `Warn` on a
+    /// deformable one (whose stretched mesh opens gaps in dense runs); [`LeakPolicy::resolve`].
+    Auto,
+    /// Stop the run with an error at the first leaked bead.
+    Error,
+    /// Warn once at the first leaked bead and go on (the count is in the results).
+    Warn,
+}
+
+impl LeakPolicy {
+    /// The policy that applies to an axon (`Auto` resolved).
+    pub fn resolve(self, deformable: bool) -> LeakPolicy {
+        match self {
+            LeakPolicy::Auto if deformable => LeakPolicy::Warn,
+            LeakPolicy::Auto => LeakPolicy::Error,
+            p => p,
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunSpec {
     pub dt: f64,
@@ -204,6 +247,8 @@ pub struct RunSpec {
     pub frame_interval: f64,
     /// Membrane frames (deformable axon): coarser by default, as each is ~2 MB on disk.
     pub membrane_frame_interval: f64,
+    /// Resolved: `Error` or `Warn`.
+    pub leak_policy: LeakPolicy,
 }
 
 impl RunSpec {
@@ -214,6 +259,7 @@ impl RunSpec {
             sample_interval: 0.05,
             frame_interval: 0.1,
             membrane_frame_interval: 0.5,
+            leak_policy: LeakPolicy::Error,
         }
     }
 }

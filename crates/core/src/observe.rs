@@ -5,23 +5,20 @@ use crate::mesh::Mesh;
 use crate::state::{Direction, Mitochondria};
 use glam::DVec3;
 
-/// Mean of |v_x| and of |v| over beads, overall and per direction (NaN-free: 0 when empty).
+/// Mean of |v_x| and of |v| over beads, overall and per direction; `None` for a mean over no
+/// beads (an empty axon, or no bead of that direction).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Speeds {
-    pub mean_abs_vx: f64,
-    pub mean_speed: f64,
-    pub mean_abs_vx_antero: f64,
-    pub mean_abs_vx_retro: f64,
+    pub mean_abs_vx: Option<f64>,
+    pub mean_speed: Option<f64>,
+    pub mean_abs_vx_antero: Option<f64>,
+    pub mean_abs_vx_retro: Option<f64>,
 }
 
 pub fn speeds(velocity: &[DVec3], direction: &[Direction]) -> Speeds {
     let mean = |it: &mut dyn Iterator<Item = f64>| {
         let (s, n) = it.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
-        if n == 0 {
-            0.0
-        } else {
-            s / n as f64
-        }
+        (n > 0).then(|| s / n as f64)
     };
     let by_dir = |d: Direction| {
         mean(
@@ -119,48 +116,76 @@ pub fn max_dilation(mesh: &Mesh) -> f64 {
         .max(0.0)
 }
 
-/// Number of beads whose centre lies outside the local membrane radius: the radius of the node,
-/// among those of the mesh column nearest in x, whose angle about the axis is nearest the bead's
-/// (R0 for meshes without columns). A bead there has crossed the membrane: report it, never lose it
-/// silently. Using the node at the bead's own angle (not the column's mean radius) keeps a bead in
-/// a one-sided bulge from counting as leaked.
+/// Number of beads whose centre lies outside the local membrane radius ([`leaked`]).
 pub fn leaked_beads(pos: &[DVec3], mesh: &Mesh) -> usize {
-    if mesh.column_x.len() < 2 {
-        return pos.iter().filter(|p| radial(**p) > mesh.radius0).count();
-    }
-    let dx = mesh.column_x[1] - mesh.column_x[0];
-    let last = mesh.column_x.len() - 1;
-    let per_column = mesh.nodes.len() / mesh.column_x.len();
+    leaked(pos, mesh).count()
+}
+
+/// A bead outside the membrane: its index, its radial distance ρ and the local membrane radius
+/// it is outside of.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Leak {
+    pub bead: usize,
+    pub rho: f64,
+    pub membrane_rho: f64,
+}
+
+/// The beads whose centre lies outside the local membrane radius, in index order: the radius
+/// of the node, among those of the mesh column nearest in x, whose angle about the axis is
+/// nearest the bead's (R0 for meshes without columns). A bead there has crossed the membrane:
+/// report it, never lose it silently. Using the node at the bead's own angle (not the column's
+/// mean radius) keeps a bead in a one-sided bulge from counting as leaked.
+pub fn leaked<'a>(pos: &'a [DVec3], mesh: &'a Mesh) -> impl Iterator<Item = Leak> + 'a {
+    let columns = mesh.column_x.len() >= 2;
+    let dx = if columns {
+        mesh.column_x[1] - mesh.column_x[0]
+    } else {
+        1.0
+    };
+    let last = mesh.column_x.len().saturating_sub(1);
+    let per_column = mesh.nodes.len() / mesh.column_x.len().max(1);
     // No bead inside the innermost node can be outside the membrane: skip those cheaply.
-    let rho_min = mesh
-        .nodes
-        .iter()
-        .map(|q| radial(*q))
-        .fold(f64::INFINITY, f64::min);
-    pos.iter()
-        .filter(|p| {
-            let rho = radial(**p);
-            if rho <= rho_min {
-                return false;
-            }
-            let c = ((p.x - mesh.column_x[0]) / dx).round();
-            let c = (c.max(0.0) as usize).min(last);
-            // Columns are stored contiguously (see Mesh::cylinder). The node nearest in angle
-            // maximises cos Δθ = (y_b y_n + z_b z_n)/(ρ_b ρ_n); ρ_b is common to all.
-            let nodes = &mesh.nodes[c * per_column..(c + 1) * per_column];
-            let (_, rho_node) = nodes
-                .iter()
-                .map(|q| {
-                    let r = radial(*q);
-                    ((p.y * q.y + p.z * q.z) / r, r)
-                })
-                .fold(
-                    (f64::NEG_INFINITY, 0.0),
-                    |a, b| if b.0 > a.0 { b } else { a },
-                );
-            rho > rho_node
+    let rho_min = if columns {
+        mesh.nodes
+            .iter()
+            .map(|q| radial(*q))
+            .fold(f64::INFINITY, f64::min)
+    } else {
+        mesh.radius0
+    };
+    pos.iter().enumerate().filter_map(move |(bead, p)| {
+        let rho = radial(*p);
+        if rho <= rho_min {
+            return None;
+        }
+        if !columns {
+            return Some(Leak {
+                bead,
+                rho,
+                membrane_rho: mesh.radius0,
+            });
+        }
+        let c = ((p.x - mesh.column_x[0]) / dx).round();
+        let c = (c.max(0.0) as usize).min(last);
+        // Columns are stored contiguously (see Mesh::cylinder). The node nearest in angle
+        // maximises cos Δθ = (y_b y_n + z_b z_n)/(ρ_b ρ_n); ρ_b is common to all.
+        let nodes = &mesh.nodes[c * per_column..(c + 1) * per_column];
+        let (_, rho_node) = nodes
+            .iter()
+            .map(|q| {
+                let r = radial(*q);
+                ((p.y * q.y + p.z * q.z) / r, r)
+            })
+            .fold(
+                (f64::NEG_INFINITY, 0.0),
+                |a, b| if b.0 > a.0 { b } else { a },
+            );
+        (rho > rho_node).then_some(Leak {
+            bead,
+            rho,
+            membrane_rho: rho_node,
         })
-        .count()
+    })
 }
 
 /// Radius profile along the axon: for each segment of `columns_per_bin` columns (an actin period),
@@ -189,13 +214,25 @@ pub fn radius_profile(mesh: &Mesh, columns_per_bin: usize) -> Vec<(f64, f64, f64
         .collect()
 }
 
-/// The relief threshold of ⟨|v_x|⟩ as a fraction of the reference speed v0: a run is relieved
-/// once ⟨|v_x|⟩ ≥ 0.95 v0 after its minimum ([`relief_time`]).
+/// The relief threshold of ⟨|v_x|⟩ as a fraction of the reference speed v0: a run is jammed
+/// if ⟨|v_x|⟩ falls below 0.95 v0 ([`jammed`]) and relieved once it is back at 0.95 v0 after
+/// its minimum ([`relief_time`]).
 pub const RELIEF_FRACTION: f64 = 0.95;
 
+/// Whether a run jammed: ⟨|v_x|⟩ < threshold ([`RELIEF_FRACTION`]·v0) at some sample of
+/// `mean_abs_vx`. The caller passes the samples after t = 0 that have beads: at t = 0 the
+/// velocities are the free ones by construction.
+pub fn jammed(mean_abs_vx: &[f64], threshold: f64) -> bool {
+    mean_abs_vx.iter().any(|&v| v < threshold)
+}
+
 /// Relief time: the first time after the minimum of ⟨|v_x|⟩(t) at which ⟨|v_x|⟩ ≥ threshold
-/// ([`RELIEF_FRACTION`]·v0). `None` if the series is empty or never recovers after its minimum.
+/// ([`RELIEF_FRACTION`]·v0). `None` if the run never jammed ([`jammed`]: a run that never
+/// slowed down has nothing to be relieved of), or never recovers after its minimum.
 pub fn relief_time(t: &[f64], mean_abs_vx: &[f64], threshold: f64) -> Option<f64> {
+    if !jammed(mean_abs_vx, threshold) {
+        return None;
+    }
     let i_min = argmin(mean_abs_vx)?;
     (i_min..t.len())
         .find(|&i| mean_abs_vx[i] >= threshold)
@@ -257,10 +294,18 @@ mod tests {
         let v = vec![DVec3::new(1.0, 0.0, 0.0), DVec3::new(-0.5, 0.0, 1.2)];
         let d = vec![Direction::Anterograde, Direction::Retrograde];
         let s = speeds(&v, &d);
-        assert!((s.mean_abs_vx - 0.75).abs() < 1e-15);
-        assert!((s.mean_speed - 0.5 * (1.0 + 1.3)).abs() < 1e-15);
-        assert_eq!((s.mean_abs_vx_antero, s.mean_abs_vx_retro), (1.0, 0.5));
+        assert!((s.mean_abs_vx.unwrap() - 0.75).abs() < 1e-15);
+        assert!((s.mean_speed.unwrap() - 0.5 * (1.0 + 1.3)).abs() < 1e-15);
+        assert_eq!(
+            (s.mean_abs_vx_antero, s.mean_abs_vx_retro),
+            (Some(1.0), Some(0.5))
+        );
+        // A mean over no beads is no value, not 0.
         assert_eq!(speeds(&[], &[]), Speeds::default());
+        assert_eq!(speeds(&[], &[]).mean_abs_vx, None);
+        let only_retro = speeds(&v[1..], &d[1..]);
+        assert_eq!(only_retro.mean_abs_vx_antero, None);
+        assert_eq!(only_retro.mean_abs_vx_retro, Some(0.5));
     }
 
     #[test]
@@ -271,6 +316,14 @@ mod tests {
         assert_eq!(relief_time(&t, &v, 0.95), Some(4.0));
         assert_eq!(relief_time(&t, &[1.0, 0.5, 0.2, 0.3, 0.4, 0.5], 0.95), None);
         assert_eq!(relief_time(&[], &[], 0.95), None);
+        // Never below the threshold: never jammed, so no relief time (not the time of the
+        // minimum, which is where the old rule put it).
+        let never = [1.0, 0.993, 0.999, 1.0, 1.0, 1.0];
+        assert!(!jammed(&never, 0.95));
+        assert_eq!(relief_time(&t, &never, 0.95), None);
+        assert!(jammed(&v, 0.95));
+        // Exactly at the threshold is not jammed.
+        assert!(!jammed(&[0.95, 1.0], 0.95));
     }
 
     #[test]
@@ -299,5 +352,9 @@ mod tests {
             DVec3::new(0.5, 1.05, 0.0),
         ];
         assert_eq!(leaked_beads(&beads, &mesh), 1);
+        let leaks: Vec<Leak> = leaked(&beads, &mesh).collect();
+        assert_eq!(leaks.len(), 1);
+        assert_eq!(leaks[0].bead, 1);
+        assert!((leaks[0].rho - 1.05).abs() < 1e-12 && (leaks[0].membrane_rho - 1.0).abs() < 1e-12);
     }
 }

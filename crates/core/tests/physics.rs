@@ -113,7 +113,10 @@ fn collision_produces_a_dip_in_mean_abs_vx() {
     while !sim.finished() {
         sim.step().unwrap();
         if sim.step.is_multiple_of(50) {
-            series.push((sim.time, sim.sample().speeds.mean_abs_vx));
+            series.push((
+                sim.time,
+                sim.sample().speeds.mean_abs_vx.expect("beads present"),
+            ));
         }
     }
     let early = series

@@ -110,6 +110,23 @@ mod cell {
         s.serialize_str(&format!("{x:.6}"))
     }
 
+    /// An optional float with six decimals, empty if missing (a mean over no beads); read as
+    /// missing if the cell is empty or not a number.
+    pub mod opt_fixed6 {
+        use super::*;
+
+        pub fn serialize<S: Serializer>(x: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
+            match x {
+                Some(x) => s.serialize_str(&format!("{x:.6}")),
+                None => s.serialize_none(),
+            }
+        }
+
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+            csv::invalid_option(d)
+        }
+    }
+
     /// A float in shortest form.
     pub fn shortest<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
         s.serialize_str(&fmt_f64(*x))
@@ -237,33 +254,35 @@ pub fn write_csv<R: Serialize>(path: &Path, header: &[String], rows: &[R]) -> io
 // ---------------------------------------------------------------------------------------------
 
 /// One row of `timeseries.csv`: docs/design.md's columns, then per-direction speeds, exits and leaks.
-/// Speeds in units of v0; counts cumulative.
+/// Speeds in units of v0; counts cumulative. The [`PER_BEAD_COLUMNS`] are empty cells where they
+/// would be a mean over no beads (an empty axon; for the per-direction speeds, no bead of that
+/// direction), never 0.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct TimeseriesRow {
     #[serde(serialize_with = "cell::fixed6")]
     pub t_s: f64,
     pub n_beads: usize,
     pub n_mitochondria: usize,
-    #[serde(serialize_with = "cell::fixed6")]
-    pub mean_abs_vx: f64,
-    #[serde(serialize_with = "cell::fixed6")]
-    pub mean_speed: f64,
-    #[serde(serialize_with = "cell::fixed6")]
-    pub nematic_order: f64,
-    #[serde(serialize_with = "cell::fixed6")]
-    pub shape_factor: f64,
-    #[serde(serialize_with = "cell::fixed6")]
-    pub mean_chain_length: f64,
+    #[serde(with = "cell::opt_fixed6")]
+    pub mean_abs_vx: Option<f64>,
+    #[serde(with = "cell::opt_fixed6")]
+    pub mean_speed: Option<f64>,
+    #[serde(with = "cell::opt_fixed6")]
+    pub nematic_order: Option<f64>,
+    #[serde(with = "cell::opt_fixed6")]
+    pub shape_factor: Option<f64>,
+    #[serde(with = "cell::opt_fixed6")]
+    pub mean_chain_length: Option<f64>,
     pub fissions: u64,
     pub fusions: u64,
     pub exits_far: u64,
     pub exits_back: u64,
     #[serde(serialize_with = "cell::fixed6")]
     pub max_dilation: f64,
-    #[serde(serialize_with = "cell::fixed6")]
-    pub mean_abs_vx_antero: f64,
-    #[serde(serialize_with = "cell::fixed6")]
-    pub mean_abs_vx_retro: f64,
+    #[serde(with = "cell::opt_fixed6")]
+    pub mean_abs_vx_antero: Option<f64>,
+    #[serde(with = "cell::opt_fixed6")]
+    pub mean_abs_vx_retro: Option<f64>,
     pub exits_far_antero: u64,
     pub exits_far_retro: u64,
     pub exits_back_antero: u64,
@@ -280,15 +299,16 @@ impl TimeseriesRow {
     /// The row of a sample.
     pub fn of(s: &Sample) -> TimeseriesRow {
         let e = s.exits;
+        let beads = |x: f64| (s.n_beads > 0).then_some(x);
         TimeseriesRow {
             t_s: s.t,
             n_beads: s.n_beads,
             n_mitochondria: s.n_mitochondria,
             mean_abs_vx: s.speeds.mean_abs_vx,
             mean_speed: s.speeds.mean_speed,
-            nematic_order: s.nematic_order,
-            shape_factor: s.shape_factor,
-            mean_chain_length: s.mean_chain_length,
+            nematic_order: beads(s.nematic_order),
+            shape_factor: beads(s.shape_factor),
+            mean_chain_length: beads(s.mean_chain_length),
             fissions: s.fissions,
             fusions: s.fusions,
             exits_far: e.far(),
@@ -305,10 +325,10 @@ impl TimeseriesRow {
     }
 }
 
-/// Columns of `timeseries.csv` that are averages over the beads present: undefined when the axon
-/// is empty (`n_beads` = 0, e.g. the last sample of a run that ended because every bead left,
-/// which the run writes with zeros). The ensemble mean (`aggregate/pPPP.csv`) leaves such
-/// samples out instead of averaging a zero speed or order in.
+/// Columns of `timeseries.csv` that are averages over the beads present: undefined, an empty
+/// cell, when the axon is empty (`n_beads` = 0, e.g. the last sample of a run that ended
+/// because every bead left). The ensemble mean (`aggregate/pPPP.csv`) leaves such samples out
+/// (also those of files from older versions, which wrote zeros there).
 pub const PER_BEAD_COLUMNS: [&str; 7] = [
     column!(TimeseriesRow, mean_abs_vx),
     column!(TimeseriesRow, mean_speed),
@@ -324,8 +344,12 @@ pub const PER_BEAD_COLUMNS: [&str; 7] = [
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 #[serde(default)]
 pub struct Summary {
-    /// First time after the minimum of ⟨|v_x|⟩ at which ⟨|v_x|⟩ ≥ 0.95 v0; null if never.
+    /// First time after the minimum of ⟨|v_x|⟩ at which ⟨|v_x|⟩ ≥ 0.95 v0; null if the run
+    /// never jammed or never recovered.
     pub relief_time_s: Option<f64>,
+    /// Whether ⟨|v_x|⟩ fell below 0.95 v0 at a sample after t = 0 with beads
+    /// (`axonjam_core::observe::jammed`). Null in files of older versions.
+    pub jammed: Option<bool>,
     #[serde(deserialize_with = "cell::null_as_nan", default = "cell::missing_nan")]
     pub min_nematic_order: f64,
     #[serde(deserialize_with = "cell::null_as_nan", default = "cell::missing_nan")]
@@ -360,7 +384,10 @@ pub struct Summary {
     pub fissions: u64,
     pub fusions: u64,
     pub mixed_fusions: u64,
+    /// The largest number of beads outside the membrane at one sample.
     pub max_leaked_beads: usize,
+    /// The first sample time with a bead outside the membrane; null if none.
+    pub first_leak_t_s: Option<f64>,
     pub samples: usize,
     pub frames: u64,
 }
@@ -461,6 +488,8 @@ pub struct RunConditions {
     pub relief_time_s: Option<f64>,
     /// 1 if relieved, 0 if not.
     pub relieved: u8,
+    /// 1 if the run jammed (summary.json `jammed`), 0 if not: only jammed runs can be relieved.
+    pub jammed: u8,
     #[serde(with = "cell::opt_f64")]
     pub min_nematic_order: Option<f64>,
     #[serde(with = "cell::opt_f64")]
@@ -488,6 +517,9 @@ pub struct RunConditions {
     pub exits_back: Option<u64>,
     #[serde(deserialize_with = "csv::invalid_option")]
     pub exits_far: Option<u64>,
+    /// The largest number of beads outside the membrane at one sample (0: no leak).
+    #[serde(deserialize_with = "csv::invalid_option")]
+    pub max_leaked_beads: Option<usize>,
     #[serde(deserialize_with = "csv::invalid_option")]
     pub steps: Option<u64>,
     /// The only column that differs between two sweeps of the same plan.
@@ -574,7 +606,10 @@ pub const SUMMARY_STATS: [Stat; 5] = [
 pub struct ReliefConditions {
     /// Replicates complete.
     pub n: usize,
-    /// Relieved replicates / complete ones (empty without complete replicates).
+    /// Complete replicates that jammed (empty in files of older versions: read it as `n`).
+    #[serde(deserialize_with = "csv::invalid_option")]
+    pub jammed: Option<usize>,
+    /// Relieved replicates / jammed ones (empty if none jammed).
     #[serde(with = "cell::opt_f64")]
     pub relieved_fraction: Option<f64>,
     /// Over the relieved replicates only.
@@ -785,16 +820,31 @@ mod tests {
         let row = TimeseriesRow {
             t_s: 0.05,
             n_beads: 3,
-            mean_abs_vx: 1.0 / 3.0,
+            mean_abs_vx: Some(1.0 / 3.0),
+            mean_speed: Some(0.0),
             ..Default::default()
         };
         write_csv(&path, &TimeseriesRow::columns(), &[row]).unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
         let line = text.lines().nth(1).unwrap();
         assert!(
-            line.starts_with("0.050000,3,0,0.333333,0.000000,"),
+            line.starts_with("0.050000,3,0,0.333333,0.000000,,"),
             "{line}"
         );
+        // An empty axon: the per-bead means are empty cells, read back as missing.
+        let empty = TimeseriesRow {
+            t_s: 1.0,
+            ..Default::default()
+        };
+        write_csv(&path, &TimeseriesRow::columns(), &[empty.clone()]).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(
+            text.lines().nth(1).unwrap(),
+            "1.000000,0,0,,,,,,0,0,0,0,0.000000,,,0,0,0,0,0"
+        );
+        let t = Table::read(&path).unwrap();
+        assert_eq!(t.record::<TimeseriesRow>(0).unwrap(), empty);
+        assert_eq!(t.num(0, "mean_abs_vx"), None);
 
         let run = PointRow {
             point: 1,
@@ -820,7 +870,7 @@ mod tests {
         .unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
         let line = text.lines().nth(1).unwrap();
-        assert_eq!(line, "1,0.3,far,2,7,30.0,1,nan,,,81,1e-19,,,,,,4,,,");
+        assert_eq!(line, "1,0.3,far,2,7,30.0,1,0,nan,,,81,1e-19,,,,,,4,,,,");
         let back = RunConditions::read_from(&path);
         assert_eq!(back.axes, axes);
         assert_eq!(back.rows[0].point, 1);
@@ -881,13 +931,13 @@ mod tests {
             [
                 "point",
                 "n",
+                "jammed",
                 "relieved_fraction",
                 "relief_time_mean_s",
-                "relief_time_std_s"
             ]
         );
-        assert_eq!(cols[5], "min_nematic_order_mean");
+        assert_eq!(cols[6], "min_nematic_order_mean");
         assert_eq!(cols.last().unwrap(), "max_dilation_std");
-        assert_eq!(cols.len(), 15);
+        assert_eq!(cols.len(), 16);
     }
 }

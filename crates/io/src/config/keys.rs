@@ -3,7 +3,7 @@
 //! `name: type = default, "unit", range;` (see [`config_keys!`](super::schema)); the unit is the
 //! one written after a number in messages and the range is a [`Range`](super::Range).
 
-use axonjam_core::model::{ExitRule, StopGeneration};
+use axonjam_core::model::{ExitRule, LeakPolicy, StopGeneration};
 
 #[allow(clippy::enum_glob_use)]
 use super::schema::Range::*;
@@ -25,6 +25,18 @@ choice_key! {
         Any = "any" => ExitRule::Any,
         /// `"far"`: only the end a bead moves towards.
         Far = "far" => ExitRule::Far,
+    }
+}
+
+choice_key! {
+    /// `run.leak_policy`.
+    pub enum LeakPolicyKey -> LeakPolicy {
+        /// `"auto"`: "error" on a fixed axon, "warn" on a deformable one.
+        Auto = "auto" => LeakPolicy::Auto,
+        /// `"error"`: the first leaked bead stops the run with an error.
+        Error = "error" => LeakPolicy::Error,
+        /// `"warn"`: the first leaked bead prints a warning; the run goes on.
+        Warn = "warn" => LeakPolicy::Warn,
     }
 }
 
@@ -55,6 +67,12 @@ config_keys! {
         /// Interval between membrane frames (.vtu + legacy .vtk, ~2 MB each) of a deformable axon
         /// [s], at least dt. Not in the paper.
         membrane_frame_interval_s: f64 = 0.5, "s", Positive;
+        /// What a bead outside the membrane does to the run (checked at every sample; the count
+        /// is in timeseries.csv, summary.json and conditions.csv either way): "error" stops it
+        /// with a non-zero exit, "warn" prints one warning and goes on, "auto" = "error" on a
+        /// fixed axon (a leak is a bug there) and "warn" on a deformable one (dense runs open
+        /// gaps in the stretched mesh). Not in the paper.
+        leak_policy: LeakPolicyKey = LeakPolicyKey::Auto, "", Any;
     }
 
     /// Axon geometry and the membrane mesh (docs/design.md "Axon membrane mesh").

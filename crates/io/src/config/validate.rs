@@ -8,6 +8,21 @@ use super::fmt::{fmt_float, fmt_sig};
 use super::schema::bad_float;
 use super::{err, Config, ConfigError};
 
+/// `x` rounded to three significant digits, in shortest form (`510`, `15.3`, `3.06e-5`).
+fn sig3(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return fmt_sig(x);
+    }
+    let p = 10f64.powi(x.abs().log10().floor() as i32 - 2);
+    let rounded = (x / p).round() * p;
+    if x.abs() < 1e-3 {
+        // Shortest round trip of the rounded value, in exponent form: 3.06e-5.
+        format!("{:e}", fmt_sig(rounded).parse::<f64>().unwrap_or(rounded))
+    } else {
+        fmt_sig(rounded)
+    }
+}
+
 /// The WCA cutoff 2^(1/6)·r_m in units of r_m.
 pub(super) fn wca_factor() -> f64 {
     2f64.powf(1.0 / 6.0)
@@ -143,6 +158,7 @@ impl Config {
             sample_interval: units::time_from_s(r.sample_interval_s),
             frame_interval: units::time_from_s(r.frame_interval_s),
             membrane_frame_interval: units::time_from_s(r.membrane_frame_interval_s),
+            leak_policy: axonjam_core::model::LeakPolicy::from(r.leak_policy).resolve(a.deformable),
         };
         Model {
             seed: self.seed,
@@ -154,13 +170,101 @@ impl Config {
         }
     }
 
-    /// Checks that need the converted model or the time step: bead counts, the stability bound,
-    /// event probabilities and intervals per step.
+    /// The mesh against the bead: a bead must not fit through the membrane between its nodes.
+    /// A hard sphere of radius r_m (the WCA σ, where the bead–node energy is φ0) cannot pass a
+    /// hole of radius below r_m, so the largest node-free disc of the mesh
+    /// ([`AxonSpec::mesh_hole_radius`]) must be smaller than r_m. Softer squeezing through a
+    /// mesh that passes is caught during the run (`run.leak_policy`).
+    fn check_mesh_resolution(&self, model: &Model) -> Result<(), ConfigError> {
+        let a = &self.axon;
+        let axon = &model.axon;
+        let r_m = model.force.r_m;
+        let hole = axon.mesh_hole_radius();
+        if hole < r_m {
+            return Ok(());
+        }
+        let nm = |x: f64| units::length_to_um(x) * 1e3;
+        let (dx, q) = (axon.column_spacing(), axon.half_step_chord());
+        // What would do: more columns if the chord alone fits (Δx below r_m + √(r_m² − q²)),
+        // else more nodes around (q = 2R·sin(π/2n) below r_m).
+        let fix = if q < r_m {
+            let dx_max = r_m + (r_m * r_m - q * q).sqrt();
+            format!(
+                "axon.columns >= {} would do",
+                (axon.length / dx_max).floor() as usize + 2
+            )
+        } else {
+            let n_min = std::f64::consts::PI / (2.0 * (r_m / (2.0 * axon.radius)).asin());
+            format!(
+                "needs axon.nodes_per_column >= {}",
+                n_min.floor() as usize + 1
+            )
+        };
+        err(format!(
+            "axon.nodes_per_column = {}, axon.columns = {}: the membrane has holes of radius {} \
+             nm between its nodes (columns {} nm apart, {} nm across), not below the bead radius \
+             mitochondria.bead_radius_nm = {} nm, so beads pass through it; {fix}",
+            a.nodes_per_column,
+            a.columns,
+            sig3(nm(hole)),
+            sig3(nm(dx)),
+            sig3(nm(q)),
+            fmt_float(self.mitochondria.bead_radius_nm),
+        ))
+    }
+
+    /// The free propulsion step v·dt against the WCA layer: a bead must not cross the layer
+    /// between the cutoff 2^(1/6)·r_m and σ = r_m, where the wall's repulsion rises from 0 to
+    /// φ0, in one step ((2^(1/6) − 1)·r_m ≈ 0.12 r_m, well under the runaway bound
+    /// [`RUNAWAY_DISPLACEMENT_IN_R_M`](axonjam_core::sim::RUNAWAY_DISPLACEMENT_IN_R_M)·r_m), or
+    /// the wall sees the bead only once it is deep inside.
+    fn check_propulsion_step(&self, model: &Model) -> Result<(), ConfigError> {
+        let m = &self.mitochondria;
+        let r = &self.run;
+        let layer = (wca_factor() - 1.0) * model.force.r_m;
+        for (key, v, v_um_per_s) in [
+            (
+                "mitochondria.anterograde_velocity_um_per_s",
+                model.force.v_a,
+                m.anterograde_velocity_um_per_s,
+            ),
+            (
+                "mitochondria.retrograde_velocity_um_per_s",
+                model.force.v_r,
+                m.retrograde_velocity_um_per_s,
+            ),
+        ] {
+            let step = v * model.run.dt;
+            if step >= layer {
+                let nm = |x: f64| units::length_to_um(x) * 1e3;
+                return err(format!(
+                    "{key} = {}: the propulsion step v·dt = {} nm per step of run.dt_s = {} s \
+                     must be below the width of the membrane's WCA layer (2^(1/6) - 1)·r_m = {} \
+                     nm (mitochondria.bead_radius_nm = {} nm); lower the velocity below {} µm/s \
+                     or run.dt_s below {} s",
+                    fmt_float(v_um_per_s),
+                    sig3(nm(step)),
+                    fmt_float(r.dt_s),
+                    sig3(nm(layer)),
+                    fmt_float(m.bead_radius_nm),
+                    sig3(v_um_per_s * layer / step),
+                    sig3(r.dt_s * layer / step),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks that need the converted model or the time step: the mesh against the bead, bead
+    /// counts, the stability bound, the propulsion step, event probabilities and intervals per
+    /// step.
     fn check_against_model(&self, model: &Model) -> Result<(), ConfigError> {
         let m = &self.mitochondria;
         let l = &self.lifecycle;
         let p = &self.protocol;
         let r = &self.run;
+
+        self.check_mesh_resolution(model)?;
 
         const MAX_BEADS: usize = 10_000_000;
         let n_beads = model.protocol.target_beads(&model.force, &model.axon);
@@ -193,6 +297,7 @@ impl Config {
                 term
             ));
         }
+        self.check_propulsion_step(model)?;
 
         // Event probabilities per step.
         for (key, rate) in [
@@ -222,6 +327,22 @@ impl Config {
                     "{key} = {}: must be at least run.dt_s = {} s",
                     fmt_float(value),
                     fmt_float(r.dt_s)
+                ));
+            }
+            // The run writes every k-th step: the interval must be k·dt, or the file would
+            // record one interval and sample another.
+            let k = value / r.dt_s;
+            if (k - k.round()).abs() > 1e-9 * k {
+                let lo = k.floor().max(1.0) * r.dt_s;
+                let hi = k.ceil() * r.dt_s;
+                return err(format!(
+                    "{key} = {}: must be a whole multiple of run.dt_s = {} s (it is {} steps; \
+                     the nearest are {} s and {} s)",
+                    fmt_float(value),
+                    fmt_float(r.dt_s),
+                    fmt_sig(k),
+                    fmt_sig(lo),
+                    fmt_sig(hi)
                 ));
             }
         }
