@@ -6,6 +6,7 @@
 mod bench;
 mod collect;
 mod forces;
+mod leaks;
 mod movies;
 mod plot;
 mod render;

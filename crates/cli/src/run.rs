@@ -67,12 +67,22 @@ pub fn run(args: RunArgs) -> Result<()> {
         .context("cannot start the thread pool")?;
     let text = resolved_toml(&config, &model);
     let summary = pool.install(|| execute_run(model, &text, &out, args.trajectory, true))?;
-    let relief = summary
-        .relief_time_s
-        .map_or("never".to_string(), |t| format!("{t:.2} s"));
+    let relief = match (summary.relief_time_s, summary.jammed) {
+        (Some(t), _) => format!("{t:.2} s"),
+        (None, Some(false)) => "none (never jammed)".to_string(),
+        (None, _) => "never".to_string(),
+    };
+    let leaked = if summary.max_leaked_beads > 0 {
+        format!(
+            "; up to {} beads outside the membrane",
+            summary.max_leaked_beads
+        )
+    } else {
+        String::new()
+    };
     println!(
         "{}: {} steps to t = {:.2} s in {:.1} s ({:.0} steps/s); relief time {relief}; \
-         min nematic order {:.3}; exits far/back {}/{}; {} beads left",
+         min nematic order {:.3}; exits far/back {}/{}; {} beads left{leaked}",
         out.display(),
         summary.steps,
         summary.t_end_s,
@@ -108,6 +118,7 @@ pub fn execute_run(
         .with_context(|| format!("cannot create the run directory {}", out.display()))?;
     let start = std::time::Instant::now();
     writer.sample(&sim)?;
+    crate::leaks::check(writer.samples(), &sim, out, &ProgressBar::hidden())?;
     writer.frame(&sim)?;
     writer.membrane_frame(&sim)?;
     let bar = if progress {
@@ -136,6 +147,7 @@ pub fn execute_run(
         let done = sim.finished();
         if sim.step.is_multiple_of(sample_every) || done {
             writer.sample(&sim)?;
+            crate::leaks::check(writer.samples(), &sim, out, &bar)?;
         }
         if sim.step.is_multiple_of(frame_every) || done {
             writer.frame(&sim)?;
