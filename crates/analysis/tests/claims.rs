@@ -549,6 +549,7 @@ fn censored_standard_error_known_value() {
         point: 0,
         values: Default::default(),
         n: 4,
+        jammed: 4,
         relieved_fraction: Some(0.5),
         relief_mean_s: Some(10.0),
         relief_std_s: Some(2.0),
@@ -571,6 +572,65 @@ fn censored_standard_error_known_value() {
     };
     assert_eq!(q.censored_relief_se_s(), Some(0.0));
     // One replicate: unknown.
-    let r = PointStats { n: 1, ..p };
+    let r = PointStats {
+        n: 1,
+        jammed: 1,
+        ..p.clone()
+    };
     assert_eq!(r.censored_relief_se_s(), None);
+    // A fifth replicate that never jammed changes nothing: τ_c and its error are over the
+    // jammed replicates, and the text says how many there were.
+    let s = PointStats { n: 5, ..p.clone() };
+    assert_eq!(s.censored_relief_s(), Some(20.0));
+    assert_eq!(s.censored_relief_se_s(), p.censored_relief_se_s());
+    assert!(
+        s.relief_text().contains("relieved 2/4 jammed of 5"),
+        "{}",
+        s.relief_text()
+    );
+    assert!(
+        p.relief_text().contains("relieved 2/4,"),
+        "{}",
+        p.relief_text()
+    );
+    // None jammed: no relief time at all (not t_max, not 0).
+    let calm = PointStats {
+        n: 3,
+        jammed: 0,
+        relieved_fraction: None,
+        relief_mean_s: None,
+        relief_std_s: None,
+        ..p
+    };
+    assert_eq!(calm.censored_relief_s(), None);
+    assert_eq!(calm.relief_text(), "never jammed (0/3 replicates)");
+}
+
+#[test]
+fn the_report_names_the_runs_that_leaked() {
+    use axonjam_analysis::claims::leaked_runs;
+    let tmp = tempfile::tempdir().unwrap();
+    let fig6 = tmp.path().join("fig6");
+    fs::create_dir_all(&fig6).unwrap();
+    fs::write(
+        fig6.join("conditions.csv"),
+        format!("point,{N},replicate,seed,max_leaked_beads\n0,5,0,1,0\n0,5,1,2,0\n1,1,0,3,17\n"),
+    )
+    .unwrap();
+    let (complete, leaked) = leaked_runs(tmp.path());
+    assert_eq!(complete, 3);
+    assert_eq!(leaked, [("fig6".into(), "runs/p001-r00".into(), 17)]);
+    let text = report(tmp.path(), "");
+    assert!(
+        text.contains("## Runs with leaked beads\n\n1 of the 3 complete runs had beads outside")
+            && text.contains("`fig6/runs/p001-r00` (17)"),
+        "{text}"
+    );
+    fs::write(
+        fig6.join("conditions.csv"),
+        format!("point,{N},replicate,seed,max_leaked_beads\n0,5,0,1,0\n"),
+    )
+    .unwrap();
+    assert!(report(tmp.path(), "")
+        .contains("No bead was outside the membrane at any sample of the 1 complete runs."));
 }

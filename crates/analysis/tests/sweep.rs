@@ -111,6 +111,7 @@ fn aggregation_of_known_series() {
         "seed",
         "relief_time_s",
         "relieved",
+        "jammed",
         "min_nematic_order",
         "t_min_nematic_order_s",
         "shape_factor_at_min_nematic",
@@ -123,6 +124,7 @@ fn aggregation_of_known_series() {
         "min_mean_abs_vx",
         "exits_back",
         "exits_far",
+        "max_leaked_beads",
         "steps",
         "wall_s",
     ];
@@ -350,17 +352,24 @@ fn loaded_minimum_is_aggregated_from_existing_run_directories() {
 
 #[test]
 fn ensemble_series_leave_out_end_samples_and_empty_axons() {
+    // The speed of an empty axon as written now (an empty cell) and by older versions (0.0).
+    for empty in ["", "0.0"] {
+        ensemble_series_leave_out_end_samples_and_empty_axons_written_as(empty);
+    }
+}
+
+fn ensemble_series_leave_out_end_samples_and_empty_axons_written_as(empty: &str) {
     // Two replicates sampled every 0.05 s (the default run.sample_interval_s). Replicate 1 stops
-    // at t = 0.084 s when its last bead leaves and writes an extra row there with zeros; at
-    // t = 0.05 s replicate 0's axon is momentarily empty (n_beads = 0, speed written as 0).
+    // at t = 0.084 s when its last bead leaves and writes an extra row there; at t = 0.05 s
+    // replicate 0's axon is momentarily empty (n_beads = 0, no speed).
     let p = plan("replicates = 2\n[base]\n\"mitochondria.density_fraction\" = 0.3\n");
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
     p.write(d).unwrap();
     let header = "t_s,n_beads,mean_abs_vx,exits_far\n";
     let series = [
-        "0.000000,10,1.0,0\n0.050000,0,0.0,10\n0.100000,4,0.5,10\n",
-        "0.000000,10,0.8,0\n0.050000,6,0.6,4\n0.084000,0,0.0,10\n",
+        format!("0.000000,10,1.0,0\n0.050000,0,{empty},10\n0.100000,4,0.5,10\n"),
+        format!("0.000000,10,0.8,0\n0.050000,6,0.6,4\n0.084000,0,{empty},10\n"),
     ];
     for (r, body) in series.iter().enumerate() {
         let run = d.join(format!("runs/p000-r0{r}"));
@@ -397,4 +406,42 @@ fn ensemble_series_leave_out_end_samples_and_empty_axons() {
     // t = 0.1: only replicate 0 is still running.
     assert_eq!(at(2, "n"), Some(1.0));
     assert_eq!(at(2, "mean_abs_vx_mean"), Some(0.5));
+}
+
+#[test]
+fn the_relieved_fraction_counts_only_runs_that_jammed() {
+    // Four replicates: jammed and relieved at 2 s, jammed and never relieved, never jammed
+    // (summary.json `jammed: false`, no relief time), and one from an older version without the
+    // key whose minimum ⟨|v_x|⟩ 0.993 v0 says it never jammed either.
+    let p = plan("replicates = 4\n[base]\n\"mitochondria.density_fraction\" = 0.3\n");
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    p.write(d).unwrap();
+    let runs = [
+        serde_json::json!({"relief_time_s": 2.0, "jammed": true, "min_mean_abs_vx": 0.2}),
+        serde_json::json!({"relief_time_s": null, "jammed": true, "min_mean_abs_vx": 0.1,
+                           "max_leaked_beads": 3}),
+        serde_json::json!({"relief_time_s": null, "jammed": false, "min_mean_abs_vx": 0.99}),
+        serde_json::json!({"relief_time_s": null, "min_mean_abs_vx": 0.993}),
+    ];
+    for (r, summary) in runs.iter().enumerate() {
+        let run = d.join(format!("runs/p000-r0{r}"));
+        fs::create_dir_all(&run).unwrap();
+        fs::write(run.join("timeseries.csv"), "t_s,n_beads\n0.000000,1\n").unwrap();
+        fs::write(run.join("summary.json"), summary.to_string()).unwrap();
+    }
+    aggregate(d, &p, None).unwrap();
+    let (h, rows) = read_csv(&d.join("conditions.csv"));
+    let column =
+        |name: &str| -> Vec<&str> { rows.iter().map(|r| r[col(&h, name)].as_str()).collect() };
+    assert_eq!(column("jammed"), ["1", "1", "0", "0"]);
+    assert_eq!(column("relieved"), ["1", "0", "0", "0"]);
+    assert_eq!(column("max_leaked_beads"), ["0", "3", "0", "0"]);
+    let (h, rows) = read_csv(&d.join("conditions_summary.csv"));
+    let cell = |name: &str| rows[0][col(&h, name)].as_str();
+    assert_eq!(cell("n"), "4");
+    assert_eq!(cell("jammed"), "2");
+    // 1 of the 2 jammed runs relieved (not 1 of 4).
+    assert_eq!(cell("relieved_fraction"), "0.5");
+    assert_eq!(cell("relief_time_mean_s"), "2.0");
 }

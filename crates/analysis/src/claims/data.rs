@@ -47,6 +47,10 @@ pub struct PointStats {
     /// The varied-key columns as text (numbers in shortest form, strings without quotes).
     pub values: BTreeMap<String, String>,
     pub n: usize,
+    /// Complete replicates that jammed (⟨|v_x|⟩ below 0.95 v0 after t = 0): the ones that can
+    /// be relieved.
+    pub jammed: usize,
+    /// Relieved / jammed replicates.
     pub relieved_fraction: Option<f64>,
     /// Over the relieved replicates only.
     pub relief_mean_s: Option<f64>,
@@ -72,9 +76,11 @@ impl PointStats {
     pub fn text(&self, key: &str) -> Option<&str> {
         self.values.get(key).map(|v| v.trim().trim_matches('"'))
     }
-    /// τ_c = f·τ̄_relieved + (1 − f)·t_max; `None` without complete replicates.
+    /// τ_c = f·τ̄_relieved + (1 − f)·t_max over the jammed replicates (f the relieved
+    /// fraction of them); `None` without jammed replicates (a condition that never jams has no
+    /// relief to time).
     pub fn censored_relief_s(&self) -> Option<f64> {
-        if self.n == 0 {
+        if self.jammed == 0 {
             return None;
         }
         let f = self.relieved_fraction?;
@@ -83,11 +89,12 @@ impl PointStats {
         }
         Some(f * self.relief_mean_s? + (1.0 - f) * self.t_max_s)
     }
-    /// The standard error of τ_c: the sample std of the censored replicate values (relieved
-    /// ones as measured, unrelieved ones at t_max; reconstructed from n, f, τ̄ and its std) over
-    /// √n. `None` with fewer than 2 replicates, or 2 or more relieved without a std.
+    /// The standard error of τ_c: the sample std of the censored values of the jammed
+    /// replicates (relieved ones as measured, unrelieved ones at t_max; reconstructed from their
+    /// number n, f, τ̄ and its std) over √n. `None` with fewer than 2 jammed replicates, or 2 or
+    /// more relieved without a std.
     pub fn censored_relief_se_s(&self) -> Option<f64> {
-        let n = self.n;
+        let n = self.jammed;
         if n < 2 {
             return None;
         }
@@ -113,19 +120,29 @@ impl PointStats {
         let var = ((ss - n as f64 * mean * mean) / (n - 1) as f64).max(0.0);
         Some((var / n as f64).sqrt())
     }
-    /// "τ_c 12.3 s (f 8/10, τ̄ 11.0 ± 2.0 s over relieved)".
+    /// "τ_c 12.3 s (relieved 8/10, τ̄ 11.0 ± 2.0 s over relieved)"; "relieved 8/9 jammed of 10"
+    /// when a replicate never jammed.
     pub fn relief_text(&self) -> String {
         let Some(tc) = self.censored_relief_s() else {
-            return "no runs".into();
+            return if self.n == 0 {
+                "no runs".into()
+            } else {
+                format!("never jammed (0/{} replicates)", self.n)
+            };
         };
         let f = self.relieved_fraction.unwrap_or(0.0);
-        let k = (f * self.n as f64).round() as usize;
+        let k = (f * self.jammed as f64).round() as usize;
+        let of = if self.jammed == self.n {
+            format!("{k}/{}", self.n)
+        } else {
+            format!("{k}/{} jammed of {}", self.jammed, self.n)
+        };
         let over = match (self.relief_mean_s, self.relief_std_s) {
             (Some(m), Some(s)) => format!(", τ̄ {m:.2} ± {s:.2} s over relieved"),
             (Some(m), None) => format!(", τ̄ {m:.2} s over relieved"),
             _ => String::new(),
         };
-        format!("τ_c {tc:.2} s (relieved {k}/{}{over})", self.n)
+        format!("τ_c {tc:.2} s (relieved {of}{over})")
     }
 }
 
@@ -233,6 +250,7 @@ fn point_stats(axes: &[String], row: PointRow<PointConditions>, t_max_s: f64) ->
         point: row.point,
         values: axes.iter().cloned().zip(row.axes.iter().cloned()).collect(),
         n: relief.n,
+        jammed: relief.jammed.unwrap_or(relief.n),
         relieved_fraction: finite(relief.relieved_fraction),
         relief_mean_s: finite(relief.relief_time_mean_s),
         relief_std_s: finite(relief.relief_time_std_s),

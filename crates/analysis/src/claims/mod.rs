@@ -23,7 +23,7 @@ mod stats;
 
 pub use data::{load_all, load_preset, PointStats, Preset, DEFAULT_T_MAX_S, PRESETS};
 pub use judges::{Judge, Judged};
-pub use report::{protocol_rows, report, write_report, ProtocolRow, REPORT_FILE};
+pub use report::{leaked_runs, protocol_rows, report, write_report, ProtocolRow, REPORT_FILE};
 pub use rules::{
     Verdict, DILATION_N1, DILATION_N5, FRAGMENTED, LATE_T_S, ORDER_KEPT, ORDER_SPREAD, RATIO_RANGE,
     SF_SPREAD, SIGMOID_R2, SIGMOID_STEP_SE, TREND_TAU,

@@ -3,11 +3,13 @@
 
 use super::data::{
     close, load_preset, no_summary, PointStats, Preset, CHAIN, DENSITY, EXIT, INJECTION_SPACING,
-    STOP_GENERATION,
+    PRESETS, STOP_GENERATION,
 };
 use super::rules::Verdict;
 use super::spec::evaluate;
 use super::stats::strictly_increasing;
+use axonjam_io::results::RunConditions;
+use axonjam_io::sweep::run_dir_name;
 use std::fmt::Write as _;
 use std::io;
 use std::path::{Path, PathBuf};
@@ -100,6 +102,48 @@ pub fn protocol_rows(p: &Preset) -> Vec<ProtocolRow> {
         .collect()
 }
 
+/// The complete runs of the presets under `root` and those of them with a bead outside the
+/// membrane at some sample (`max_leaked_beads` of `conditions.csv` > 0): (preset, run
+/// directory, the largest count at one sample).
+pub fn leaked_runs(root: &Path) -> (usize, Vec<(String, String, usize)>) {
+    let mut complete = 0;
+    let mut leaked = Vec::new();
+    for preset in PRESETS {
+        let Ok(table) = RunConditions::read(&root.join(preset)) else {
+            continue;
+        };
+        complete += table.rows.len();
+        for r in &table.rows {
+            if let Some(n) = r.row.max_leaked_beads.filter(|&n| n > 0) {
+                let dir = run_dir_name(r.point, r.row.replicate);
+                leaked.push((preset.to_string(), dir, n));
+            }
+        }
+    }
+    (complete, leaked)
+}
+
+/// The report's paragraph on leaked runs.
+fn leak_section(root: &Path) -> String {
+    let (complete, leaked) = leaked_runs(root);
+    if leaked.is_empty() {
+        return format!(
+            "No bead was outside the membrane at any sample of the {complete} complete runs.\n"
+        );
+    }
+    let list: Vec<String> = leaked
+        .iter()
+        .map(|(p, d, n)| format!("`{p}/{d}` ({n})"))
+        .collect();
+    format!(
+        "{} of the {complete} complete runs had beads outside the membrane (`run.leak_policy` \
+         \"warn\", the default on a deformable axon, let them finish; the largest number \
+         outside at one sample in parentheses): {}.\n",
+        leaked.len(),
+        list.join(", ")
+    )
+}
+
 fn md_escape(s: &str) -> String {
     s.replace('|', "\\|")
 }
@@ -123,11 +167,14 @@ pub fn report(root: &Path, header: &str) -> String {
     );
     s.push_str(
         "How to read the numbers. Means are over the complete replicates of a condition. A \
-         relief time is the first time after the minimum of ⟨|v_x|⟩ at which ⟨|v_x|⟩ ≥ 0.95 v0; \
-         a replicate that never gets there within t_max is *unrelieved*. \"relieved k/n\" is the \
-         relieved fraction; \"τ̄ … over relieved\" is the mean (± sample std) **over the relieved \
-         replicates only**; τ_c = f·τ̄ + (1 − f)·t_max counts every unrelieved replicate as t_max \
-         (a lower bound of the true mean), and trends and ratios use τ_c. S_x is the nematic \
+         replicate *jammed* if ⟨|v_x|⟩ fell below 0.95 v0 at a sample after t = 0; its relief \
+         time is the first time after the minimum of ⟨|v_x|⟩ at which ⟨|v_x|⟩ ≥ 0.95 v0, and a \
+         jammed replicate that never gets there within t_max is *unrelieved*. \"relieved k/n\" \
+         is the relieved fraction of the jammed replicates (\"k/j jammed of n\" when some never \
+         jammed; those have no relief time and are left out of the relief statistics); \"τ̄ … \
+         over relieved\" is the mean (± sample std) **over the relieved replicates only**; τ_c = \
+         f·τ̄ + (1 − f)·t_max counts every unrelieved replicate as t_max (a lower bound of the \
+         true mean), and trends and ratios use τ_c. S_x is the nematic \
          order (0 by definition without bonds). \"Loaded min S_x\" is the minimum of S_x over \
          the samples with at least half of the run's configured bead count N in the axon \
          (`min_nematic_order_loaded`), which leaves out the filling start and the draining tail \
@@ -154,6 +201,8 @@ pub fn report(root: &Path, header: &str) -> String {
             c.verdict.as_str()
         );
     }
+    s.push_str("\n## Runs with leaked beads\n\n");
+    s.push_str(&leak_section(root));
     s.push_str("\n## Protocol sensitivity (not in the paper)\n\n");
     match load_preset(&root.join("protocol"), "protocol") {
         Err(_) => {

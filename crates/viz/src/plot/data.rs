@@ -33,6 +33,8 @@ pub struct Point {
     pub labels: BTreeMap<String, String>,
     /// Replicates complete.
     pub n: usize,
+    /// Complete replicates that jammed (the relieved fraction is over these).
+    pub jammed: usize,
     pub relieved_fraction: Option<f64>,
     pub relief_mean: Option<f64>,
     pub relief_std: Option<f64>,
@@ -46,7 +48,7 @@ pub struct Point {
     pub sf_at_min_std: Option<f64>,
     pub max_dilation_mean: Option<f64>,
     pub max_dilation_std: Option<f64>,
-    /// Per-replicate relief times (None: never relieved).
+    /// Per-replicate relief times (None: never relieved, or never jammed).
     pub relief_times: Vec<Option<f64>>,
     /// Per-replicate times of minimum nematic order.
     pub t_min_nematic: Vec<f64>,
@@ -118,6 +120,7 @@ impl Sweep {
                 values,
                 labels,
                 n: p.relief.n,
+                jammed: p.relief.jammed.unwrap_or(p.relief.n),
                 relieved_fraction: p.relief.relieved_fraction,
                 relief_mean: p.relief.relief_time_mean_s,
                 relief_std: p.relief.relief_time_std_s,

@@ -126,11 +126,15 @@ fn series(
     })
 }
 
-/// A note for a partly relieved condition: `k/n relieved`.
+/// A note for a partly relieved condition: `k/j` (relieved of the jammed replicates).
 fn relieved_note(p: &Point) -> Option<String> {
     let f = p.relieved_fraction?;
-    if f < 1.0 - 1e-9 && p.n > 0 {
-        Some(format!("{}/{}", (f * p.n as f64).round() as usize, p.n))
+    if f < 1.0 - 1e-9 && p.jammed > 0 {
+        Some(format!(
+            "{}/{}",
+            (f * p.jammed as f64).round() as usize,
+            p.jammed
+        ))
     } else {
         None
     }
