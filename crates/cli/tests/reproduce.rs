@@ -1,4 +1,4 @@
-//! `axonjam reproduce` on tiny presets (--preset-dir, 1 s runs): sweeps, resume, report.
+//! `axonjam reproduce` on tiny presets (--preset-dir, 1 s and 6 s runs): sweeps, resume, report.
 
 use std::fs;
 use std::process::Command;
@@ -27,8 +27,9 @@ points = [
   { "mitochondria.beads_per_mitochondrion" = 5, "mitochondria.density_fraction" = 0.9 },
 ]
 
+# 6 s: both conditions jam (in 1 s neither does, and a run that never jams has no relief time).
 [base]
-"run.t_max_s" = 1
+"run.t_max_s" = 6
 "#;
 
 #[test]

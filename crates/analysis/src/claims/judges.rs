@@ -310,7 +310,11 @@ pub fn chain_relief_ratio(ps: &[&Preset]) -> Judged {
         return Judged::no_data("missing N = 1 or N = 5 at 0.9 φmax");
     };
     let (Some(ta), Some(tb)) = (a.censored_relief_s(), b.censored_relief_s()) else {
-        return Judged::no_data("no complete runs");
+        return Judged::no_data(format!(
+            "N=1: {}; N=5: {}",
+            a.relief_text(),
+            b.relief_text()
+        ));
     };
     let ratio = ta / tb;
     let censored = a.relieved_fraction != Some(1.0) || b.relieved_fraction != Some(1.0);
