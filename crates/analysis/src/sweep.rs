@@ -283,10 +283,10 @@ fn aggregate_series(series: &[(String, Series)]) -> io::Result<(Vec<String>, Vec
 }
 
 /// Whether a run jammed: summary.json's `jammed`, or for a file of an older version (without the
-/// key) whether its minimum ⟨|v_x|⟩ (in units of v0) fell below [`RELIEF_FRACTION`].
+/// key) whether its minimum ⟨|v_x|⟩ (in units of v0 = (v_a + v_r)/2, the paper's equal speeds)
+/// fell below [`RELIEF_FRACTION`].
 pub fn run_jammed(s: &Summary) -> bool {
-    s.jammed
-        .unwrap_or(s.min_mean_abs_vx < RELIEF_FRACTION || s.relief_time_s.is_some())
+    s.jammed.unwrap_or(s.min_mean_abs_vx < RELIEF_FRACTION)
 }
 
 /// The `conditions.csv` row of a complete run: its summary and its loaded window.
@@ -296,12 +296,16 @@ fn run_conditions(
     s: &Summary,
     window: Option<LoadedOrder>,
 ) -> RunConditions {
+    // A file of an older version may hold a relief time for a run that never jammed (the time of
+    // its minimum): not a relief.
+    let jammed = run_jammed(s);
+    let relief_time_s = s.relief_time_s.filter(|_| jammed);
     RunConditions {
         replicate,
         seed,
-        relief_time_s: s.relief_time_s,
-        relieved: s.relief_time_s.is_some() as u8,
-        jammed: run_jammed(s) as u8,
+        relief_time_s,
+        relieved: relief_time_s.is_some() as u8,
+        jammed: jammed as u8,
         min_nematic_order: present(s.min_nematic_order),
         t_min_nematic_order_s: present(s.t_min_nematic_order_s),
         shape_factor_at_min_nematic: present(s.shape_factor_at_min_nematic),

@@ -634,3 +634,37 @@ fn the_report_names_the_runs_that_leaked() {
     assert!(report(tmp.path(), "")
         .contains("No bead was outside the membrane at any sample of the 1 complete runs."));
 }
+
+#[test]
+fn fig6_a_condition_that_never_jammed_stayed_jammed_for_no_time() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("fig6");
+    fs::create_dir_all(&dir).unwrap();
+    let write = |n1_jammed: usize, n1_f: &str, n1_tau: &str| {
+        fs::write(
+            dir.join("conditions_summary.csv"),
+            format!(
+                "point,{N},lifecycle.fission_rate_per_s,n,jammed,relieved_fraction,\
+                 relief_time_mean_s,relief_time_std_s\n\
+                 0,5,0.0,2,2,1.0,8.0,1.0\n1,1,0.0,2,{n1_jammed},{n1_f},{n1_tau},\n"
+            ),
+        )
+        .unwrap();
+    };
+    // N = 1 never jammed: it did not stay jammed longest.
+    write(0, "", "");
+    let c = evaluate(tmp.path());
+    let x = find(&c, "Fig 6D");
+    assert_eq!(x.verdict, Verdict::Differs, "{}", x.measured);
+    assert!(
+        x.measured.contains("N=1: never jammed (0/2 replicates)"),
+        "{}",
+        x.measured
+    );
+    // Jammed and slower to relieve: holds.
+    write(2, "1.0", "12.0");
+    assert_eq!(
+        find(&evaluate(tmp.path()), "Fig 6D").verdict,
+        Verdict::Holds
+    );
+}

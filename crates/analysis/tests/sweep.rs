@@ -422,7 +422,8 @@ fn the_relieved_fraction_counts_only_runs_that_jammed() {
         serde_json::json!({"relief_time_s": null, "jammed": true, "min_mean_abs_vx": 0.1,
                            "max_leaked_beads": 3}),
         serde_json::json!({"relief_time_s": null, "jammed": false, "min_mean_abs_vx": 0.99}),
-        serde_json::json!({"relief_time_s": null, "min_mean_abs_vx": 0.993}),
+        // Older versions gave such a run the time of its minimum as relief time.
+        serde_json::json!({"relief_time_s": 1.95, "min_mean_abs_vx": 0.993}),
     ];
     for (r, summary) in runs.iter().enumerate() {
         let run = d.join(format!("runs/p000-r0{r}"));
@@ -436,6 +437,7 @@ fn the_relieved_fraction_counts_only_runs_that_jammed() {
         |name: &str| -> Vec<&str> { rows.iter().map(|r| r[col(&h, name)].as_str()).collect() };
     assert_eq!(column("jammed"), ["1", "1", "0", "0"]);
     assert_eq!(column("relieved"), ["1", "0", "0", "0"]);
+    assert_eq!(column("relief_time_s"), ["2.0", "", "", ""]);
     assert_eq!(column("max_leaked_beads"), ["0", "3", "0", "0"]);
     let (h, rows) = read_csv(&d.join("conditions_summary.csv"));
     let cell = |name: &str| rows[0][col(&h, name)].as_str();

@@ -525,16 +525,20 @@ pub fn dilation(ps: &[&Preset]) -> Judged {
     Judged::new(m, verdict)
 }
 
-/// Fig 6D: τ_c(N = 1) above τ_c(N = 5, no fission). Without either condition the measured text
-/// is the missing-preset one.
+/// Fig 6D: τ_c(N = 1) above τ_c(N = 5, no fission). A condition whose replicates all ran and
+/// none jammed stayed jammed for no time, shorter than any jammed one. Without either condition
+/// the measured text is the missing-preset one.
 pub fn deformable_relief(ps: &[&Preset]) -> Judged {
     let p = ps[0];
     let (Some(a), Some(b)) = fig6_pair(p) else {
         return Judged::no_data(no_summary(&p.name));
     };
     let m = format!("N=5: {}; N=1: {}", a.relief_text(), b.relief_text());
+    let never = |x: &PointStats| x.n > 0 && x.jammed == 0;
     let verdict = match (a.censored_relief_s(), b.censored_relief_s()) {
         (Some(x), Some(y)) => Verdict::of(y > x),
+        (Some(_), None) if never(b) => Verdict::Differs,
+        (None, Some(_)) if never(a) => Verdict::Holds,
         _ => Verdict::NoData,
     };
     Judged::new(m, verdict)
