@@ -836,7 +836,12 @@ mod tests {
             t_s: 1.0,
             ..Default::default()
         };
-        write_csv(&path, &TimeseriesRow::columns(), std::slice::from_ref(&empty)).unwrap();
+        write_csv(
+            &path,
+            &TimeseriesRow::columns(),
+            std::slice::from_ref(&empty),
+        )
+        .unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
         assert_eq!(
             text.lines().nth(1).unwrap(),
