@@ -549,6 +549,7 @@ fn censored_standard_error_known_value() {
         point: 0,
         values: Default::default(),
         n: 4,
+        jammed: 4,
         relieved_fraction: Some(0.5),
         relief_mean_s: Some(10.0),
         relief_std_s: Some(2.0),
@@ -571,6 +572,99 @@ fn censored_standard_error_known_value() {
     };
     assert_eq!(q.censored_relief_se_s(), Some(0.0));
     // One replicate: unknown.
-    let r = PointStats { n: 1, ..p };
+    let r = PointStats {
+        n: 1,
+        jammed: 1,
+        ..p.clone()
+    };
     assert_eq!(r.censored_relief_se_s(), None);
+    // A fifth replicate that never jammed changes nothing: τ_c and its error are over the
+    // jammed replicates, and the text says how many there were.
+    let s = PointStats { n: 5, ..p.clone() };
+    assert_eq!(s.censored_relief_s(), Some(20.0));
+    assert_eq!(s.censored_relief_se_s(), p.censored_relief_se_s());
+    assert!(
+        s.relief_text().contains("relieved 2/4 jammed of 5"),
+        "{}",
+        s.relief_text()
+    );
+    assert!(
+        p.relief_text().contains("relieved 2/4,"),
+        "{}",
+        p.relief_text()
+    );
+    // None jammed: no relief time at all (not t_max, not 0).
+    let calm = PointStats {
+        n: 3,
+        jammed: 0,
+        relieved_fraction: None,
+        relief_mean_s: None,
+        relief_std_s: None,
+        ..p
+    };
+    assert_eq!(calm.censored_relief_s(), None);
+    assert_eq!(calm.relief_text(), "never jammed (0/3 replicates)");
+}
+
+#[test]
+fn the_report_names_the_runs_that_leaked() {
+    use axonjam_analysis::claims::leaked_runs;
+    let tmp = tempfile::tempdir().unwrap();
+    let fig6 = tmp.path().join("fig6");
+    fs::create_dir_all(&fig6).unwrap();
+    fs::write(
+        fig6.join("conditions.csv"),
+        format!("point,{N},replicate,seed,max_leaked_beads\n0,5,0,1,0\n0,5,1,2,0\n1,1,0,3,17\n"),
+    )
+    .unwrap();
+    let (complete, leaked) = leaked_runs(tmp.path());
+    assert_eq!(complete, 3);
+    assert_eq!(leaked, [("fig6".into(), "runs/p001-r00".into(), 17)]);
+    let text = report(tmp.path(), "");
+    assert!(
+        text.contains("## Runs with leaked beads\n\n1 of the 3 complete runs had beads outside")
+            && text.contains("`fig6/runs/p001-r00` (17)"),
+        "{text}"
+    );
+    fs::write(
+        fig6.join("conditions.csv"),
+        format!("point,{N},replicate,seed,max_leaked_beads\n0,5,0,1,0\n"),
+    )
+    .unwrap();
+    assert!(report(tmp.path(), "")
+        .contains("No bead was outside the membrane at any sample of the 1 complete runs."));
+}
+
+#[test]
+fn fig6_a_condition_that_never_jammed_stayed_jammed_for_no_time() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("fig6");
+    fs::create_dir_all(&dir).unwrap();
+    let write = |n1_jammed: usize, n1_f: &str, n1_tau: &str| {
+        fs::write(
+            dir.join("conditions_summary.csv"),
+            format!(
+                "point,{N},lifecycle.fission_rate_per_s,n,jammed,relieved_fraction,\
+                 relief_time_mean_s,relief_time_std_s\n\
+                 0,5,0.0,2,2,1.0,8.0,1.0\n1,1,0.0,2,{n1_jammed},{n1_f},{n1_tau},\n"
+            ),
+        )
+        .unwrap();
+    };
+    // N = 1 never jammed: it did not stay jammed longest.
+    write(0, "", "");
+    let c = evaluate(tmp.path());
+    let x = find(&c, "Fig 6D");
+    assert_eq!(x.verdict, Verdict::Differs, "{}", x.measured);
+    assert!(
+        x.measured.contains("N=1: never jammed (0/2 replicates)"),
+        "{}",
+        x.measured
+    );
+    // Jammed and slower to relieve: holds.
+    write(2, "1.0", "12.0");
+    assert_eq!(
+        find(&evaluate(tmp.path()), "Fig 6D").verdict,
+        Verdict::Holds
+    );
 }

@@ -310,7 +310,11 @@ pub fn chain_relief_ratio(ps: &[&Preset]) -> Judged {
         return Judged::no_data("missing N = 1 or N = 5 at 0.9 φmax");
     };
     let (Some(ta), Some(tb)) = (a.censored_relief_s(), b.censored_relief_s()) else {
-        return Judged::no_data("no complete runs");
+        return Judged::no_data(format!(
+            "N=1: {}; N=5: {}",
+            a.relief_text(),
+            b.relief_text()
+        ));
     };
     let ratio = ta / tb;
     let censored = a.relieved_fraction != Some(1.0) || b.relieved_fraction != Some(1.0);
@@ -521,16 +525,20 @@ pub fn dilation(ps: &[&Preset]) -> Judged {
     Judged::new(m, verdict)
 }
 
-/// Fig 6D: τ_c(N = 1) above τ_c(N = 5, no fission). Without either condition the measured text
-/// is the missing-preset one.
+/// Fig 6D: τ_c(N = 1) above τ_c(N = 5, no fission). A condition whose replicates all ran and
+/// none jammed stayed jammed for no time, shorter than any jammed one. Without either condition
+/// the measured text is the missing-preset one.
 pub fn deformable_relief(ps: &[&Preset]) -> Judged {
     let p = ps[0];
     let (Some(a), Some(b)) = fig6_pair(p) else {
         return Judged::no_data(no_summary(&p.name));
     };
     let m = format!("N=5: {}; N=1: {}", a.relief_text(), b.relief_text());
+    let never = |x: &PointStats| x.n > 0 && x.jammed == 0;
     let verdict = match (a.censored_relief_s(), b.censored_relief_s()) {
         (Some(x), Some(y)) => Verdict::of(y > x),
+        (Some(_), None) if never(b) => Verdict::Differs,
+        (None, Some(_)) if never(a) => Verdict::Holds,
         _ => Verdict::NoData,
     };
     Judged::new(m, verdict)
