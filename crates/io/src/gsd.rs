@@ -715,10 +715,31 @@ impl GsdIndex {
 
 /// Read the header, name list and index of a v2 GSD file, checking them as the reference reader
 /// does (valid types, chunks inside the file, sorted by frame then name id, known name ids).
+/// Errors name the file.
 pub fn read_gsd_index(path: &Path) -> io::Result<GsdIndex> {
-    let mut file = File::open(path)?;
-    let file_size = file.metadata()?.len();
+    let with_path = |e: io::Error| io::Error::new(e.kind(), format!("{}: {e}", path.display()));
+    let mut file = File::open(path).map_err(with_path)?;
+    let file_size = file.metadata().map_err(with_path)?.len();
+    read_gsd_index_from(&mut file, file_size).map_err(with_path)
+}
+
+/// `offset + count × unit` if it lies within `file_size`, else `None` (overflow included).
+fn span_end(offset: u64, count: u64, unit: u64, file_size: u64) -> Option<u64> {
+    let end = count.checked_mul(unit)?.checked_add(offset)?;
+    (end <= file_size).then_some(end)
+}
+
+/// [`read_gsd_index`] on any reader holding `file_size` bytes. Every size read from the file is
+/// checked against `file_size` before anything is allocated, so a corrupt header cannot make it
+/// allocate more than the file holds.
+pub fn read_gsd_index_from<R: Read + Seek>(file: &mut R, file_size: u64) -> io::Result<GsdIndex> {
+    if file_size < HEADER_SIZE as u64 {
+        return Err(corrupt(format!(
+            "not a GSD file: {file_size} bytes, shorter than the {HEADER_SIZE}-byte header"
+        )));
+    }
     let mut hb = [0u8; HEADER_SIZE];
+    file.seek(SeekFrom::Start(0))?;
     file.read_exact(&mut hb)?;
     let header = GsdHeader::from_bytes(&hb)?;
     if header.gsd_version >> 16 != 2 {
@@ -727,45 +748,109 @@ pub fn read_gsd_index(path: &Path) -> io::Result<GsdIndex> {
             header.gsd_version
         )));
     }
-    let nl_len = header.namelist_allocated_entries as usize * NAME_UNIT;
-    let ix_len = header.index_allocated_entries as usize * INDEX_ENTRY_SIZE;
-    if header.namelist_location + nl_len as u64 > file_size
-        || header.index_location + ix_len as u64 > file_size
+    let past_end = |what: &str, location: u64, count: u64, unit: usize| {
+        corrupt(format!(
+            "GSD header: the {what} ({count} × {unit} bytes at byte {location}) lies past the end \
+             of the file ({file_size} bytes)"
+        ))
+    };
+    let nl_entries = header.namelist_allocated_entries;
+    let ix_entries = header.index_allocated_entries;
+    if span_end(
+        header.namelist_location,
+        nl_entries,
+        NAME_UNIT as u64,
+        file_size,
+    )
+    .is_none()
     {
-        return Err(corrupt("GSD index or name list past end of file".into()));
+        return Err(past_end(
+            "name list",
+            header.namelist_location,
+            nl_entries,
+            NAME_UNIT,
+        ));
     }
-    let mut nl = vec![0u8; nl_len];
+    if span_end(
+        header.index_location,
+        ix_entries,
+        INDEX_ENTRY_SIZE as u64,
+        file_size,
+    )
+    .is_none()
+    {
+        return Err(past_end(
+            "index",
+            header.index_location,
+            ix_entries,
+            INDEX_ENTRY_SIZE,
+        ));
+    }
+    // Both blocks lie inside the file: their sizes fit in memory as the file does.
+    let mut nl = vec![0u8; nl_entries as usize * NAME_UNIT];
     file.seek(SeekFrom::Start(header.namelist_location))?;
     file.read_exact(&mut nl)?;
     if nl.last() != Some(&0) {
-        return Err(corrupt("GSD name list does not end in 0".into()));
+        return Err(corrupt(
+            "GSD name list is empty or does not end in a 0 byte".into(),
+        ));
     }
     let names: Vec<String> = nl
         .split(|&c| c == 0)
         .take_while(|s| !s.is_empty())
         .map(|s| String::from_utf8_lossy(s).into_owned())
         .collect();
-    let mut ix = vec![0u8; ix_len];
+    let mut ix = vec![0u8; ix_entries as usize * INDEX_ENTRY_SIZE];
     file.seek(SeekFrom::Start(header.index_location))?;
     file.read_exact(&mut ix)?;
     let mut chunks = Vec::new();
     let mut prev: Option<(u64, u16)> = None;
-    for raw in ix.chunks_exact(INDEX_ENTRY_SIZE) {
-        let e = IndexEntry::from_bytes(raw.try_into().unwrap());
+    for (k, raw) in ix.chunks_exact(INDEX_ENTRY_SIZE).enumerate() {
+        let Ok(raw) = <&[u8; INDEX_ENTRY_SIZE]>::try_from(raw) else {
+            break;
+        };
+        let e = IndexEntry::from_bytes(raw);
         if e.location == 0 {
             break;
         }
+        let bad = |why: &str| {
+            corrupt(format!(
+                "GSD index entry {k} (frame {}, name id {}, N = {}, M = {}, type {}, at byte {}): \
+                 {why}",
+                e.frame, e.id, e.n, e.m, e.type_code, e.location
+            ))
+        };
         let ty = GsdType::from_code(e.type_code)
-            .ok_or_else(|| corrupt(format!("GSD index: bad type {}", e.type_code)))?;
-        let end = e.location as u64 + e.n * e.m as u64 * ty.size() as u64;
-        if e.m == 0 || end > file_size || e.frame >= header.index_allocated_entries {
-            return Err(corrupt(format!("GSD index: bad entry {e:?}")));
+            .ok_or_else(|| bad("unknown type code (allowed: 1 to 11)"))?;
+        if e.m == 0 {
+            return Err(bad("M = 0"));
         }
-        let name = names
-            .get(e.id as usize)
-            .ok_or_else(|| corrupt(format!("GSD index: unknown name id {}", e.id)))?;
+        let in_file = u64::try_from(e.location)
+            .ok()
+            .filter(|&loc| loc >= HEADER_SIZE as u64)
+            .and_then(|loc| {
+                let values = e.n.checked_mul(e.m as u64)?;
+                span_end(loc, values, ty.size() as u64, file_size)
+            });
+        if in_file.is_none() {
+            return Err(bad(&format!(
+                "its data do not lie between the header and the end of the file ({file_size} \
+                 bytes)"
+            )));
+        }
+        if e.frame >= ix_entries {
+            return Err(bad(&format!(
+                "frame number not below the {ix_entries} index entries"
+            )));
+        }
+        let name = names.get(e.id as usize).ok_or_else(|| {
+            bad(&format!(
+                "unknown name id (the name list has {} names)",
+                names.len()
+            ))
+        })?;
         if prev.is_some_and(|p| p >= (e.frame, e.id)) {
-            return Err(corrupt(format!("GSD index: not sorted at {e:?}")));
+            return Err(bad("not sorted by frame, then name id"));
         }
         prev = Some((e.frame, e.id));
         chunks.push(ChunkInfo {
@@ -780,13 +865,41 @@ pub fn read_gsd_index(path: &Path) -> io::Result<GsdIndex> {
     Ok(GsdIndex { header, chunks })
 }
 
-/// Raw bytes of one chunk (`N × M × size` bytes).
+/// Raw bytes of one chunk (`N × M × size` bytes). Errors name the file.
 pub fn read_chunk_bytes(path: &Path, chunk: &ChunkInfo) -> io::Result<Vec<u8>> {
-    let ty = GsdType::from_code(chunk.type_code)
-        .ok_or_else(|| corrupt(format!("GSD: bad type {}", chunk.type_code)))?;
-    let mut buf = vec![0u8; chunk.n as usize * chunk.m as usize * ty.size()];
-    let mut file = File::open(path)?;
-    file.seek(SeekFrom::Start(chunk.location as u64))?;
+    let with_path = |e: io::Error| io::Error::new(e.kind(), format!("{}: {e}", path.display()));
+    let mut file = File::open(path).map_err(with_path)?;
+    let file_size = file.metadata().map_err(with_path)?.len();
+    read_chunk_bytes_from(&mut file, file_size, chunk).map_err(with_path)
+}
+
+/// [`read_chunk_bytes`] on any reader holding `file_size` bytes; a chunk that does not lie inside
+/// them is refused before anything is allocated.
+pub fn read_chunk_bytes_from<R: Read + Seek>(
+    file: &mut R,
+    file_size: u64,
+    chunk: &ChunkInfo,
+) -> io::Result<Vec<u8>> {
+    let ty = GsdType::from_code(chunk.type_code).ok_or_else(|| {
+        corrupt(format!(
+            "GSD chunk {} of frame {}: unknown type code {}",
+            chunk.name, chunk.frame, chunk.type_code
+        ))
+    })?;
+    let location = u64::try_from(chunk.location).ok();
+    let end = location.and_then(|loc| {
+        let values = chunk.n.checked_mul(chunk.m as u64)?;
+        span_end(loc, values, ty.size() as u64, file_size)
+    });
+    let (Some(location), Some(end)) = (location, end) else {
+        return Err(corrupt(format!(
+            "GSD chunk {} of frame {} (N = {}, M = {}, at byte {}) lies outside the file ({} \
+             bytes)",
+            chunk.name, chunk.frame, chunk.n, chunk.m, chunk.location, file_size
+        )));
+    };
+    let mut buf = vec![0u8; (end - location) as usize];
+    file.seek(SeekFrom::Start(location))?;
     file.read_exact(&mut buf)?;
     Ok(buf)
 }

@@ -77,6 +77,21 @@ pub struct StateJson {
     pub membrane: Option<MembraneJson>,
 }
 
+/// `message` with its control characters (a key's `\n` or `\r`, quoted back from the file)
+/// escaped, so that it prints as one line.
+fn one_line(message: &str) -> String {
+    message
+        .chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
+}
+
 fn v3(p: &[f64; 3]) -> DVec3 {
     DVec3::from_array(*p)
 }
@@ -85,7 +100,7 @@ impl StateJson {
     /// Parses and checks a state: every index in range, every bead in exactly one chain,
     /// directions ±1, finite numbers. Errors name the offending entry.
     pub fn parse(text: &str) -> Result<StateJson, String> {
-        serde_json::from_str(text).map_err(|e| format!("invalid state JSON: {e}"))
+        serde_json::from_str(text).map_err(|e| one_line(&format!("invalid state JSON: {e}")))
     }
 
     pub fn to_check_state(&self) -> Result<CheckState, String> {
@@ -270,6 +285,8 @@ mod tests {
         assert!(StateJson::parse("{")
             .unwrap_err()
             .contains("invalid state JSON"));
+        let e = StateJson::parse("{\"params\": {\"r\\r\\n_m\": 1}}").unwrap_err();
+        assert!(e.contains("unknown field `r\\r\\n_m`"), "{e}");
         let e = StateJson::parse(r#"{"params": [1, 2]}"#).unwrap_err();
         assert!(
             e.contains("expected struct ParamsJson with 13 elements"),

@@ -18,6 +18,7 @@
 //! ```text
 //! plan.json                   the expansion: every run with its point, replicate, seed, overrides, dir
 //! sweep.toml                  a copy of the sweep file
+//! axonjam.lock                the lock of the running sweep (crate::lock)
 //! runs/p{point:03}-r{rep:02}/ one run directory each (complete iff summary.json exists;
 //!                             FAILED holds the message of a failed run)
 //! conditions.csv              one row per complete run
@@ -50,6 +51,10 @@ pub const TOP_LEVEL_KEYS: [&str; 6] = [
     "axes",
     "points",
 ];
+
+/// The most runs (points × replicates) a sweep file may ask for: a larger grid is refused when
+/// the file is read, before anything is expanded. (The paper's figures take 1,120 runs in all.)
+pub const MAX_RUNS: usize = 100_000;
 
 /// Name of the file that marks a failed run (its content: the message).
 pub const FAILED_FILE: &str = "FAILED";
@@ -363,6 +368,7 @@ impl SweepSpec {
             }
             (None, None) => Design::Single,
         };
+        check_size(&design, replicates)?;
         Ok(SweepSpec {
             name,
             replicates,
@@ -488,6 +494,31 @@ impl SweepSpec {
             points: plan_points,
             runs,
         })
+    }
+}
+
+/// Refuses a sweep of more than [`MAX_RUNS`] runs (counted without overflow).
+fn check_size(design: &Design, replicates: usize) -> Result<(), ConfigError> {
+    let (points, what) = match design {
+        Design::Single => (Some(1), "1 point".to_string()),
+        Design::Points(p) => (Some(p.len()), format!("{} points", p.len())),
+        Design::Grid(axes) => {
+            let lengths: Vec<String> = axes.iter().map(|a| a.values.len().to_string()).collect();
+            let points = axes
+                .iter()
+                .try_fold(1usize, |n, a| n.checked_mul(a.values.len()));
+            (points, format!("a grid of {} points", lengths.join(" × ")))
+        }
+    };
+    match points.and_then(|p| p.checked_mul(replicates)) {
+        Some(runs) if runs <= MAX_RUNS => Ok(()),
+        runs => {
+            let runs = runs.map_or_else(|| "too many".to_string(), |r| r.to_string());
+            err(format!(
+                "the sweep asks for {runs} runs ({what} × replicates = {replicates}), more than \
+                 the {MAX_RUNS} allowed; split it into several sweep files"
+            ))
+        }
     }
 }
 

@@ -1,0 +1,7 @@
+//! Fuzz target: see `gsd` in crates/io/tests/fuzz_checks/mod.rs.
+#![no_main]
+
+#[path = "../../crates/io/tests/fuzz_checks/mod.rs"]
+mod checks;
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| checks::gsd(data));
