@@ -6,6 +6,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use axonjam_analysis::sweep::aggregate;
 use axonjam_core::sim::Simulation;
 use axonjam_io::config::resolved_toml;
+use axonjam_io::lock::DirLock;
 use axonjam_io::run_dir::write_atomic;
 use axonjam_io::slurm::{
     check_mem, check_time, default_runs_per_task, default_time_s, format_time, sbatch_extra_line,
@@ -78,16 +79,18 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| default_sweep_dir(&args.file));
+    if args.aggregate_only && !out.join(PLAN_FILE).exists() {
+        bail!(
+            "{}: no sweep here (no {PLAN_FILE}); run `axonjam sweep {}` first",
+            out.display(),
+            args.file.display()
+        );
+    }
+    // One sweep at a time in a directory; held until this function returns (or the process
+    // dies), so a second sweep on `out` refuses before it reads or writes anything there.
+    let _lock = DirLock::acquire(&out, "axonjam sweep").map_err(|e| anyhow!("{e}"))?;
     check_existing_plan(&out, &plan, &args.file)?;
-    if args.aggregate_only {
-        if !out.join(PLAN_FILE).exists() {
-            bail!(
-                "{}: no sweep here (no {PLAN_FILE}); run `axonjam sweep {}` first",
-                out.display(),
-                args.file.display()
-            );
-        }
-    } else {
+    if !args.aggregate_only {
         plan.write(&out)
             .with_context(|| format!("cannot write {}", out.join(PLAN_FILE).display()))?;
         if let Ok(text) = std::fs::read(&args.file) {

@@ -273,3 +273,70 @@ fn a_bad_sweep_file_fails_before_anything_runs() {
     assert!(err.contains("mitochondria.density_fraction = 1.5"), "{err}");
     assert!(!dir.exists(), "a directory was created for a bad sweep");
 }
+
+/// Starts `axonjam sweep FILE --out DIR --jobs 1` and waits until it holds the directory's lock.
+fn start_locked_sweep(file: &Path, dir: &Path) -> std::process::Child {
+    let mut child = Command::new(BIN)
+        .args(["sweep", s(file), "--jobs", "1", "--out", s(dir)])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let lock = dir.join(axonjam_io::lock::LOCK_FILE);
+    let start = Instant::now();
+    while !fs::read_to_string(&lock).is_ok_and(|t| t.starts_with("pid ")) {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the sweep ended before it took its lock"
+        );
+        assert!(start.elapsed() < Duration::from_secs(60), "no lock taken");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    child
+}
+
+#[test]
+fn a_second_sweep_on_one_directory_refuses_and_a_killed_one_leaves_no_lock() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = data("resume.toml");
+    let dir = tmp.path().join("shared");
+    let mut first = start_locked_sweep(&file, &dir);
+    let second = axonjam(
+        &["sweep", s(&file), "--jobs", "1", "--out", s(&dir)],
+        tmp.path(),
+    );
+    let still_running = first.try_wait().unwrap().is_none();
+    assert!(!second.status.success());
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(
+        err.contains(s(&dir)) && err.contains(&format!("pid {} axonjam sweep", first.id())),
+        "{err}"
+    );
+    assert!(
+        still_running,
+        "the first sweep ended too soon: make tests/data/sweep/resume.toml longer"
+    );
+    // The first sweep finishes undisturbed; then a new sweep proceeds (and finds it all done).
+    assert!(first.wait().unwrap().success());
+    let fresh = conditions_without_wall(&dir);
+    assert_eq!(fresh.len(), 4, "header + 3 runs");
+    let out = ok(
+        &["sweep", s(&file), "--jobs", "1", "--out", s(&dir)],
+        tmp.path(),
+    );
+    assert!(out.contains("3 already complete"), "{out}");
+    assert_eq!(conditions_without_wall(&dir), fresh);
+
+    // kill -9 releases the lock: the next sweep resumes at once.
+    let killed = tmp.path().join("killed");
+    let mut child = start_locked_sweep(&file, &killed);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    ok(
+        &["sweep", s(&file), "--jobs", "1", "--out", s(&killed)],
+        tmp.path(),
+    );
+    assert_eq!(conditions_without_wall(&killed), fresh);
+}

@@ -1,6 +1,7 @@
 //! axonjam file formats and run directories.
 pub mod config;
 pub mod gsd;
+pub mod lock;
 pub mod results;
 pub mod run_dir;
 pub mod slurm;
