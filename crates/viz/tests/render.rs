@@ -285,3 +285,29 @@ fn bad_requests_are_clear_errors() {
         .to_string();
     assert!(e.contains("config.toml"), "{e}");
 }
+
+/// A `trajectory.gsd` whose frame-2 `particles/N` chunk claims no rows (N = 0: legal in the file
+/// layer, so the index reader accepts it) is refused with a message naming the chunk, not a panic.
+#[test]
+fn an_empty_count_chunk_is_an_error_not_a_panic() {
+    let tmp = tempfile::tempdir().unwrap();
+    write_run(tmp.path(), false);
+    let path = tmp.path().join("trajectory.gsd");
+    let index = axonjam_io::gsd::read_gsd_index(&path).unwrap();
+    let k = index
+        .chunks
+        .iter()
+        .position(|c| c.frame == 2 && c.name == "particles/N")
+        .unwrap();
+    let mut bytes = std::fs::read(&path).unwrap();
+    let at = index.header.index_location as usize + 32 * k + 8;
+    bytes[at..at + 8].copy_from_slice(&0u64.to_le_bytes());
+    std::fs::write(&path, &bytes).unwrap();
+    let run = RunData::open(tmp.path()).unwrap();
+    assert!(run.frame(1).is_ok());
+    let e = run.frame(2).unwrap_err().to_string();
+    assert!(
+        e.contains("chunk particles/N of frame 2 holds no value (N = 0)"),
+        "{e}"
+    );
+}

@@ -82,13 +82,29 @@ impl Trajectory {
         read_chunk_bytes(&self.path, c)
     }
 
+    /// The first value of a scalar chunk; an error naming the chunk if it holds none (N = 0).
+    fn first<const B: usize>(&self, c: &ChunkInfo, bytes: &[u8]) -> io::Result<[u8; B]> {
+        bytes
+            .get(..B)
+            .and_then(|b| b.try_into().ok())
+            .ok_or_else(|| {
+                bad(format!(
+                    "{}: chunk {} of frame {} holds no value (N = {})",
+                    self.path.display(),
+                    c.name,
+                    c.frame,
+                    c.n
+                ))
+            })
+    }
+
     /// A scalar count (`particles/N`, `bonds/N`); missing → frame 0's, else 0 (HOOMD rule).
     fn count(&self, frame: u64, name: &str) -> io::Result<usize> {
         match self.chunk(frame, name).or_else(|| self.chunk(0, name)) {
             None => Ok(0),
             Some(c) => {
                 let b = self.read(c, GsdType::U32, 1)?;
-                Ok(u32::from_le_bytes(b[..4].try_into().unwrap()) as usize)
+                Ok(u32::from_le_bytes(self.first(c, &b)?) as usize)
             }
         }
     }
@@ -126,7 +142,7 @@ impl Trajectory {
         let step = match self.chunk(f, "configuration/step") {
             Some(c) => {
                 let b = self.read(c, GsdType::U64, 1)?;
-                u64::from_le_bytes(b[..8].try_into().unwrap())
+                u64::from_le_bytes(self.first(c, &b)?)
             }
             None => 0,
         };
