@@ -56,5 +56,8 @@ pub fn summarize(samples: &[Sample], sim: &Simulation, wall_s: f64, frames: u64)
         max_leaked_beads: samples.iter().map(|s| s.leaked_beads).max().unwrap_or(0),
         samples: samples.len(),
         frames,
+        retried_steps: sim.counters.retried_steps,
+        substeps: sim.counters.substeps,
+        max_substep_halvings: sim.counters.max_substep_halvings,
     }
 }

@@ -304,6 +304,7 @@ fn run_conditions(
         exits_back: Some(s.exits_back_antero + s.exits_back_retro),
         exits_far: Some(s.exits_far_antero + s.exits_far_retro),
         steps: Some(s.steps),
+        retried_steps: Some(s.retried_steps),
         wall_s: present(s.wall_s),
     }
 }

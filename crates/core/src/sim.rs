@@ -2,8 +2,12 @@
 //! forces → integrate (overdamped forward Euler) → fission → fusion → removal → injection.
 //!
 //! Beads: dr/dt = F/γ_m + v·n̂ (n̂ = +x̂ anterograde, −x̂ retrograde). Membrane nodes (deformable
-//! axon): dr/dt = F/γ_a, clamped nodes fixed. The velocity recorded for observables is the one of
-//! the Euler step (free propulsion for a bead injected this step).
+//! axon): dr/dt = F/γ_a, clamped nodes fixed. A step whose Euler update would move a bead or node
+//! farther than [`RUNAWAY_DISPLACEMENT_IN_R_M`] r_m is retried from its start in 2, 4, …
+//! sub-steps (down to dt/2^[`MAX_SUBSTEP_HALVINGS`]), each a full force evaluation and
+//! integration; fission, fusion, exits and injection then run once with the full dt. The velocity
+//! recorded for observables is the one of the Euler step, or for a sub-stepped step the bead's
+//! displacement over the step divided by dt (free propulsion for a bead injected this step).
 
 use crate::force::membrane::{MembraneEvaluator, MembraneForces, StepForces};
 use crate::force::pair::{add_cross, add_pairs};
@@ -30,6 +34,12 @@ pub const DEFAULT_NODE_SKIN: f64 = 0.02;
 /// have blown up (dt too large for the configuration, or overlapping injection far beyond the
 /// paper's regime), and continuing would produce garbage rather than physics.
 pub const RUNAWAY_DISPLACEMENT_IN_R_M: f64 = 1.0;
+
+/// A step that runs away is retried in 2^k sub-steps of dt/2^k for k = 1, 2, … up to this; a step
+/// that still runs away at dt/2^8 = dt/256 stops the run. The floor bounds the work a hopeless step
+/// costs (2 + 4 + … + 256 = 510 force evaluations) and is far below any dt the stability check
+/// admits being needed: a run that needs more is outside the model's regime.
+pub const MAX_SUBSTEP_HALVINGS: u32 = 8;
 
 /// Membrane nodes per parallel task of the integrator (ten tasks on the paper mesh).
 const INTEGRATE_CHUNK: usize = 1024;
@@ -156,17 +166,18 @@ fn runs_away(moved2: f64, limit2: f64) -> bool {
     moved2.is_nan() || moved2 > limit2
 }
 
-/// Names the term pulling hardest on node `i`. The per-term forces are evaluated again here, at
-/// the positions of the failed step (the integrator writes the new positions to a second buffer
-/// and has not swapped it in), since a step keeps only the sums it integrates.
+/// Names the term pulling hardest on node `i` in its step of `h`, the step after `step`, ending at
+/// `time` (nodes have no propulsion and one drag: the largest force moves a node farthest). The
+/// per-term forces are evaluated again here, at the positions of the failed step (the integrator
+/// writes the new positions to a second buffer and has not swapped it in), since a step keeps only
+/// the sums it integrates.
 fn node_runaway(
     m: &mut MembraneState,
     nodes: &[DVec3],
     params: &crate::model::ForceParams,
     i: usize,
     dx: DVec3,
-    step: u64,
-    time: f64,
+    (h, step, time): (f64, u64, f64),
 ) -> SimError {
     let mut f = MembraneForces::zeros(nodes.len());
     m.evaluator.evaluate_positions(nodes, params, &mut f);
@@ -195,11 +206,26 @@ fn node_runaway(
         object: "membrane node",
         index: i,
         magnitude: f,
+        moved: f / params.gamma_a * h,
+        substep: 1,
+        substeps: 1,
         what: if dx.is_finite() {
             "a displacement larger than r_m in one step"
         } else {
             "a non-finite value (NaN or infinity)"
         },
+    }
+}
+
+/// The name of the self-propulsion v·n̂ of a bead in a [`SimError::Runaway`].
+pub const PROPULSION: &str = "propulsion";
+
+/// ", sub-step 3 of 256" for a divided step, nothing for a whole one.
+fn substep_note(substep: u64, substeps: u64) -> String {
+    if substeps > 1 {
+        format!(", sub-step {substep} of {substeps} after every coarser division ran away")
+    } else {
+        String::new()
     }
 }
 
@@ -211,22 +237,43 @@ pub struct Counters {
     pub fusions: u64,
     pub mixed_fusions: u64,
     pub list_builds: u64,
+    /// Steps that ran away at dt and were retried in sub-steps (and then succeeded).
+    pub retried_steps: u64,
+    /// Sub-steps integrated by the retried steps (2^k for a step that succeeded at dt/2^k).
+    pub substeps: u64,
+    /// Largest k of a retried step that succeeded at dt/2^k (0: no step was retried).
+    pub max_substep_halvings: u32,
 }
 
 /// Why a run had to stop.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimError {
     #[error(
-        "step {step} (t = {time_s:.4} s): {what} in the {term} force on {object} {index} \
-         (|F| = {magnitude:.3e} reduced); state dumped for `axonjam forces`"
+        "step {step} (t = {time_s:.4} s{}): {what} in the {term} {} on {object} {index} \
+         ({} = {magnitude:.3e} reduced, moving it {moved:.3e} reduced in the step); state dumped \
+         for `axonjam forces`",
+        substep_note(*.substep, *.substeps),
+        if *.term == PROPULSION { "term" } else { "force" },
+        if *.term == PROPULSION { "|v|" } else { "|F|" },
     )]
     Runaway {
+        /// The step (1-based) that ran away.
         step: u64,
+        /// The end of the step, or of the sub-step, that ran away (reduced time).
         time_s: f64,
+        /// The term that moved the object farthest: a force term, or [`PROPULSION`].
         term: &'static str,
         object: &'static str,
         index: usize,
+        /// |F| of the force term, or |v| of the propulsion (reduced).
         magnitude: f64,
+        /// The term's contribution to the displacement, |F|/γ·h or |v|·h (reduced length).
+        moved: f64,
+        /// Which sub-step (1-based) of `substeps` ran away; 1 of 1 when the step was not divided.
+        substep: u64,
+        /// Sub-steps the step was divided into when it ran away: 1, or 2^MAX_SUBSTEP_HALVINGS
+        /// (every finer division was tried first).
+        substeps: u64,
         what: &'static str,
     },
     #[error("model not supported: {0}")]
@@ -287,6 +334,8 @@ pub struct Simulation {
     leave: Vec<bool>,
     /// Largest node displacement of the last step (bounds the node motion for the lists).
     node_step: f64,
+    /// The integrator's bead velocities, applied once no bead or node ran away.
+    next_velocity: Vec<DVec3>,
 }
 
 impl Simulation {
@@ -319,6 +368,7 @@ impl Simulation {
             time: 0.0,
             leave: Vec::new(),
             node_step: 0.0,
+            next_velocity: Vec::new(),
             model,
         };
         sim.inject();
@@ -407,11 +457,15 @@ impl Simulation {
         self.energies = energies;
     }
 
-    /// Advances by one step.
+    /// Advances by one step. A step that runs away at dt is retried in sub-steps (module docs);
+    /// only one that still runs away at dt/2^[`MAX_SUBSTEP_HALVINGS`] is an error, and then the
+    /// state is the one the failing sub-step was evaluated at.
     pub fn step(&mut self) -> Result<(), SimError> {
         let dt = self.model.run.dt;
         self.compute_forces();
-        self.integrate(dt)?;
+        if let Err(runaway) = self.integrate(dt) {
+            self.retry_in_substeps(dt, runaway)?;
+        }
         self.step += 1;
         self.time = self.step as f64 * dt;
         self.lifecycle(dt);
@@ -420,23 +474,88 @@ impl Simulation {
         Ok(())
     }
 
-    fn integrate(&mut self, dt: f64) -> Result<(), SimError> {
+    /// Redoes a step that ran away at dt from its start, in 2^k sub-steps of dt/2^k for
+    /// k = 1, 2, …, [`MAX_SUBSTEP_HALVINGS`], until one division runs through. Each sub-step is a
+    /// force evaluation and an integration of beads and nodes, exactly a step of dt/2^k without
+    /// the lifecycle events. The recorded velocity becomes the displacement over the step / dt.
+    fn retry_in_substeps(&mut self, dt: f64, mut runaway: SimError) -> Result<(), SimError> {
+        // A failed integration moves nothing, so this is the state at the start of the step, and
+        // the forces of the failed attempt are those of the first sub-step.
+        let start_beads = self.mito.pos.clone();
+        let start_nodes = self.membrane.is_some().then(|| self.mesh.nodes.clone());
+        for k in 1..=MAX_SUBSTEP_HALVINGS {
+            let n = 1u64 << k;
+            let h = dt / n as f64;
+            if k > 1 {
+                self.mito.pos.copy_from_slice(&start_beads);
+                if let Some(nodes) = &start_nodes {
+                    self.mesh.nodes.copy_from_slice(nodes);
+                }
+                // The nodes are back where the step started: no farther from where the node grid
+                // was built than the lists' accumulated motion bound already allows.
+                self.node_step = 0.0;
+                self.compute_forces();
+            }
+            match self.substeps(h, n) {
+                Ok(()) => {
+                    let c = &mut self.counters;
+                    c.retried_steps += 1;
+                    c.substeps += n;
+                    c.max_substep_halvings = c.max_substep_halvings.max(k);
+                    let moved = self.mito.pos.iter().zip(&start_beads);
+                    for (v, (p, p0)) in self.velocity.iter_mut().zip(moved) {
+                        *v = (*p - *p0) / dt;
+                    }
+                    return Ok(());
+                }
+                Err(e) => runaway = e,
+            }
+        }
+        Err(runaway)
+    }
+
+    /// `n` sub-steps of `h` from the current state, whose forces are evaluated.
+    fn substeps(&mut self, h: f64, n: u64) -> Result<(), SimError> {
+        for j in 1..=n {
+            if j > 1 {
+                self.compute_forces();
+            }
+            if let Err(mut e) = self.integrate(h) {
+                if let SimError::Runaway {
+                    time_s,
+                    substep,
+                    substeps,
+                    ..
+                } = &mut e
+                {
+                    (*time_s, *substep, *substeps) = (self.time + j as f64 * h, j, n);
+                }
+                return Err(e);
+            }
+        }
+        Ok(())
+    }
+
+    /// One Euler update by `h` of every bead and free node, from the evaluated forces. Two
+    /// phases: every displacement is computed and checked, and only if none runs away are they
+    /// applied, so a runaway leaves the state exactly as it was evaluated.
+    fn integrate(&mut self, h: f64) -> Result<(), SimError> {
         let gamma = self.model.force.gamma_m;
         let limit = RUNAWAY_DISPLACEMENT_IN_R_M * self.model.force.r_m;
-        self.velocity.resize(self.mito.n_beads(), DVec3::ZERO);
-        for i in 0..self.mito.n_beads() {
+        let n_beads = self.mito.n_beads();
+        self.next_velocity.clear();
+        for i in 0..n_beads {
             let f = self.forces.total(i);
             let v = f / gamma + self.free_velocity(i);
-            let dx = v * dt;
-            let moved = dx.length();
+            let moved = (v * h).length();
             if moved.is_nan() || moved > limit {
-                return Err(self.runaway(i, dx));
+                return Err(self.runaway(i, v * h, h));
             }
-            self.velocity[i] = v;
-            self.mito.pos[i] += dx;
+            self.next_velocity.push(v);
         }
+        let mut node_step = 0.0;
         if let Some(m) = self.membrane.as_deref_mut() {
-            let inv_gamma = dt / self.model.force.gamma_a;
+            let inv_gamma = h / self.model.force.gamma_a;
             let (clamped, nodes) = (&self.mesh.clamped, &self.mesh.nodes);
             let (forces, wca) = (&m.forces, &m.wca);
             let limit2 = limit * limit;
@@ -488,37 +607,53 @@ impl Simulation {
                 .map(move_chunk)
                 .collect();
             if let Some((i, dx)) = chunks.iter().find_map(|c| c.0) {
-                let (step, time) = (self.step, self.time + dt);
-                return Err(node_runaway(m, nodes, &self.model.force, i, dx, step, time));
+                let at = (h, self.step, self.time + h);
+                return Err(node_runaway(m, nodes, &self.model.force, i, dx, at));
             }
             // √ of the largest square: the largest length, bit for bit (√ is monotonic and
             // correctly rounded).
-            self.node_step = chunks.iter().fold(0.0f64, |a, c| a.max(c.1)).sqrt();
+            node_step = chunks.iter().fold(0.0f64, |a, c| a.max(c.1)).sqrt();
+        }
+        // Nothing ran away: apply.
+        self.velocity.resize(n_beads, DVec3::ZERO);
+        let new = self.velocity.iter_mut().zip(&mut self.mito.pos);
+        for ((v, p), &next) in new.zip(&self.next_velocity) {
+            *v = next;
+            *p += next * h;
+        }
+        if let Some(m) = self.membrane.as_deref_mut() {
+            self.node_step = node_step;
             std::mem::swap(&mut self.mesh.nodes, &mut m.next_nodes);
         }
         Ok(())
     }
 
-    /// Names the term with the largest (or non-finite) force on bead `i`.
-    fn runaway(&self, i: usize, dx: DVec3) -> SimError {
-        let (mut term, mut magnitude) = (BeadTerm::Spring, -1.0);
+    /// Names the term that moved bead `i` farthest in its step `dx` of `h`: the force terms
+    /// (|F|/γ_m·h each) and the propulsion (|v|·h); a non-finite force comes first.
+    fn runaway(&self, i: usize, dx: DVec3, h: f64) -> SimError {
+        let v_self = self.free_velocity(i).length();
+        let (mut term, mut magnitude, mut moved) = (PROPULSION, v_self, v_self * h);
         for t in BeadForces::TERMS {
             let f = self.forces.term(t)[i].length();
-            if !f.is_finite() {
-                (term, magnitude) = (t, f);
+            let by = f / self.model.force.gamma_m * h;
+            if !by.is_finite() {
+                (term, magnitude, moved) = (t.name(), f, by);
                 break;
             }
-            if f > magnitude {
-                (term, magnitude) = (t, f);
+            if by > moved {
+                (term, magnitude, moved) = (t.name(), f, by);
             }
         }
         SimError::Runaway {
             step: self.step + 1,
-            time_s: self.time + self.model.run.dt,
-            term: term.name(),
+            time_s: self.time + h,
+            term,
             object: "bead",
             index: i,
             magnitude,
+            moved,
+            substep: 1,
+            substeps: 1,
             what: if dx.is_finite() {
                 "a displacement larger than r_m in one step"
             } else {

@@ -172,13 +172,14 @@ fn node_lists_follow_the_moving_membrane() {
     assert!(moved > 0.05, "the membrane barely moved ({moved})");
 }
 
-/// A membrane node pulled far out runs away: the step stops with the lowest-index node whose
-/// step exceeds r_m, the one a serial scan over the nodes finds (the integrator works in parallel
-/// chunks), named with the term that pulls hardest on it.
+/// A membrane node pulled far out runs away even in sub-steps of the finest division: the step
+/// stops with the lowest-index node whose sub-step exceeds r_m, the one a serial scan over the
+/// nodes finds (the integrator works in parallel chunks), named with the term that pulls hardest
+/// on it.
 #[test]
 fn membrane_runaway_names_the_lowest_index_node() {
     use axonjam_core::force::membrane::membrane_forces;
-    use axonjam_core::sim::SimError;
+    use axonjam_core::sim::{SimError, MAX_SUBSTEP_HALVINGS};
     let mut model = deformable();
     model.protocol.density_fraction = 0.01;
     let mut sim = Simulation::new(model).unwrap();
@@ -188,17 +189,17 @@ fn membrane_runaway_names_the_lowest_index_node() {
     // Two free nodes in different integrator chunks (1,024 nodes each), moved radially outward.
     for node in [5000, 3000] {
         let p = sim.mesh.nodes[node];
-        // k_S = 2.06e-4, γ_a = 1, dt = 1e-3: a step of r_m needs a stretch of ~1e6.
-        sim.mesh.nodes[node] = p + DVec3::new(0.0, p.y, p.z) * 5e6;
+        // k_S = 2.06e-4, γ_a = 1, dt = 1e-3: a step of r_m needs a stretch of ~1e6, and one
+        // of r_m in a sub-step of dt/256 (the finest) ~2.6e8.
+        sim.mesh.nodes[node] = p + DVec3::new(0.0, p.y, p.z) * 5e9;
     }
     sim.lists.invalidate();
     let p = sim.model.force.clone();
     let f = membrane_forces(&sim.mesh, &p);
     let limit = p.r_m;
+    let finest = sim.model.run.dt / (1u64 << MAX_SUBSTEP_HALVINGS) as f64;
     let expected = (0..sim.mesh.nodes.len())
-        .find(|&i| {
-            !sim.mesh.clamped[i] && (f.total(i) * (sim.model.run.dt / p.gamma_a)).length() > limit
-        })
+        .find(|&i| !sim.mesh.clamped[i] && (f.total(i) * (finest / p.gamma_a)).length() > limit)
         .expect("some node runs away");
     assert!(
         expected < 3000,
@@ -211,9 +212,12 @@ fn membrane_runaway_names_the_lowest_index_node() {
             index,
             term,
             step,
+            substep,
+            substeps,
             ..
         }) => {
             assert_eq!(object, "membrane node");
+            assert_eq!((substep, substeps), (1, 1 << MAX_SUBSTEP_HALVINGS));
             assert_eq!(index, expected);
             let terms = [
                 ("bending", f.bending[index]),

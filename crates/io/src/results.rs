@@ -363,6 +363,15 @@ pub struct Summary {
     pub max_leaked_beads: usize,
     pub samples: usize,
     pub frames: u64,
+    /// Steps that ran away at dt and were redone in sub-steps (docs/design.md "Motion").
+    #[serde(default)]
+    pub retried_steps: u64,
+    /// Sub-steps integrated by the retried steps.
+    #[serde(default)]
+    pub substeps: u64,
+    /// The finest division a retried step needed: dt/2^k (0: none was retried).
+    #[serde(default)]
+    pub max_substep_halvings: u32,
 }
 
 impl Summary {
@@ -490,6 +499,9 @@ pub struct RunConditions {
     pub exits_far: Option<u64>,
     #[serde(deserialize_with = "csv::invalid_option")]
     pub steps: Option<u64>,
+    /// Steps redone in sub-steps because they ran away at dt.
+    #[serde(deserialize_with = "csv::invalid_option")]
+    pub retried_steps: Option<u64>,
     /// The only column that differs between two sweeps of the same plan.
     #[serde(with = "cell::opt_f64")]
     pub wall_s: Option<f64>,
