@@ -32,6 +32,7 @@ fn write_run(dir: &Path, series: &[(f64, f64, f64)], relief: Option<f64>, min_s:
         "shape_factor_at_min_nematic": 0.4,
         "max_dilation": 0.0,
         "steps": 100,
+        "retried_steps": 2,
         "wall_s": wall,
         "min_mean_abs_vx": 0.5,
         "exits_far_antero": 1,
@@ -124,6 +125,7 @@ fn aggregation_of_known_series() {
         "exits_back",
         "exits_far",
         "steps",
+        "retried_steps",
         "wall_s",
     ];
     assert_eq!(h, expected_header);
@@ -137,6 +139,7 @@ fn aggregation_of_known_series() {
     assert_eq!(rows[3][col(&h, "mitochondria.density_fraction")], "0.6");
     assert_eq!(rows[0][col(&h, "exits_back")], "7");
     assert_eq!(rows[0][col(&h, "exits_far")], "3");
+    assert_eq!(rows[0][col(&h, "retried_steps")], "2");
     // These series have no n_beads / nematic_order columns: no loaded window, empty cells.
     assert_eq!(rows[0][col(&h, "target_beads")], "");
     assert_eq!(rows[0][col(&h, "min_nematic_order_loaded")], "");

@@ -832,7 +832,7 @@ mod tests {
         .unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
         let line = text.lines().nth(1).unwrap();
-        assert_eq!(line, "1,0.3,far,2,7,30.0,1,nan,,,81,1e-19,,,,,,4,,,");
+        assert_eq!(line, "1,0.3,far,2,7,30.0,1,nan,,,81,1e-19,,,,,,4,,,,");
         let back = RunConditions::read_from(&path);
         assert_eq!(back.axes, axes);
         assert_eq!(back.rows[0].point, 1);
