@@ -250,6 +250,10 @@ fn a_failed_run_is_recorded_and_the_sweep_goes_on() {
     );
     let failed = String::from_utf8(read(&dir.join("runs/p001-r00/FAILED"))).unwrap();
     assert!(failed.contains("displacement larger than r_m"), "{failed}");
+    assert!(
+        failed.contains("propulsion term on bead") && failed.contains("sub-step 1 of 256"),
+        "{failed}"
+    );
     assert!(dir.join("runs/p000-r00/summary.json").exists());
     assert!(!dir.join("runs/p000-r00/trajectory.gsd").exists());
     assert_eq!(conditions_without_wall(&dir).len(), 2);

@@ -37,8 +37,8 @@ pub const RUNAWAY_DISPLACEMENT_IN_R_M: f64 = 1.0;
 
 /// A step that runs away is retried in 2^k sub-steps of dt/2^k for k = 1, 2, … up to this; a step
 /// that still runs away at dt/2^8 = dt/256 stops the run. The floor bounds the work a hopeless step
-/// costs (2 + 4 + … + 256 = 510 force evaluations) and is far below any dt the stability check
-/// admits being needed: a run that needs more is outside the model's regime.
+/// costs (2 + 4 + … + 256 = 510 force evaluations); a step that needs a finer one has forces far
+/// outside the model's regime (a bead almost on a node), not a dt slightly too large.
 pub const MAX_SUBSTEP_HALVINGS: u32 = 8;
 
 /// Membrane nodes per parallel task of the integrator (ten tasks on the paper mesh).
@@ -220,7 +220,8 @@ fn node_runaway(
 /// The name of the self-propulsion v·n̂ of a bead in a [`SimError::Runaway`].
 pub const PROPULSION: &str = "propulsion";
 
-/// ", sub-step 3 of 256" for a divided step, nothing for a whole one.
+/// ", sub-step 3 of 256 after every coarser division ran away" for a divided step, nothing for a
+/// whole one.
 fn substep_note(substep: u64, substeps: u64) -> String {
     if substeps > 1 {
         format!(", sub-step {substep} of {substeps} after every coarser division ran away")
@@ -272,7 +273,7 @@ pub enum SimError {
         /// Which sub-step (1-based) of `substeps` ran away; 1 of 1 when the step was not divided.
         substep: u64,
         /// Sub-steps the step was divided into when it ran away: 1, or 2^MAX_SUBSTEP_HALVINGS
-        /// (every finer division was tried first).
+        /// (every coarser division ran away first).
         substeps: u64,
         what: &'static str,
     },
