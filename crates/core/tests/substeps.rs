@@ -32,15 +32,15 @@ fn gap(i: usize) -> f64 {
     2f64.powf(1.0 / 6.0) * r_m * (1.0 - 0.01 * i as f64)
 }
 
-/// The first gap of the scan at which the first step runs away at dt and runs through in two
-/// sub-steps of dt/2.
-fn first_gap_needing_one_halving(deformable: bool) -> usize {
+/// The first gap of the scan at which the first step runs away at dt and at every division
+/// coarser than dt/2^k, and runs through in 2^k sub-steps of dt/2^k.
+fn first_gap_needing_halvings(deformable: bool, k: u32) -> usize {
     (1..100)
         .find(|&i| {
             let mut sim = bead_near_node(deformable, gap(i));
-            sim.step().is_ok() && sim.counters.max_substep_halvings == 1
+            sim.step().is_ok() && sim.counters.max_substep_halvings == k
         })
-        .expect("some gap needs exactly one halving")
+        .unwrap_or_else(|| panic!("no gap needs exactly {k} halvings"))
 }
 
 fn bits(v: &[DVec3]) -> Vec<[u64; 3]> {
@@ -54,7 +54,7 @@ fn bits(v: &[DVec3]) -> Vec<[u64; 3]> {
 #[test]
 fn a_retried_step_equals_two_steps_of_half_dt() {
     for deformable in [false, true] {
-        let i = first_gap_needing_one_halving(deformable);
+        let i = first_gap_needing_halvings(deformable, 1);
         let mut full = bead_near_node(deformable, gap(i));
         let mut half = full.clone();
         let dt = full.model.run.dt;
@@ -92,6 +92,34 @@ fn a_retried_step_equals_two_steps_of_half_dt() {
         }
         assert_eq!(full.counters.retried_steps, 1);
         assert!(full.mito.pos[0].is_finite());
+    }
+}
+
+/// Finer divisions (the attempts at coarser ones moved the state and were undone): a step that
+/// needs dt/2^k gives, bit for bit, the state of 2^k steps of dt/2^k, beads and nodes, for
+/// k = 2 and 3.
+#[test]
+fn a_step_divided_k_times_equals_2_to_the_k_steps() {
+    for deformable in [false, true] {
+        for k in [2u32, 3] {
+            let i = first_gap_needing_halvings(deformable, k);
+            let mut full = bead_near_node(deformable, gap(i));
+            let mut fine = full.clone();
+            let n = 1u64 << k;
+            fine.model.run.dt = full.model.run.dt / n as f64;
+            full.step().unwrap();
+            for _ in 0..n {
+                fine.step().unwrap();
+            }
+            let c = full.counters;
+            assert_eq!(
+                (c.retried_steps, c.substeps, c.max_substep_halvings),
+                (1, n, k)
+            );
+            assert_eq!(fine.counters.retried_steps, 0);
+            assert_eq!(bits(&full.mito.pos), bits(&fine.mito.pos), "k = {k}");
+            assert_eq!(bits(&full.mesh.nodes), bits(&fine.mesh.nodes), "k = {k}");
+        }
     }
 }
 
