@@ -68,5 +68,8 @@ pub fn summarize(samples: &[Sample], sim: &Simulation, wall_s: f64, frames: u64)
             .map(|s| units::time_to_s(s.t)),
         samples: samples.len(),
         frames,
+        retried_steps: sim.counters.retried_steps,
+        substeps: sim.counters.substeps,
+        max_substep_halvings: sim.counters.max_substep_halvings,
     }
 }

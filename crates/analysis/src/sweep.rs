@@ -320,6 +320,7 @@ fn run_conditions(
         exits_far: Some(s.exits_far_antero + s.exits_far_retro),
         max_leaked_beads: Some(s.max_leaked_beads),
         steps: Some(s.steps),
+        retried_steps: Some(s.retried_steps),
         wall_s: present(s.wall_s),
     }
 }

@@ -390,6 +390,15 @@ pub struct Summary {
     pub first_leak_t_s: Option<f64>,
     pub samples: usize,
     pub frames: u64,
+    /// Steps that ran away at dt and were redone in sub-steps (docs/design.md "Motion").
+    #[serde(default)]
+    pub retried_steps: u64,
+    /// Sub-steps integrated by the retried steps.
+    #[serde(default)]
+    pub substeps: u64,
+    /// The finest division a retried step needed: dt/2^k (0: none was retried).
+    #[serde(default)]
+    pub max_substep_halvings: u32,
 }
 
 impl Summary {
@@ -522,6 +531,9 @@ pub struct RunConditions {
     pub max_leaked_beads: Option<usize>,
     #[serde(deserialize_with = "csv::invalid_option")]
     pub steps: Option<u64>,
+    /// Steps redone in sub-steps because they ran away at dt.
+    #[serde(deserialize_with = "csv::invalid_option")]
+    pub retried_steps: Option<u64>,
     /// The only column that differs between two sweeps of the same plan.
     #[serde(with = "cell::opt_f64")]
     pub wall_s: Option<f64>,
@@ -875,7 +887,7 @@ mod tests {
         .unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
         let line = text.lines().nth(1).unwrap();
-        assert_eq!(line, "1,0.3,far,2,7,30.0,1,0,nan,,,81,1e-19,,,,,,4,,,,");
+        assert_eq!(line, "1,0.3,far,2,7,30.0,1,0,nan,,,81,1e-19,,,,,,4,,,,,");
         let back = RunConditions::read_from(&path);
         assert_eq!(back.axes, axes);
         assert_eq!(back.rows[0].point, 1);
