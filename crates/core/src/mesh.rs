@@ -11,9 +11,10 @@
 
 use crate::model::AxonSpec;
 use glam::DVec3;
+use serde::{Deserialize, Serialize};
 
 /// A Hookean bond of the membrane skeleton between nodes `i` and `j` with rest length `rest`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MeshBond {
     pub i: u32,
     pub j: u32,
@@ -22,7 +23,7 @@ pub struct MeshBond {
 
 /// An interior edge i–j shared by triangles (i, j, k) and (j, i, l), with its constant weight and
 /// rest dihedral angle (see `force::membrane::bending`).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Hinge {
     pub i: u32,
     pub j: u32,
@@ -34,7 +35,7 @@ pub struct Hinge {
 
 /// The membrane: node positions and all topology. Any triangulated surface can be held here
 /// (the force check feeds other layouts); [`Mesh::cylinder`] builds the paper's.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Mesh {
     pub nodes: Vec<DVec3>,
     /// Triangles with outward normals (counter-clockwise seen from outside).

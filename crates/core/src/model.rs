@@ -3,11 +3,13 @@
 //! Configuration files (physical units) are read and converted by `axonjam-io`; everything here is
 //! already reduced. [`ForceParams`] is exactly the `params` object of the force-check interface.
 
+use serde::{Deserialize, Serialize};
+
 /// Maximum filling fraction of hexagonally close-packed spheres (π/√18), the paper's φmax.
 pub const PHI_MAX: f64 = 0.740_480_489_693_061;
 
 /// Force-field parameters, reduced; the `params` object of `axonjam forces`.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ForceParams {
     /// Bead radius r_m (0.25 = 125 nm).
     pub r_m: f64,
@@ -69,7 +71,7 @@ impl ForceParams {
 }
 
 /// Geometry of the axon mesh (see [`crate::mesh::Mesh::cylinder`]).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AxonSpec {
     /// Initial radius R0 (1 = 500 nm).
     pub radius: f64,
@@ -108,7 +110,7 @@ impl AxonSpec {
 }
 
 /// When injection stops (docs/design.md "Protocol").
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum StopGeneration {
     /// N_mito mitochondria generated in total (default; the paper's wording).
     Generated,
@@ -117,7 +119,7 @@ pub enum StopGeneration {
 }
 
 /// Through which end a bead may leave.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum ExitRule {
     /// Either end (default).
     Any,
@@ -125,7 +127,7 @@ pub enum ExitRule {
     Far,
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Protocol {
     /// Fraction x of φmax (0.9).
     pub density_fraction: f64,
@@ -173,7 +175,7 @@ impl Protocol {
     }
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Lifecycle {
     /// Fission rate per mitochondrion (reduced = s⁻¹).
     pub fission_rate: f64,
@@ -196,7 +198,7 @@ impl Lifecycle {
     }
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunSpec {
     pub dt: f64,
     pub t_max: f64,
@@ -219,7 +221,7 @@ impl RunSpec {
 }
 
 /// Everything a run needs, reduced and validated.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Model {
     pub seed: u64,
     pub force: ForceParams,

@@ -7,10 +7,11 @@
 //! [`brute_force_pairs`] and [`brute_force_cross`] are the reference paths used by tests.
 
 use glam::DVec3;
+use serde::{Deserialize, Serialize};
 
 /// A uniform grid of cubic-ish cells over a bounding box; points outside are clamped into the
 /// border cells (correct, only slower, for points that wander out).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct CellGrid {
     origin: DVec3,
     inv_cell: DVec3,
@@ -184,7 +185,7 @@ pub fn brute_force_pairs(pos: &[DVec3], range: f64) -> Vec<[u32; 2]> {
 
 /// For each query point, the sorted indices of `targets` within `range`. One vector per query so
 /// that single queries can be refreshed (see [`VerletLists::update`]).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct CrossList {
     pub lists: Vec<Vec<u32>>,
 }
@@ -262,7 +263,7 @@ pub fn brute_force_cross(queries: &[DVec3], targets: &[DVec3], range: f64) -> Cr
 /// refreshed bead by bead: a bead's list is rebuilt only when that bead, plus the farthest-moved
 /// node, has moved more than `node_skin` since its list was built. In a jam most beads barely
 /// move, so few lists need work per step.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct VerletLists {
     /// Skin of the bead–bead list.
     pub skin: f64,

@@ -4,9 +4,10 @@
 use crate::mesh::Mesh;
 use crate::state::{Direction, Mitochondria};
 use glam::DVec3;
+use serde::{Deserialize, Serialize};
 
 /// Mean of |v_x| and of |v| over beads, overall and per direction (NaN-free: 0 when empty).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Speeds {
     pub mean_abs_vx: f64,
     pub mean_speed: f64,

@@ -12,9 +12,10 @@ use crate::model::{AxonSpec, ExitRule, ForceParams, Model, Protocol, StopGenerat
 use crate::rng::Stream;
 use crate::state::{Direction, Mitochondria};
 use glam::DVec3;
+use serde::{Deserialize, Serialize};
 
 /// Injection bookkeeping.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Injector {
     /// Index of the next injection event.
     pub next_event: u64,
@@ -113,7 +114,7 @@ impl Injector {
 }
 
 /// Exit counts: far = through the end a bead moves towards; back = through its own entrance.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Exits {
     pub far_antero: u64,
     pub far_retro: u64,

@@ -8,6 +8,8 @@
 //! The generator (xoshiro256++) and the two draws the model needs are written out here rather than
 //! taken from a crate, so that no dependency update can change a result.
 
+use serde::{Deserialize, Serialize};
+
 /// What a stream is used for. Adding a purpose never changes the streams of the others.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[repr(u64)]
@@ -46,7 +48,7 @@ pub fn derive_seed(master_seed: u64, point: u64, replicate: u64) -> u64 {
 }
 
 /// xoshiro256++ (Blackman & Vigna 2019).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Stream {
     s: [u64; 4],
 }

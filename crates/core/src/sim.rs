@@ -17,6 +17,7 @@ use crate::rng::{Purpose, Stream};
 use crate::state::Mitochondria;
 use glam::DVec3;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 /// Verlet-list skin (reduced length). Beads move ~1e-3 per step, so lists last ~25+ steps; the
 /// forces do not depend on this value (see [`crate::neighbor`]), only the speed does.
@@ -35,7 +36,7 @@ pub const RUNAWAY_DISPLACEMENT_IN_R_M: f64 = 1.0;
 const INTEGRATE_CHUNK: usize = 1024;
 
 /// Per-term forces on beads (reduced), recomputed every step.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct BeadForces {
     pub spring: Vec<DVec3>,
     pub bend: Vec<DVec3>,
@@ -105,7 +106,7 @@ impl BeadForces {
 }
 
 /// Energies of the bead terms at the last force evaluation.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct BeadEnergies {
     pub spring: f64,
     pub bend: f64,
@@ -204,7 +205,7 @@ fn node_runaway(
 }
 
 /// Cumulative event counters of a run.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Counters {
     pub exits: Exits,
     pub fissions: u64,
@@ -234,7 +235,7 @@ pub enum SimError {
 }
 
 /// One sample of the observables (docs/design.md "Observables").
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Sample {
     pub t: f64,
     pub n_beads: usize,
@@ -264,8 +265,21 @@ pub struct MembraneState {
     pub next_nodes: Vec<DVec3>,
 }
 
-/// The whole state of a run.
-#[derive(Clone, Debug)]
+impl MembraneState {
+    /// The evaluator of `mesh` and zeroed buffers.
+    fn of(mesh: &Mesh) -> Self {
+        Self {
+            evaluator: MembraneEvaluator::new(mesh),
+            forces: StepForces::default(),
+            wca: vec![DVec3::ZERO; mesh.nodes.len()],
+            next_nodes: mesh.nodes.clone(),
+        }
+    }
+}
+
+/// The whole state of a run. It serializes (serde) to everything a continued run needs for the
+/// same bits as an uninterrupted one; after deserializing, call [`Simulation::restore_derived`].
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Simulation {
     pub model: Model,
     pub mito: Mitochondria,
@@ -275,6 +289,9 @@ pub struct Simulation {
     pub forces: BeadForces,
     pub energies: BeadEnergies,
     /// Deformable axon: the membrane evaluator, its per-term node forces, and the WCA reaction.
+    /// Not serialized: all of it is derived from the mesh's topology or recomputed every step,
+    /// and [`Simulation::restore_derived`] rebuilds it.
+    #[serde(skip)]
     pub membrane: Option<Box<MembraneState>>,
     pub lists: VerletLists,
     pub injector: Injector,
@@ -293,14 +310,10 @@ impl Simulation {
     /// A run at t = 0 with its first injection event done.
     pub fn new(model: Model) -> Result<Self, SimError> {
         let mesh = Mesh::cylinder(&model.axon);
-        let membrane = model.axon.deformable.then(|| {
-            Box::new(MembraneState {
-                evaluator: MembraneEvaluator::new(&mesh),
-                forces: StepForces::default(),
-                wca: vec![DVec3::ZERO; mesh.nodes.len()],
-                next_nodes: mesh.nodes.clone(),
-            })
-        });
+        let membrane = model
+            .axon
+            .deformable
+            .then(|| Box::new(MembraneState::of(&mesh)));
         let injector = Injector::new(&model.protocol, &model.force, &model.axon);
         let mut sim = Self {
             injection_rng: Stream::new(model.seed, Purpose::Injection),
@@ -323,6 +336,18 @@ impl Simulation {
         };
         sim.inject();
         Ok(sim)
+    }
+
+    /// Rebuilds what serialization leaves out (the membrane evaluator and its buffers, from the
+    /// mesh). The evaluator depends only on the mesh's topology and rest geometry, and every
+    /// buffer is overwritten before it is read, so the next step has the same bits as in the
+    /// run that was serialized.
+    pub fn restore_derived(&mut self) {
+        self.membrane = self
+            .model
+            .axon
+            .deformable
+            .then(|| Box::new(MembraneState::of(&self.mesh)));
     }
 
     fn inject(&mut self) {

@@ -6,9 +6,10 @@
 //! direction and bonded neighbours. [`Mitochondria::check_invariants`] states what must hold.
 
 use glam::DVec3;
+use serde::{Deserialize, Serialize};
 
 /// Anterograde (+x̂, towards the synapse) or retrograde (−x̂, towards the soma).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Direction {
     Anterograde,
     Retrograde,
@@ -45,7 +46,7 @@ impl Direction {
 }
 
 /// One mitochondrion: a path of beads.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Chain {
     /// Unique over the run; fission and fusion give the products new ids.
     pub id: u64,
@@ -58,7 +59,7 @@ pub struct Chain {
 pub const NONE: u32 = u32::MAX;
 
 /// All beads and chains.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Mitochondria {
     pub pos: Vec<DVec3>,
     /// Unique id of each bead (given at injection, never reused).

@@ -45,6 +45,7 @@
 //!   reader then shows frame 0's list (or the schema default), which no particle can reference,
 //!   since every type id is checked to be below the number of type names.
 
+use serde::{Deserialize, Serialize};
 use std::fs::{File, OpenOptions};
 use std::io::{self, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
@@ -143,7 +144,7 @@ pub struct TrajectoryFrame<'a> {
 }
 
 /// One index entry (in memory form).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct IndexEntry {
     pub frame: u64,
     pub n: u64,
@@ -184,7 +185,7 @@ impl IndexEntry {
 }
 
 /// Header fields (in memory form).
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct GsdHeader {
     pub index_location: u64,
     pub index_allocated_entries: u64,
@@ -277,6 +278,18 @@ pub struct GsdWriter {
     frames: u64,
 }
 
+/// What a checkpoint keeps of a [`GsdWriter`] to continue its `.part` file later
+/// ([`GsdWriter::state`], [`GsdWriter::resume`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GsdState {
+    header: GsdHeader,
+    index: Vec<IndexEntry>,
+    names: Vec<String>,
+    namelist_used: usize,
+    file_size: u64,
+    frames: u64,
+}
+
 /// Chunks of one frame being assembled: entries (location relative to the frame's data start)
 /// and the data bytes.
 struct FrameBuf {
@@ -322,6 +335,78 @@ impl GsdWriter {
             file_size,
             frames: 0,
         })
+    }
+
+    /// The writer's state after the frames written so far (the file itself is not flushed: the
+    /// writer does not buffer).
+    pub fn state(&self) -> GsdState {
+        GsdState {
+            header: self.header.clone(),
+            index: self.index.clone(),
+            names: self.names.clone(),
+            namelist_used: self.namelist_used,
+            file_size: self.file_size,
+            frames: self.frames,
+        }
+    }
+
+    /// Continues `<path>.part` as it was when `state` was taken: the file is cut back to that
+    /// length, the index block and name list of `state` are rewritten (clearing any entry of a
+    /// later frame) and the header is repointed, so the frames written next give the same bytes
+    /// as a writer that never stopped. Fails if the file is shorter than `state` says.
+    pub fn resume(path: &Path, state: GsdState) -> io::Result<Self> {
+        let part = part_path(path);
+        let mut file = OpenOptions::new().read(true).write(true).open(&part)?;
+        let len = file.metadata()?.len();
+        if len < state.file_size {
+            return Err(corrupt(format!(
+                "{} has {len} bytes, fewer than the {} of its checkpoint",
+                part.display(),
+                state.file_size
+            )));
+        }
+        file.set_len(state.file_size)?;
+        let h = &state.header;
+        let mut index: Vec<u8> = state.index.iter().flat_map(|e| e.to_bytes()).collect();
+        index.resize(h.index_allocated_entries as usize * INDEX_ENTRY_SIZE, 0);
+        let mut names: Vec<u8> = state
+            .names
+            .iter()
+            .flat_map(|s| s.bytes().chain(std::iter::once(0)))
+            .collect();
+        names.resize(h.namelist_allocated_entries as usize * NAME_UNIT, 0);
+        let end = |at: u64, n: usize| at + n as u64;
+        if end(h.index_location, index.len()) > state.file_size
+            || end(h.namelist_location, names.len()) > state.file_size
+            || names.len() <= state.namelist_used
+        {
+            return Err(corrupt(format!(
+                "{}: inconsistent checkpoint of the GSD writer",
+                part.display()
+            )));
+        }
+        file.seek(SeekFrom::Start(h.index_location))?;
+        file.write_all(&index)?;
+        file.seek(SeekFrom::Start(h.namelist_location))?;
+        file.write_all(&names)?;
+        file.seek(SeekFrom::Start(0))?;
+        file.write_all(&h.to_bytes()?)?;
+        Ok(GsdWriter {
+            file,
+            path: path.to_path_buf(),
+            part,
+            header: state.header,
+            index: state.index,
+            names: state.names,
+            namelist_used: state.namelist_used,
+            file_size: state.file_size,
+            frames: state.frames,
+        })
+    }
+
+    /// Writes what the OS holds of the `.part` file to the disk (fsync of its data).
+    pub fn sync(&self) -> io::Result<()> {
+        self.file.sync_data()
     }
 
     /// Final path (written by [`finish`](Self::finish)).
@@ -931,6 +1016,51 @@ mod tests {
         assert!(!killed.exists());
         // the .part file is readable and holds the frame written
         assert_eq!(read_gsd_index(&part_path(&killed)).unwrap().frames(), 1);
+    }
+
+    /// A writer resumed from a state taken after `c` frames, after frames up to `k` were
+    /// written and lost, ends with the bytes of a writer that never stopped: across the growth
+    /// of the index (about frame 21 here) and the first use of names.
+    #[test]
+    fn resumed_writer_gives_the_same_bytes() {
+        let dir = tempfile::tempdir().unwrap();
+        let frames = 60;
+        let reference = dir.path().join("ref.gsd");
+        let mut w = GsdWriter::create(&reference).unwrap();
+        for i in 0..frames {
+            write_n(&mut w, i % 4);
+        }
+        w.finish().unwrap();
+        let expected = std::fs::read(&reference).unwrap();
+        for (c, k) in [(0, 0), (0, 5), (3, 30), (17, 18), (25, 59), (60, 60)] {
+            let path = dir.path().join(format!("r{c}-{k}.gsd"));
+            let mut w = GsdWriter::create(&path).unwrap();
+            for i in 0..c {
+                write_n(&mut w, i % 4);
+            }
+            let state = w.state();
+            for i in c..k {
+                write_n(&mut w, i % 4);
+            }
+            drop(w);
+            let mut w = GsdWriter::resume(&path, state.clone()).unwrap();
+            assert_eq!(w.frames(), c as u64);
+            for i in c..frames {
+                write_n(&mut w, i % 4);
+            }
+            w.finish().unwrap();
+            assert!(
+                std::fs::read(&path).unwrap() == expected,
+                "checkpoint {c}, lost to {k}"
+            );
+            // a file shorter than its checkpoint is refused
+            if c > 0 {
+                let short = dir.path().join(format!("s{c}.gsd"));
+                std::fs::write(part_path(&short), &expected[..100]).unwrap();
+                let e = GsdWriter::resume(&short, state).unwrap_err();
+                assert!(e.to_string().contains("fewer than"), "{e}");
+            }
+        }
     }
 
     #[test]

@@ -1,4 +1,5 @@
 //! axonjam file formats and run directories.
+pub mod checkpoint;
 pub mod config;
 pub mod gsd;
 pub mod results;

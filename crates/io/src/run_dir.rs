@@ -7,46 +7,282 @@
 //! radius_profile.csv  deformable axon: per sample and actin period, mean and max radius (µm)
 //! trajectory.gsd      beads per frame (HOOMD schema; OVITO, freud, gsd)
 //! membrane.pvd, membrane/membrane_NNNNN.{vtu,vtk}   deformable axon: membrane frames
+//! checkpoint.bin      the state to continue the run from (crate::checkpoint)
 //! summary.json        written last: its presence marks a complete run
+//! run.lock            while a process writes the run (locked: a second one is refused)
 //! ```
 //!
-//! Streams are written to `<name>.part` and renamed when the run completes, and `summary.json` is
-//! written (atomically) after every rename, so a killed run never leaves a directory that looks
-//! complete.
+//! Streams are written to `<name>.part` (the membrane frames to `membrane.part/` and
+//! `membrane.pvd.part`) and renamed when the run completes, and `summary.json` is written
+//! (atomically) after every rename, so a run that was killed or stopped never leaves a directory
+//! that looks complete. At every checkpoint each stream is flushed and synced and its length
+//! recorded; [`RunWriter::resume`] cuts the streams back to those lengths and appends, so a
+//! continued run writes the same bytes as one that never stopped. Every write error names the
+//! file.
 
-use crate::gsd::{GsdWriter, TrajectoryFrame};
+use crate::gsd::{GsdState, GsdWriter, TrajectoryFrame};
 use crate::results::{Summary, TimeseriesRow, CONFIG_FILE, SUMMARY_FILE, TIMESERIES_FILE};
-use crate::vtk::MembraneFrames;
+use crate::sweep::FAILED_FILE;
+use crate::vtk::{MembraneFrames, MembraneFramesState};
 use axonjam_core::observe;
 use axonjam_core::sim::{Sample, Simulation};
 use axonjam_core::units;
 use serde::de::DeserializeOwned;
-use std::fs::{self, File};
-use std::io::{self, BufWriter, Write};
+use serde::{Deserialize, Serialize};
+use std::fs::{self, File, OpenOptions};
+use std::io::{self, BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
+
+/// The checkpoint of a run ([`crate::checkpoint`]).
+pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
+/// The lock file of a run being written.
+pub const LOCK_FILE: &str = "run.lock";
+/// The state dumped by a run whose forces blew up.
+pub const RUNAWAY_FILE: &str = "runaway_state.json";
+const CHAINS_FILE: &str = "chain_lengths.csv";
+const PROFILE_FILE: &str = "radius_profile.csv";
+const TRAJECTORY_FILE: &str = "trajectory.gsd";
+
+/// Every file a run writes, without `.part` (each may also exist with it), lock file aside.
+const RUN_FILES: [&str; 10] = [
+    CONFIG_FILE,
+    SUMMARY_FILE,
+    TIMESERIES_FILE,
+    CHAINS_FILE,
+    PROFILE_FILE,
+    TRAJECTORY_FILE,
+    CHECKPOINT_FILE,
+    RUNAWAY_FILE,
+    FAILED_FILE,
+    MembraneFrames::PVD_NAME,
+];
+/// Every folder a run writes.
+const RUN_DIRS: [&str; 2] = [MembraneFrames::SUBDIR, MembraneFrames::STAGED_SUBDIR];
+
+/// What a directory holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DirState {
+    /// No directory, or none of a run's files.
+    NoRun,
+    /// Some of a run's files, no `summary.json`: killed, stopped, failed or being written.
+    Partial,
+    /// `summary.json`.
+    Complete,
+}
+
+fn with_part(name: &str) -> String {
+    format!("{name}.part")
+}
+
+/// What `dir` holds.
+pub fn dir_state(dir: &Path) -> DirState {
+    if dir.join(SUMMARY_FILE).exists() {
+        return DirState::Complete;
+    }
+    let any = RUN_FILES
+        .iter()
+        .flat_map(|n| [n.to_string(), with_part(n)])
+        .chain(RUN_DIRS.iter().map(|d| d.to_string()))
+        .any(|n| dir.join(n).symlink_metadata().is_ok());
+    if any {
+        DirState::Partial
+    } else {
+        DirState::NoRun
+    }
+}
+
+/// Removes every file and folder of a run from `dir` (other files stay), so that no file of an
+/// older run survives into the next one.
+pub fn clear_run(dir: &Path) -> io::Result<()> {
+    let named = |p: &Path, e: io::Error| {
+        io::Error::new(e.kind(), format!("cannot remove {}: {e}", p.display()))
+    };
+    for name in RUN_FILES.iter().flat_map(|n| [n.to_string(), with_part(n)]) {
+        let p = dir.join(name);
+        if p.symlink_metadata().is_ok() {
+            fs::remove_file(&p).map_err(|e| named(&p, e))?;
+        }
+    }
+    for name in RUN_DIRS {
+        let p = dir.join(name);
+        if p.symlink_metadata().is_ok() {
+            fs::remove_dir_all(&p).map_err(|e| named(&p, e))?;
+        }
+    }
+    Ok(())
+}
+
+/// An exclusive lock on a run directory (`run.lock`), held until dropped or released.
+#[derive(Debug)]
+pub struct RunLock {
+    file: Option<File>,
+    path: PathBuf,
+}
+
+impl RunLock {
+    /// Creates `dir` if needed and locks it; fails at once if another process holds the lock.
+    pub fn acquire(dir: &Path) -> io::Result<Self> {
+        fs::create_dir_all(dir).map_err(|e| {
+            io::Error::new(e.kind(), format!("cannot create {}: {e}", dir.display()))
+        })?;
+        let path = dir.join(LOCK_FILE);
+        let file = OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&path)
+            .map_err(|e| {
+                io::Error::new(e.kind(), format!("cannot open {}: {e}", path.display()))
+            })?;
+        match file.try_lock() {
+            Ok(()) => Ok(Self {
+                file: Some(file),
+                path,
+            }),
+            Err(fs::TryLockError::WouldBlock) => Err(io::Error::new(
+                io::ErrorKind::WouldBlock,
+                format!(
+                    "{} is being written by another axonjam process ({} is locked)",
+                    dir.display(),
+                    path.display()
+                ),
+            )),
+            Err(fs::TryLockError::Error(e)) => Err(io::Error::new(
+                e.kind(),
+                format!("cannot lock {}: {e}", path.display()),
+            )),
+        }
+    }
+
+    /// Removes the lock file and unlocks.
+    pub fn release(mut self) {
+        let _ = fs::remove_file(&self.path);
+        self.file.take();
+    }
+}
+
+fn part(dir: &Path, name: &str) -> PathBuf {
+    dir.join(with_part(name))
+}
+
+/// An error of a write to `path`, naming it.
+fn write_error(path: &Path, e: io::Error) -> io::Error {
+    io::Error::new(e.kind(), format!("cannot write {}: {e}", path.display()))
+}
+
+/// A CSV stream written to `<name>.part`.
+struct CsvStream {
+    name: &'static str,
+    path: PathBuf,
+    w: csv::Writer<BufWriter<File>>,
+}
+
+impl CsvStream {
+    fn writer(file: File) -> csv::Writer<BufWriter<File>> {
+        csv::WriterBuilder::new()
+            .has_headers(false)
+            .from_writer(BufWriter::new(file))
+    }
+
+    /// A new stream (truncating any old `.part`) starting with the `header` row.
+    fn create<T: AsRef<[u8]>>(dir: &Path, name: &'static str, header: &[T]) -> io::Result<Self> {
+        let path = part(dir, name);
+        let file = File::create(&path).map_err(|e| write_error(&path, e))?;
+        let mut s = Self {
+            name,
+            w: Self::writer(file),
+            path,
+        };
+        s.record(header)?;
+        Ok(s)
+    }
+
+    /// The stream `<name>.part` cut back to `offset` bytes, appending.
+    fn resume(dir: &Path, name: &'static str, offset: u64) -> io::Result<Self> {
+        let path = part(dir, name);
+        let mut file = OpenOptions::new().write(true).open(&path).map_err(|e| {
+            io::Error::new(e.kind(), format!("cannot open {}: {e}", path.display()))
+        })?;
+        let len = file.metadata().map_err(|e| write_error(&path, e))?.len();
+        if len < offset {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidData,
+                format!(
+                    "{} has {len} bytes, fewer than the {offset} of the checkpoint",
+                    path.display()
+                ),
+            ));
+        }
+        file.set_len(offset).map_err(|e| write_error(&path, e))?;
+        file.seek(SeekFrom::End(0))
+            .map_err(|e| write_error(&path, e))?;
+        Ok(Self {
+            name,
+            w: Self::writer(file),
+            path,
+        })
+    }
+
+    fn csv_error(&self, e: csv::Error) -> io::Error {
+        match e.into_kind() {
+            csv::ErrorKind::Io(e) => write_error(&self.path, e),
+            other => write_error(&self.path, io::Error::other(format!("{other:?}"))),
+        }
+    }
+
+    fn record<I, T>(&mut self, row: I) -> io::Result<()>
+    where
+        I: IntoIterator<Item = T>,
+        T: AsRef<[u8]>,
+    {
+        self.w.write_record(row).map_err(|e| self.csv_error(e))
+    }
+
+    fn serialize<S: Serialize>(&mut self, row: S) -> io::Result<()> {
+        self.w.serialize(row).map_err(|e| self.csv_error(e))
+    }
+
+    /// Flushes and syncs; returns the stream's length.
+    fn sync(&mut self) -> io::Result<u64> {
+        self.w.flush().map_err(|e| write_error(&self.path, e))?;
+        let file = self.w.get_ref().get_ref();
+        file.sync_data().map_err(|e| write_error(&self.path, e))?;
+        Ok(file
+            .metadata()
+            .map_err(|e| write_error(&self.path, e))?
+            .len())
+    }
+}
+
+/// What a checkpoint keeps of a [`RunWriter`]: the observer state (the samples kept for the
+/// summary, the frame count, the GSD index, the membrane frames listed) and the length of each
+/// stream.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WriterState {
+    samples: Vec<Sample>,
+    frames: u64,
+    streams: Vec<(String, u64)>,
+    gsd: Option<GsdState>,
+    membrane: Option<MembraneFramesState>,
+}
+
+impl WriterState {
+    /// Whether the run writes a trajectory.
+    pub fn trajectory(&self) -> bool {
+        self.gsd.is_some()
+    }
+}
 
 /// The file writers of one run.
 pub struct RunWriter {
     dir: PathBuf,
-    timeseries: csv::Writer<BufWriter<File>>,
-    chains: csv::Writer<BufWriter<File>>,
-    profile: Option<csv::Writer<BufWriter<File>>>,
+    timeseries: CsvStream,
+    chains: CsvStream,
+    profile: Option<CsvStream>,
     gsd: Option<GsdWriter>,
     membrane: Option<MembraneFrames>,
     samples: Vec<Sample>,
     frames: u64,
-    part_files: Vec<&'static str>,
-}
-
-fn part(dir: &Path, name: &str) -> PathBuf {
-    dir.join(format!("{name}.part"))
-}
-
-/// A CSV stream to `<name>.part`; its header is written with `write_record` before the rows.
-fn csv_part(dir: &Path, name: &str) -> io::Result<csv::Writer<BufWriter<File>>> {
-    Ok(csv::WriterBuilder::new()
-        .has_headers(false)
-        .from_writer(BufWriter::new(File::create(part(dir, name))?)))
 }
 
 /// Writes `bytes` to `path` atomically (temporary file in the same folder, fsync, rename).
@@ -75,51 +311,54 @@ pub fn read_json<T: DeserializeOwned>(path: &Path) -> io::Result<T> {
     })
 }
 
-fn csv_err(e: csv::Error) -> io::Error {
-    io::Error::other(e)
+/// Writes `config.toml` of a run (atomically), naming the file in errors.
+pub fn write_config(dir: &Path, resolved_config: &str) -> io::Result<()> {
+    let path = dir.join(CONFIG_FILE);
+    write_atomic(&path, resolved_config.as_bytes()).map_err(|e| write_error(&path, e))
 }
 
 impl RunWriter {
-    /// Creates `dir` (which must not hold a complete run) and writes `config.toml`.
-    /// `trajectory`: whether to write `trajectory.gsd`; membrane frames are written for a
-    /// deformable axon.
+    /// Starts the run's files in `dir` (which holds no run; see [`clear_run`]) and writes
+    /// `config.toml`. `trajectory`: whether to write `trajectory.gsd`; membrane frames are
+    /// written for a deformable axon.
     pub fn create(
         dir: &Path,
         resolved_config: &str,
         deformable: bool,
         trajectory: bool,
     ) -> io::Result<Self> {
-        fs::create_dir_all(dir)?;
+        fs::create_dir_all(dir).map_err(|e| {
+            io::Error::new(e.kind(), format!("cannot create {}: {e}", dir.display()))
+        })?;
         let stale = dir.join(SUMMARY_FILE);
         if stale.exists() {
             fs::remove_file(&stale)?;
         }
-        write_atomic(&dir.join(CONFIG_FILE), resolved_config.as_bytes())?;
-        let mut timeseries = csv_part(dir, TIMESERIES_FILE)?;
-        timeseries
-            .write_record(TimeseriesRow::columns())
-            .map_err(csv_err)?;
-        let mut chains = csv_part(dir, "chain_lengths.csv")?;
-        chains
-            .write_record(["t_s", "length", "count"])
-            .map_err(csv_err)?;
-        let mut part_files = vec![TIMESERIES_FILE, "chain_lengths.csv"];
+        write_config(dir, resolved_config)?;
+        let timeseries = CsvStream::create(dir, TIMESERIES_FILE, &TimeseriesRow::columns())?;
+        let chains = CsvStream::create(dir, CHAINS_FILE, &["t_s", "length", "count"])?;
         let profile = if deformable {
-            let mut w = csv_part(dir, "radius_profile.csv")?;
-            w.write_record(["t_s", "x_um", "mean_radius_um", "max_radius_um"])
-                .map_err(csv_err)?;
-            part_files.push("radius_profile.csv");
-            Some(w)
+            Some(CsvStream::create(
+                dir,
+                PROFILE_FILE,
+                &["t_s", "x_um", "mean_radius_um", "max_radius_um"],
+            )?)
         } else {
             None
         };
         let gsd = if trajectory {
-            Some(GsdWriter::create(&dir.join("trajectory.gsd"))?)
+            let path = dir.join(TRAJECTORY_FILE);
+            Some(
+                GsdWriter::create(&path)
+                    .map_err(|e| write_error(&part(dir, TRAJECTORY_FILE), e))?,
+            )
         } else {
             None
         };
         let membrane = if deformable {
-            Some(MembraneFrames::new(dir)?)
+            Some(MembraneFrames::staged(dir).map_err(|e| {
+                io::Error::new(e.kind(), format!("cannot start the membrane frames: {e}"))
+            })?)
         } else {
             None
         };
@@ -132,16 +371,114 @@ impl RunWriter {
             membrane,
             samples: Vec::new(),
             frames: 0,
-            part_files,
         })
+    }
+
+    /// Continues the streams of `dir` from `state` (a checkpoint's): each is cut back to its
+    /// recorded length, so what is written next follows exactly what the checkpoint saw.
+    pub fn resume(dir: &Path, state: WriterState) -> io::Result<Self> {
+        let offset = |name: &str| {
+            state
+                .streams
+                .iter()
+                .find(|(n, _)| n == name)
+                .map(|(_, o)| *o)
+        };
+        let missing = |name: &str| {
+            io::Error::new(
+                io::ErrorKind::InvalidData,
+                format!("{}: the checkpoint has no length for {name}", dir.display()),
+            )
+        };
+        let stream = |name: &'static str| -> io::Result<CsvStream> {
+            CsvStream::resume(dir, name, offset(name).ok_or_else(|| missing(name))?)
+        };
+        let timeseries = stream(TIMESERIES_FILE)?;
+        let chains = stream(CHAINS_FILE)?;
+        let profile = match offset(PROFILE_FILE) {
+            Some(o) => Some(CsvStream::resume(dir, PROFILE_FILE, o)?),
+            None => None,
+        };
+        let gsd = match state.gsd {
+            Some(g) => Some(
+                GsdWriter::resume(&dir.join(TRAJECTORY_FILE), g)
+                    .map_err(|e| write_error(&part(dir, TRAJECTORY_FILE), e))?,
+            ),
+            None => None,
+        };
+        let membrane = match state.membrane {
+            Some(m) => Some(MembraneFrames::resume(dir, m).map_err(|e| {
+                io::Error::new(
+                    e.kind(),
+                    format!("cannot continue the membrane frames: {e}"),
+                )
+            })?),
+            None => None,
+        };
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            timeseries,
+            chains,
+            profile,
+            gsd,
+            membrane,
+            samples: state.samples,
+            frames: state.frames,
+        })
+    }
+
+    /// Turns the finished files of the complete run in `dir` back into `.part` streams (removing
+    /// `summary.json` first), so that [`resume`](Self::resume) can continue it.
+    pub fn reopen(dir: &Path) -> io::Result<()> {
+        let summary = dir.join(SUMMARY_FILE);
+        if summary.exists() {
+            fs::remove_file(&summary).map_err(|e| write_error(&summary, e))?;
+        }
+        for name in [TIMESERIES_FILE, CHAINS_FILE, PROFILE_FILE, TRAJECTORY_FILE] {
+            let p = dir.join(name);
+            if p.exists() {
+                fs::rename(&p, part(dir, name)).map_err(|e| write_error(&p, e))?;
+            }
+        }
+        MembraneFrames::unfinish(dir).map_err(|e| {
+            io::Error::new(e.kind(), format!("cannot reopen the membrane frames: {e}"))
+        })
+    }
+
+    /// Flushes and syncs every stream and returns the state a checkpoint keeps.
+    pub fn checkpoint_state(&mut self) -> io::Result<WriterState> {
+        let mut streams = Vec::new();
+        for s in [
+            Some(&mut self.timeseries),
+            Some(&mut self.chains),
+            self.profile.as_mut(),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            streams.push((s.name.to_string(), s.sync()?));
+        }
+        if let Some(g) = &self.gsd {
+            g.sync().map_err(|e| write_error(g.part_path(), e))?;
+        }
+        Ok(WriterState {
+            samples: self.samples.clone(),
+            frames: self.frames,
+            streams,
+            gsd: self.gsd.as_ref().map(GsdWriter::state),
+            membrane: self.membrane.as_ref().map(MembraneFrames::state),
+        })
+    }
+
+    /// The run directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
     }
 
     /// Records the observables of `sim` now.
     pub fn sample(&mut self, sim: &Simulation) -> io::Result<()> {
         let s = sim.sample();
-        self.timeseries
-            .serialize(TimeseriesRow::of(&s))
-            .map_err(csv_err)?;
+        self.timeseries.serialize(TimeseriesRow::of(&s))?;
         let max_len = sim
             .mito
             .chains
@@ -154,13 +491,11 @@ impl RunWriter {
             .enumerate()
         {
             if count > 0 {
-                self.chains
-                    .write_record([
-                        format!("{:.6}", s.t),
-                        (k + 1).to_string(),
-                        count.to_string(),
-                    ])
-                    .map_err(csv_err)?;
+                self.chains.record([
+                    format!("{:.6}", s.t),
+                    (k + 1).to_string(),
+                    count.to_string(),
+                ])?;
             }
         }
         if let Some(w) = &mut self.profile {
@@ -168,13 +503,12 @@ impl RunWriter {
             for (x, mean, max) in
                 observe::radius_profile(&sim.mesh, sim.model.axon.actin_ring_every)
             {
-                w.write_record([
+                w.record([
                     format!("{:.6}", s.t),
                     format!("{:.6}", um(x)),
                     format!("{:.6}", um(mean)),
                     format!("{:.6}", um(max)),
-                ])
-                .map_err(csv_err)?;
+                ])?;
             }
         }
         self.samples.push(s);
@@ -185,7 +519,8 @@ impl RunWriter {
     pub fn frame(&mut self, sim: &Simulation) -> io::Result<()> {
         if let Some(gsd) = &mut self.gsd {
             let frame = TrajectoryBuffers::of(sim);
-            gsd.write_frame(&frame.view(sim.step))?;
+            gsd.write_frame(&frame.view(sim.step))
+                .map_err(|e| write_error(gsd.part_path(), e))?;
         }
         self.frames += 1;
         Ok(())
@@ -212,20 +547,33 @@ impl RunWriter {
     /// Finishes every stream, renames them into place, then writes `summary`
     /// (`summary.json`).
     pub fn finish(mut self, summary: &Summary) -> io::Result<()> {
-        self.timeseries.flush()?;
-        self.chains.flush()?;
-        if let Some(w) = &mut self.profile {
-            w.flush()?;
+        let mut names = Vec::new();
+        for s in [
+            Some(&mut self.timeseries),
+            Some(&mut self.chains),
+            self.profile.as_mut(),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            s.sync()?;
+            names.push(s.name);
         }
         if let Some(g) = self.gsd.take() {
-            g.finish()?;
+            let p = g.part_path().to_path_buf();
+            g.finish().map_err(|e| write_error(&p, e))?;
         }
-        for name in &self.part_files {
+        for name in names {
             let p = part(&self.dir, name);
-            File::open(&p)?.sync_all()?;
-            fs::rename(&p, self.dir.join(name))?;
+            fs::rename(&p, self.dir.join(name)).map_err(|e| write_error(&p, e))?;
         }
-        summary.write(&self.dir)
+        if let Some(m) = self.membrane.take() {
+            m.finish().map_err(|e| {
+                io::Error::new(e.kind(), format!("cannot finish the membrane frames: {e}"))
+            })?;
+        }
+        let path = self.dir.join(SUMMARY_FILE);
+        summary.write(&self.dir).map_err(|e| write_error(&path, e))
     }
 }
 

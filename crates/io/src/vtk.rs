@@ -29,6 +29,7 @@
 
 use axonjam_core::mesh::Mesh;
 use axonjam_core::units::length_to_um;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::fs::{self, File};
 use std::io::{self, BufWriter, Write};
@@ -61,7 +62,7 @@ pub fn write_legacy_vtk(path: impl AsRef<Path>, mesh: &Mesh, time_s: f64) -> io:
 }
 
 /// One data set of a `.pvd` collection: its time (s) and its path relative to the `.pvd`.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PvdEntry {
     pub timestep: f64,
     pub file: String,
@@ -99,6 +100,16 @@ impl PvdWriter {
         Ok(())
     }
 
+    /// A collection at `path` listing `entries`, written at once (replacing any older file).
+    pub fn with_entries(path: impl Into<PathBuf>, entries: Vec<PvdEntry>) -> io::Result<Self> {
+        let writer = Self {
+            path: path.into(),
+            entries,
+        };
+        writer.rewrite()?;
+        Ok(writer)
+    }
+
     pub fn entries(&self) -> &[PvdEntry] {
         &self.entries
     }
@@ -132,11 +143,25 @@ impl PvdWriter {
 /// Writes numbered membrane frames into a run directory:
 /// `membrane/membrane_{i:05}.vtu` and `membrane/membrane_{i:05}.vtk` for frame i (from 0), and
 /// the collection `membrane.pvd` (listing the `.vtu` files) beside the `membrane/` folder.
+///
+/// [`MembraneFrames::staged`] writes the same files under `.part` names (`membrane.part/`,
+/// `membrane.pvd.part`) until [`MembraneFrames::finish`] renames them, so that the frames of a
+/// run that has not finished never look like a complete series.
 #[derive(Debug)]
 pub struct MembraneFrames {
     frames_dir: PathBuf,
     pvd: PvdWriter,
     next: usize,
+    /// Staged: the run directory (where `finish` moves the files).
+    staged: Option<PathBuf>,
+}
+
+/// What a checkpoint keeps of [`MembraneFrames`]: the frames written and the collection's
+/// entries.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MembraneFramesState {
+    next: usize,
+    entries: Vec<PvdEntry>,
 }
 
 impl MembraneFrames {
@@ -157,7 +182,109 @@ impl MembraneFrames {
             frames_dir,
             pvd,
             next: 0,
+            staged: None,
         })
+    }
+
+    /// Folder of the frames while staged.
+    pub const STAGED_SUBDIR: &'static str = "membrane.part";
+    /// Collection file while staged.
+    pub const STAGED_PVD_NAME: &'static str = "membrane.pvd.part";
+
+    /// Like [`new`](Self::new), but under the staged names (`membrane.part/`,
+    /// `membrane.pvd.part`, both emptied first) until [`finish`](Self::finish). The collection
+    /// lists the frames by their final names.
+    pub fn staged(run_dir: impl AsRef<Path>) -> io::Result<Self> {
+        let run_dir = run_dir.as_ref();
+        let frames_dir = run_dir.join(Self::STAGED_SUBDIR);
+        if frames_dir.exists() {
+            fs::remove_dir_all(&frames_dir)?;
+        }
+        fs::create_dir_all(&frames_dir)?;
+        let pvd = PvdWriter::create(run_dir.join(Self::STAGED_PVD_NAME))?;
+        Ok(Self {
+            frames_dir,
+            pvd,
+            next: 0,
+            staged: Some(run_dir.to_path_buf()),
+        })
+    }
+
+    /// The frames written so far, for a checkpoint.
+    pub fn state(&self) -> MembraneFramesState {
+        MembraneFramesState {
+            next: self.next,
+            entries: self.pvd.entries().to_vec(),
+        }
+    }
+
+    /// Continues staged frames in `run_dir` as they were at `state`: frames written after it
+    /// are removed and the collection is rewritten with the entries of `state`. Fails if a frame
+    /// of `state` is missing.
+    pub fn resume(run_dir: impl AsRef<Path>, state: MembraneFramesState) -> io::Result<Self> {
+        let run_dir = run_dir.as_ref();
+        let frames_dir = run_dir.join(Self::STAGED_SUBDIR);
+        let frame = |i: usize, ext: &str| frames_dir.join(format!("membrane_{i:05}.{ext}"));
+        for i in 0..state.next {
+            for ext in ["vtu", "vtk"] {
+                if !frame(i, ext).is_file() {
+                    return Err(io::Error::new(
+                        io::ErrorKind::NotFound,
+                        format!("{} is missing", frame(i, ext).display()),
+                    ));
+                }
+            }
+        }
+        for entry in fs::read_dir(&frames_dir)? {
+            let entry = entry?;
+            let name = entry.file_name().to_string_lossy().into_owned();
+            let index = name
+                .strip_prefix("membrane_")
+                .and_then(|r| r.split('.').next())
+                .and_then(|n| n.parse::<usize>().ok());
+            if index.is_none_or(|i| i >= state.next) {
+                fs::remove_file(entry.path())?;
+            }
+        }
+        let pvd = PvdWriter::with_entries(run_dir.join(Self::STAGED_PVD_NAME), state.entries)?;
+        Ok(Self {
+            frames_dir,
+            pvd,
+            next: state.next,
+            staged: Some(run_dir.to_path_buf()),
+        })
+    }
+
+    /// Moves staged frames to their final names (`membrane/`, then `membrane.pvd`); no-op for
+    /// frames made with [`new`](Self::new).
+    pub fn finish(self) -> io::Result<()> {
+        let Some(run_dir) = self.staged else {
+            return Ok(());
+        };
+        let dir = run_dir.join(Self::SUBDIR);
+        if dir.exists() {
+            fs::remove_dir_all(&dir)?;
+        }
+        fs::rename(&self.frames_dir, &dir)?;
+        fs::rename(self.pvd.path(), run_dir.join(Self::PVD_NAME))
+    }
+
+    /// Turns the finished frames of `run_dir` back into staged ones (to continue the run).
+    pub fn unfinish(run_dir: impl AsRef<Path>) -> io::Result<()> {
+        let run_dir = run_dir.as_ref();
+        let pvd = run_dir.join(Self::PVD_NAME);
+        if pvd.exists() {
+            fs::rename(&pvd, run_dir.join(Self::STAGED_PVD_NAME))?;
+        }
+        let dir = run_dir.join(Self::SUBDIR);
+        if dir.exists() {
+            let staged = run_dir.join(Self::STAGED_SUBDIR);
+            if staged.exists() {
+                fs::remove_dir_all(&staged)?;
+            }
+            fs::rename(&dir, staged)?;
+        }
+        Ok(())
     }
 
     /// Writes the next frame (`.vtu`, then `.vtk`, then the updated `.pvd`) and returns its
@@ -433,7 +560,7 @@ fn write_atomically(
     if result.is_err() {
         let _ = fs::remove_file(&part);
     }
-    result
+    result.map_err(|e| io::Error::new(e.kind(), format!("cannot write {}: {e}", part.display())))
 }
 
 fn xml_escape(s: &str) -> String {
