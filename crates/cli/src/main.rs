@@ -80,6 +80,15 @@ pub fn emit(line: &str) -> anyhow::Result<bool> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if matches!(
+        cli.command,
+        Command::Run(_) | Command::Sweep(_) | Command::Reproduce(_)
+    ) {
+        if let Err(e) = run::catch_signals() {
+            eprintln!("error: {e:#}");
+            return ExitCode::FAILURE;
+        }
+    }
     let result = match cli.command {
         Command::Run(args) => run::run(args),
         Command::Config => {
@@ -99,6 +108,10 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.is::<run::Interrupted>() => {
+            eprintln!("{e}");
+            ExitCode::from(run::EXIT_INTERRUPTED)
+        }
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE

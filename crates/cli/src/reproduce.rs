@@ -209,6 +209,13 @@ pub fn reproduce(args: ReproduceArgs) -> Result<()> {
         walls.push(format!("{name} {wall:.0} s"));
         run_time.push((name.to_string(), run_seconds(&args.out.join(name))));
         if let Err(e) = result {
+            if e.is::<crate::run::Interrupted>() {
+                return Err(crate::run::Interrupted(format!(
+                    "interrupted in preset {name}; `axonjam reproduce` with the same arguments \
+                     resumes"
+                ))
+                .into());
+            }
             eprintln!("{name}: {e:#}");
             errors.push(format!("{name}: {e:#}"));
         }

@@ -7,6 +7,7 @@ use axonjam_analysis::sweep::aggregate;
 use axonjam_core::sim::Simulation;
 use axonjam_io::config::resolved_toml;
 use axonjam_io::run_dir::write_atomic;
+use axonjam_io::run_dir::CHECKPOINT_FILE;
 use axonjam_io::slurm::{
     check_mem, check_time, default_runs_per_task, default_time_s, format_time, sbatch_extra_line,
     sbatch_script, shell_quote, Estimate, SbatchOptions, Tasks, DEFAULT_MEM, LOGS_DIR, SBATCH_FILE,
@@ -98,10 +99,15 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
 
     let mut skipped = 0;
     let mut ran = 0;
+    let mut resumed = 0;
     if !args.aggregate_only {
         let (pending, complete) = pending_runs(&out, plan.runs.iter())?;
         skipped = complete;
         ran = pending.len();
+        resumed = pending
+            .iter()
+            .filter(|r| out.join(&r.dir).join(CHECKPOINT_FILE).exists())
+            .count();
         run_all(
             &out,
             &pending,
@@ -124,7 +130,14 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
         report.complete,
     );
     if !args.aggregate_only {
-        line.push_str(&format!(" ({ran} run now, {skipped} already complete)"));
+        let from = if resumed > 0 {
+            format!(", {resumed} from checkpoints")
+        } else {
+            String::new()
+        };
+        line.push_str(&format!(
+            " ({ran} run now, {skipped} already complete{from})"
+        ));
     }
     if !report.missing.is_empty() {
         line.push_str(&format!(", {} not run", report.missing.len()));
@@ -145,8 +158,8 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
     Ok(())
 }
 
-/// The runs still to do (wiping the directories of failed and incomplete ones) and the number
-/// already complete.
+/// The runs still to do (wiping the directories of failed ones; incomplete ones continue from
+/// their checkpoints) and the number already complete.
 fn pending_runs<'a>(
     out: &Path,
     runs: impl Iterator<Item = &'a PlannedRun>,
@@ -157,8 +170,9 @@ fn pending_runs<'a>(
         let dir = out.join(&run.dir);
         match run_status(&dir) {
             RunStatus::Complete => complete += 1,
-            RunStatus::Missing => pending.push(run),
-            RunStatus::Failed(_) | RunStatus::Incomplete => {
+            // continued from its checkpoint (or started again without a usable one)
+            RunStatus::Missing | RunStatus::Incomplete => pending.push(run),
+            RunStatus::Failed(_) => {
                 std::fs::remove_dir_all(&dir).with_context(|| {
                     format!("cannot remove the incomplete run {}", dir.display())
                 })?;
@@ -210,6 +224,9 @@ fn run_all(
     let failures = AtomicUsize::new(0);
     // Plain worker threads, not a rayon pool: see crates/cli/src/workers.rs.
     crate::workers::map_bounded(pending, jobs, |run| {
+        if crate::run::interrupted() {
+            return;
+        }
         let dir = out.join(&run.dir);
         let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             run_one(run, &dir, trajectory)
@@ -223,6 +240,9 @@ fn run_all(
             Err(anyhow!("panicked: {what}"))
         });
         if let Err(e) = result {
+            if e.is::<crate::run::Interrupted>() {
+                return;
+            }
             let message = format!("{e:#}");
             let n = failures.fetch_add(1, Ordering::Relaxed) + 1;
             bar.set_message(format!("{n} failed"));
@@ -234,6 +254,14 @@ fn run_all(
         bar.inc(1);
     });
     bar.finish_and_clear();
+    if crate::run::interrupted() {
+        return Err(crate::run::Interrupted(format!(
+            "interrupted: the sweep's unfinished runs in {} are checkpointed; the same command \
+             again resumes them",
+            out.display()
+        ))
+        .into());
+    }
     Ok(failures.into_inner())
 }
 

@@ -206,6 +206,8 @@ pub struct RunSpec {
     pub frame_interval: f64,
     /// Membrane frames (deformable axon): coarser by default, as each is ~2 MB on disk.
     pub membrane_frame_interval: f64,
+    /// Simulated time between checkpoints (no effect on the dynamics or the other outputs).
+    pub checkpoint_interval: f64,
 }
 
 impl RunSpec {
@@ -216,6 +218,7 @@ impl RunSpec {
             sample_interval: 0.05,
             frame_interval: 0.1,
             membrane_frame_interval: 0.5,
+            checkpoint_interval: 5.0,
         }
     }
 }

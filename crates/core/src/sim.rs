@@ -283,6 +283,9 @@ impl MembraneState {
 pub struct Simulation {
     pub model: Model,
     pub mito: Mitochondria,
+    /// Serialized as its node positions only: the rest is [`Mesh::cylinder`] of the model's
+    /// axon, rebuilt by [`Simulation::restore_derived`].
+    #[serde(with = "mesh_nodes")]
     pub mesh: Mesh,
     /// Velocity of each bead in its last Euler step.
     pub velocity: Vec<DVec3>,
@@ -342,12 +345,23 @@ impl Simulation {
     /// mesh). The evaluator depends only on the mesh's topology and rest geometry, and every
     /// buffer is overwritten before it is read, so the next step has the same bits as in the
     /// run that was serialized.
-    pub fn restore_derived(&mut self) {
+    pub fn restore_derived(&mut self) -> Result<(), SimError> {
+        let mut mesh = Mesh::cylinder(&self.model.axon);
+        if mesh.nodes.len() != self.mesh.nodes.len() {
+            return Err(SimError::Unsupported(format!(
+                "a saved state with {} membrane nodes for a mesh of {}",
+                self.mesh.nodes.len(),
+                mesh.nodes.len()
+            )));
+        }
+        mesh.nodes = std::mem::take(&mut self.mesh.nodes);
+        self.mesh = mesh;
         self.membrane = self
             .model
             .axon
             .deformable
             .then(|| Box::new(MembraneState::of(&self.mesh)));
+        Ok(())
     }
 
     fn inject(&mut self) {
@@ -624,5 +638,34 @@ impl Simulation {
     /// Reference propulsion speed v0 for the relief threshold: the mean of v_a and v_r.
     pub fn reference_speed(&self) -> f64 {
         0.5 * (self.model.force.v_a + self.model.force.v_r)
+    }
+}
+
+/// Serde of [`Simulation::mesh`]: the node positions only (the topology and rest geometry are
+/// those of [`Mesh::cylinder`]; [`Simulation::restore_derived`] puts the nodes back into it).
+mod mesh_nodes {
+    use crate::mesh::Mesh;
+    use glam::DVec3;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(mesh: &Mesh, s: S) -> Result<S::Ok, S::Error> {
+        mesh.nodes.serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Mesh, D::Error> {
+        let nodes = Vec::<DVec3>::deserialize(d)?;
+        Ok(Mesh {
+            nodes,
+            triangles: Vec::new(),
+            spectrin: Vec::new(),
+            actin: Vec::new(),
+            hinges: Vec::new(),
+            area0: 0.0,
+            clamped: Vec::new(),
+            rest_nodes: Vec::new(),
+            column_of: Vec::new(),
+            column_x: Vec::new(),
+            radius0: 0.0,
+        })
     }
 }

@@ -106,7 +106,7 @@ pub fn decode(bytes: &[u8], what: &str) -> io::Result<Checkpoint> {
         return Err(bad(format!("{} bytes after the checkpoint", left.len())));
     }
     let mut sim = d.sim;
-    sim.restore_derived();
+    sim.restore_derived().map_err(|e| bad(e.to_string()))?;
     Ok(Checkpoint {
         config_sha256: d.config_sha256,
         sim,

@@ -112,7 +112,8 @@ pub fn clear_run(dir: &Path) -> io::Result<()> {
     Ok(())
 }
 
-/// An exclusive lock on a run directory (`run.lock`), held until dropped or released.
+/// An exclusive lock on a run directory (`run.lock`), held until dropped or released; the
+/// lock file is removed then (a killed process leaves an unlocked one, which is harmless).
 #[derive(Debug)]
 pub struct RunLock {
     file: Option<File>,
@@ -154,8 +155,12 @@ impl RunLock {
         }
     }
 
-    /// Removes the lock file and unlocks.
-    pub fn release(mut self) {
+    /// Removes the lock file and unlocks (as dropping does).
+    pub fn release(self) {}
+}
+
+impl Drop for RunLock {
+    fn drop(&mut self) {
         let _ = fs::remove_file(&self.path);
         self.file.take();
     }

@@ -55,6 +55,10 @@ config_keys! {
         /// Interval between membrane frames (.vtu + legacy .vtk, ~2 MB each) of a deformable axon
         /// [s], at least dt. Not in the paper.
         membrane_frame_interval_s: f64 = 0.5, "s", Positive;
+        /// Simulated time between checkpoints (checkpoint.bin, to resume the run) [s], at least
+        /// dt; a checkpoint is also taken after 60 s of wall-clock time, whichever comes first.
+        /// Checkpoints change no other file. Not in the paper.
+        checkpoint_interval_s: f64 = 5.0, "s", Positive;
     }
 
     /// Axon geometry and the membrane mesh (docs/design.md "Axon membrane mesh").

@@ -225,6 +225,7 @@ fn reduced_section(model: &Model) -> String {
             fmt_float(r.membrane_frame_interval),
             "",
         ),
+        ("checkpoint_interval", fmt_float(r.checkpoint_interval), ""),
         (
             "max_steps",
             format!("{:.0}", (r.t_max / r.dt).ceil()),

@@ -143,6 +143,7 @@ impl Config {
             sample_interval: units::time_from_s(r.sample_interval_s),
             frame_interval: units::time_from_s(r.frame_interval_s),
             membrane_frame_interval: units::time_from_s(r.membrane_frame_interval_s),
+            checkpoint_interval: units::time_from_s(r.checkpoint_interval_s),
         };
         Model {
             seed: self.seed,
@@ -216,6 +217,7 @@ impl Config {
             ("run.sample_interval_s", r.sample_interval_s),
             ("run.frame_interval_s", r.frame_interval_s),
             ("run.membrane_frame_interval_s", r.membrane_frame_interval_s),
+            ("run.checkpoint_interval_s", r.checkpoint_interval_s),
         ] {
             if value < r.dt_s {
                 return err(format!(
