@@ -282,12 +282,13 @@ pub fn execute(start: Start, out: &Path, trajectory: bool, progress: bool) -> Re
                 (_, Existing::Refuse) | (DirState::Complete, Existing::Continue) => {
                     return Err(refusal(out, state))
                 }
-                (DirState::Partial, Existing::Continue) => match resumable() {
-                    Some(ck) => {
-                        let writer = RunWriter::resume(out, ck.writer)
-                            .map_err(|e| anyhow!("cannot continue {d}: {e}"))?;
-                        (ck.sim, writer, hash)
-                    }
+                // a checkpoint that cannot be used (another config, streams missing or cut
+                // short): the run starts again
+                (DirState::Partial, Existing::Continue) => match resumable().and_then(|ck| {
+                    let writer = RunWriter::resume(out, ck.writer).ok()?;
+                    Some((ck.sim, writer))
+                }) {
+                    Some((sim, writer)) => (sim, writer, hash),
                     None => {
                         clear_run(out)?;
                         new_run(model, &resolved, out, trajectory, hash)?

@@ -121,3 +121,83 @@ pub fn read(dir: &Path) -> io::Result<Checkpoint> {
         .map_err(|e| io::Error::new(e.kind(), format!("cannot read {}: {e}", path.display())))?;
     decode(&bytes, &path.display().to_string())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::run_dir::RunWriter;
+    use axonjam_core::model::Model;
+
+    fn model(deformable: bool) -> Model {
+        let mut m = Model::paper();
+        m.lifecycle.fission_rate = 1.0;
+        m.lifecycle.fusion_rate = 1.0;
+        if deformable {
+            m.axon.deformable = true;
+            m.axon.columns = 61;
+            m.axon.length = 2.28;
+            m.axon.nodes_per_column = 24;
+        }
+        m
+    }
+
+    fn bits(sim: &Simulation) -> Vec<u64> {
+        let m = sim.mito.pos.iter().flat_map(|p| p.to_array());
+        let n = sim.mesh.nodes.iter().flat_map(|p| p.to_array());
+        m.chain(n).map(f64::to_bits).collect()
+    }
+
+    /// A decoded state steps on with the bits of the original, and encodes to the same bytes.
+    #[test]
+    fn a_decoded_simulation_continues_bit_for_bit() {
+        for deformable in [false, true] {
+            let dir = tempfile::tempdir().unwrap();
+            let mut sim = Simulation::new(model(deformable)).unwrap();
+            for _ in 0..300 {
+                sim.step().unwrap();
+            }
+            let mut w = RunWriter::create(dir.path(), "x", deformable, true).unwrap();
+            w.sample(&sim).unwrap();
+            let state = w.checkpoint_state().unwrap();
+            let bytes = encode("abc", &sim, &state).unwrap();
+            let ck = decode(&bytes, "test").unwrap();
+            assert_eq!(ck.config_sha256, "abc");
+            assert_eq!(ck.writer, state);
+            let mut again = ck.sim;
+            assert_eq!(encode("abc", &again, &state).unwrap(), bytes);
+            assert_eq!(again.mesh, sim.mesh);
+            for _ in 0..300 {
+                sim.step().unwrap();
+                again.step().unwrap();
+            }
+            assert!(bits(&sim) == bits(&again), "deformable = {deformable}");
+            assert_eq!(sim.counters, again.counters);
+            assert_eq!(sim.sample(), again.sample());
+        }
+    }
+
+    #[test]
+    fn other_formats_and_damage_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let sim = Simulation::new(model(false)).unwrap();
+        let mut w = RunWriter::create(dir.path(), "x", false, false).unwrap();
+        let state = w.checkpoint_state().unwrap();
+        let bytes = encode("abc", &sim, &state).unwrap();
+        let mut other = bytes.clone();
+        other[MAGIC.len()] = 9;
+        let e = decode(&other, "ck").unwrap_err().to_string();
+        assert!(e.contains("format 9") && e.starts_with("ck: "), "{e}");
+        let e = decode(&bytes[..bytes.len() - 3], "ck")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("unreadable"), "{e}");
+        let e = decode(b"hello", "ck").unwrap_err().to_string();
+        assert!(e.contains("not an axonjam checkpoint"), "{e}");
+        assert_eq!(sha256_hex("").len(), 64);
+        assert_eq!(
+            &sha256_hex("abc")[..8],
+            "ba7816bf",
+            "SHA-256 test vector (FIPS 180-2)"
+        );
+    }
+}

@@ -646,3 +646,72 @@ impl TrajectoryBuffers {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A stream on a full disk (/dev/full): the first write that reaches the file fails and
+    /// names it; nothing complete-looking is left.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn a_full_disk_is_reported_at_the_first_write_with_the_file() {
+        for name in [
+            "trajectory.gsd.part",
+            "timeseries.csv.part",
+            "chain_lengths.csv.part",
+        ] {
+            let dir = tempfile::tempdir().unwrap();
+            std::os::unix::fs::symlink("/dev/full", dir.path().join(name)).unwrap();
+            let sim = Simulation::new(axonjam_core::model::Model::paper()).unwrap();
+            let e = RunWriter::create(dir.path(), "x", false, true)
+                .and_then(|mut w| {
+                    w.sample(&sim)?;
+                    w.checkpoint_state().map(|_| ())
+                })
+                .unwrap_err();
+            let msg = e.to_string();
+            assert!(
+                msg.contains(&format!("cannot write {}", dir.path().join(name).display())),
+                "{msg}"
+            );
+            assert!(msg.contains("No space left on device"), "{msg}");
+            assert!(!dir.path().join(SUMMARY_FILE).exists());
+            assert!(!dir.path().join(TIMESERIES_FILE).exists());
+        }
+    }
+
+    #[test]
+    fn dir_state_and_clear_run() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        assert_eq!(dir_state(d), DirState::NoRun);
+        fs::write(d.join("notes.txt"), "mine").unwrap();
+        assert_eq!(dir_state(d), DirState::NoRun);
+        fs::write(d.join("timeseries.csv.part"), "").unwrap();
+        fs::create_dir(d.join("membrane.part")).unwrap();
+        fs::write(d.join("membrane.part/membrane_00000.vtu"), "").unwrap();
+        assert_eq!(dir_state(d), DirState::Partial);
+        fs::write(d.join(SUMMARY_FILE), "{}").unwrap();
+        assert_eq!(dir_state(d), DirState::Complete);
+        clear_run(d).unwrap();
+        assert_eq!(dir_state(d), DirState::NoRun);
+        let left: Vec<_> = fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(left, ["notes.txt"]);
+    }
+
+    #[test]
+    fn a_second_lock_is_refused_and_released_on_drop() {
+        let dir = tempfile::tempdir().unwrap();
+        let lock = RunLock::acquire(dir.path()).unwrap();
+        let e = RunLock::acquire(dir.path()).unwrap_err();
+        assert_eq!(e.kind(), io::ErrorKind::WouldBlock);
+        assert!(e.to_string().contains("another axonjam process"), "{e}");
+        drop(lock);
+        assert!(!dir.path().join(LOCK_FILE).exists());
+        RunLock::acquire(dir.path()).unwrap().release();
+    }
+}
