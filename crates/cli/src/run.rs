@@ -135,7 +135,7 @@ pub enum Existing {
 pub enum Start {
     /// From t = 0 (`resolved`: the text of its `config.toml`).
     New {
-        model: Model,
+        model: Box<Model>,
         resolved: String,
         existing: Existing,
     },
@@ -175,7 +175,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         (
             out,
             Start::New {
-                model,
+                model: Box::new(model),
                 resolved,
                 existing,
             },
@@ -220,7 +220,7 @@ pub fn execute_run(
     progress: bool,
 ) -> Result<Summary> {
     let start = Start::New {
-        model,
+        model: Box::new(model),
         resolved: resolved.to_string(),
         existing: Existing::Continue,
     };
@@ -278,7 +278,7 @@ pub fn execute(start: Start, out: &Path, trajectory: bool, progress: bool) -> Re
                 })
             };
             match (state, existing) {
-                (DirState::NoRun, _) => new_run(model, &resolved, out, trajectory, hash)?,
+                (DirState::NoRun, _) => new_run(*model, &resolved, out, trajectory, hash)?,
                 (_, Existing::Refuse) | (DirState::Complete, Existing::Continue) => {
                     return Err(refusal(out, state))
                 }
@@ -291,12 +291,12 @@ pub fn execute(start: Start, out: &Path, trajectory: bool, progress: bool) -> Re
                     Some((sim, writer)) => (sim, writer, hash),
                     None => {
                         clear_run(out)?;
-                        new_run(model, &resolved, out, trajectory, hash)?
+                        new_run(*model, &resolved, out, trajectory, hash)?
                     }
                 },
                 (_, Existing::Replace) => {
                     clear_run(out)?;
-                    new_run(model, &resolved, out, trajectory, hash)?
+                    new_run(*model, &resolved, out, trajectory, hash)?
                 }
             }
         }
