@@ -410,8 +410,9 @@ fn new_run(
 
 /// The step loop from a checkpoint position: `sim` has done its step and `writer` has written
 /// everything before that step's samples and frames. Checkpoints every
-/// `run.checkpoint_interval_s` of simulated time, after [`CHECKPOINT_WALL`], at the last step
-/// (kept: `--extend` starts from it) and on SIGINT/SIGTERM (then fails with [`Interrupted`]).
+/// `run.checkpoint_interval_s` of simulated time (if `run.checkpoint_min_wall_s` have passed
+/// since the last one), after [`CHECKPOINT_WALL`], at the last step (kept: `--extend` starts
+/// from it) and on SIGINT/SIGTERM (then fails with [`Interrupted`]).
 fn drive(
     mut sim: Simulation,
     mut writer: RunWriter,
@@ -426,6 +427,7 @@ fn drive(
     let frame_every = every(run.frame_interval);
     let membrane_every = every(run.membrane_frame_interval);
     let checkpoint_every = every(run.checkpoint_interval);
+    let min_wall = Duration::from_secs_f64(run.checkpoint_min_wall_s);
     let total_steps = (run.t_max / dt).round() as u64;
     let deformable = sim.model.axon.deformable;
     let start = Instant::now();
@@ -473,10 +475,11 @@ fn drive(
             bar.set_message(format!("{} beads", sim.mito.n_beads()));
         }
         let stop = interrupted();
+        let since = last_checkpoint.elapsed();
         if stop
             || sim.finished()
-            || sim.step.is_multiple_of(checkpoint_every)
-            || last_checkpoint.elapsed() >= CHECKPOINT_WALL
+            || (sim.step.is_multiple_of(checkpoint_every) && since >= min_wall)
+            || since >= CHECKPOINT_WALL
         {
             let state = writer.checkpoint_state()?;
             checkpoint::write(out, hash, &sim, &state)?;

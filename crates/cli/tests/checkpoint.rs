@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 /// A fixed axon with fission and fusion (every random stream in use), 10,000 small steps and a
 /// checkpoint every 100 steps: about 2 s of wall time, most of it in checkpoint fsyncs, so
 /// that kills land before, between and during checkpoint writes.
-const FIXED: [&str; 10] = [
+const FIXED: [&str; 12] = [
     "--set",
     "run.dt_s=1e-4",
     "--set",
@@ -24,13 +24,15 @@ const FIXED: [&str; 10] = [
     "--set",
     "run.checkpoint_interval_s=0.01",
     "--set",
+    "run.checkpoint_min_wall_s=0",
+    "--set",
     "lifecycle.fission_rate_per_s=1",
     "--set",
     "lifecycle.fusion_rate_per_s=1",
 ];
 
 /// A small deformable axon (membrane frames every 50 steps, a checkpoint every 20).
-const DEFORMABLE: [&str; 14] = [
+const DEFORMABLE: [&str; 16] = [
     "--set",
     "axon.deformable=true",
     "--set",
@@ -45,6 +47,8 @@ const DEFORMABLE: [&str; 14] = [
     "run.membrane_frame_interval_s=0.05",
     "--set",
     "run.checkpoint_interval_s=0.02",
+    "--set",
+    "run.checkpoint_min_wall_s=0",
 ];
 
 fn args<'a>(head: &[&'a str], tail: &[&'a str]) -> Vec<&'a str> {
@@ -276,7 +280,7 @@ fn extend_matches_a_direct_run_to_the_later_end() {
     let tmp = tempfile::tempdir().unwrap();
     // 0.23 s is not a multiple of the sample or membrane-frame interval: the short run writes a
     // final row and frame at its end that the longer run does not have.
-    for (name, setup) in [("fixed", &FIXED[..6]), ("deformable", &DEFORMABLE[..10])] {
+    for (name, setup) in [("fixed", &FIXED[..8]), ("deformable", &DEFORMABLE[..10])] {
         let with = |t: &str| {
             let mut a: Vec<String> = setup.iter().map(|s| s.to_string()).collect();
             a.extend(["--set".into(), "run.membrane_frame_interval_s=0.05".into()]);
@@ -497,7 +501,7 @@ fn killed_sweep_continues_partial_runs_from_checkpoints() {
     fs::write(
         &file,
         "replicates = 2\nmaster_seed = 3\n\n[base]\n\"run.t_max_s\" = 0.4\n\"run.dt_s\" = 1e-4\n\
-         \"run.checkpoint_interval_s\" = 0.01\n\"lifecycle.fission_rate_per_s\" = 1\n",
+         \"run.checkpoint_interval_s\" = 0.01\n\"run.checkpoint_min_wall_s\" = 0\n\"lifecycle.fission_rate_per_s\" = 1\n",
     )
     .unwrap();
     let fresh = tmp.path().join("fresh");

@@ -208,6 +208,8 @@ pub struct RunSpec {
     pub membrane_frame_interval: f64,
     /// Simulated time between checkpoints (no effect on the dynamics or the other outputs).
     pub checkpoint_interval: f64,
+    /// Least wall-clock time between two checkpoints of `checkpoint_interval` (seconds).
+    pub checkpoint_min_wall_s: f64,
 }
 
 impl RunSpec {
@@ -219,6 +221,7 @@ impl RunSpec {
             frame_interval: 0.1,
             membrane_frame_interval: 0.5,
             checkpoint_interval: 5.0,
+            checkpoint_min_wall_s: 10.0,
         }
     }
 }

@@ -404,11 +404,6 @@ impl GsdWriter {
         })
     }
 
-    /// Writes what the OS holds of the `.part` file to the disk (fsync of its data).
-    pub fn sync(&self) -> io::Result<()> {
-        self.file.sync_data()
-    }
-
     /// Final path (written by [`finish`](Self::finish)).
     pub fn path(&self) -> &Path {
         &self.path

@@ -247,11 +247,14 @@ impl CsvStream {
         self.w.serialize(row).map_err(|e| self.csv_error(e))
     }
 
-    /// Flushes and syncs; returns the stream's length.
-    fn sync(&mut self) -> io::Result<u64> {
+    /// Flushes to the OS (enough for a process that is killed later) and, with `sync`, to the
+    /// disk; returns the stream's length.
+    fn flush(&mut self, sync: bool) -> io::Result<u64> {
         self.w.flush().map_err(|e| write_error(&self.path, e))?;
         let file = self.w.get_ref().get_ref();
-        file.sync_data().map_err(|e| write_error(&self.path, e))?;
+        if sync {
+            file.sync_data().map_err(|e| write_error(&self.path, e))?;
+        }
         Ok(file
             .metadata()
             .map_err(|e| write_error(&self.path, e))?
@@ -450,7 +453,10 @@ impl RunWriter {
         })
     }
 
-    /// Flushes and syncs every stream and returns the state a checkpoint keeps.
+    /// Flushes every stream to the OS and returns the state a checkpoint keeps. The streams are
+    /// not synced to the disk (an fsync per stream would cost more than the checkpoint): a
+    /// killed process loses nothing flushed, and after a power cut a stream shorter than its
+    /// checkpoint is refused by [`resume`](Self::resume).
     pub fn checkpoint_state(&mut self) -> io::Result<WriterState> {
         let mut streams = Vec::new();
         for s in [
@@ -461,10 +467,7 @@ impl RunWriter {
         .into_iter()
         .flatten()
         {
-            streams.push((s.name.to_string(), s.sync()?));
-        }
-        if let Some(g) = &self.gsd {
-            g.sync().map_err(|e| write_error(g.part_path(), e))?;
+            streams.push((s.name.to_string(), s.flush(false)?));
         }
         Ok(WriterState {
             samples: self.samples.clone(),
@@ -561,7 +564,7 @@ impl RunWriter {
         .into_iter()
         .flatten()
         {
-            s.sync()?;
+            s.flush(true)?;
             names.push(s.name);
         }
         if let Some(g) = self.gsd.take() {

@@ -59,6 +59,10 @@ config_keys! {
         /// dt; a checkpoint is also taken after 60 s of wall-clock time, whichever comes first.
         /// Checkpoints change no other file. Not in the paper.
         checkpoint_interval_s: f64 = 5.0, "s", Positive;
+        /// Least wall-clock time between two checkpoints of run.checkpoint_interval_s [s] (a
+        /// fast run, whose 5 s take a fraction of a second, then checkpoints only at its end);
+        /// 0: every interval. Not in the paper.
+        checkpoint_min_wall_s: f64 = 10.0, "s", NonNegative;
     }
 
     /// Axon geometry and the membrane mesh (docs/design.md "Axon membrane mesh").

@@ -144,6 +144,7 @@ impl Config {
             frame_interval: units::time_from_s(r.frame_interval_s),
             membrane_frame_interval: units::time_from_s(r.membrane_frame_interval_s),
             checkpoint_interval: units::time_from_s(r.checkpoint_interval_s),
+            checkpoint_min_wall_s: r.checkpoint_min_wall_s,
         };
         Model {
             seed: self.seed,
