@@ -13,14 +13,14 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-/// A fixed axon with fission and fusion (every random stream in use), 10,000 small steps and a
-/// checkpoint every 100 steps: about 2 s of wall time, most of it in checkpoint fsyncs, so
-/// that kills land before, between and during checkpoint writes.
+/// A fixed axon with fission and fusion (every random stream in use), 20,000 small steps, 41
+/// samples and a checkpoint every 100 steps, so that kills land before, between and during
+/// checkpoint writes.
 const FIXED: [&str; 12] = [
     "--set",
     "run.dt_s=1e-4",
     "--set",
-    "run.t_max_s=1",
+    "run.t_max_s=2",
     "--set",
     "run.checkpoint_interval_s=0.01",
     "--set",
@@ -31,8 +31,9 @@ const FIXED: [&str; 12] = [
     "lifecycle.fusion_rate_per_s=1",
 ];
 
-/// A small deformable axon (membrane frames every 50 steps, a checkpoint every 20).
-const DEFORMABLE: [&str; 16] = [
+/// A small deformable axon: 500 steps, 26 samples, 11 membrane frames, a checkpoint every 20
+/// steps.
+const DEFORMABLE: [&str; 18] = [
     "--set",
     "axon.deformable=true",
     "--set",
@@ -42,9 +43,11 @@ const DEFORMABLE: [&str; 16] = [
     "--set",
     "axon.nodes_per_column=24",
     "--set",
-    "run.t_max_s=0.3",
+    "run.t_max_s=0.5",
     "--set",
     "run.membrane_frame_interval_s=0.05",
+    "--set",
+    "run.sample_interval_s=0.02",
     "--set",
     "run.checkpoint_interval_s=0.02",
     "--set",
@@ -105,15 +108,23 @@ fn assert_same_run(a: &Path, b: &Path) {
     assert!(fa.contains_key("summary.json") && fa.contains_key("checkpoint.bin"));
 }
 
+/// Rows of `dir/timeseries.csv.part` after its header (0 if none yet).
+fn part_rows(dir: &Path) -> usize {
+    fs::read_to_string(dir.join("timeseries.csv.part"))
+        .map(|t| t.lines().count().saturating_sub(1))
+        .unwrap_or(0)
+}
+
 /// Starts `first`, then `run --resume dir` again and again, killing each process with SIGKILL
-/// after the next delay, until one finishes by itself. Returns the number of kills of a
-/// process that was still running.
-fn run_with_kills(first: &[&str], dir: &Path, delays_ms: &[u64]) -> usize {
+/// once the partial timeseries has the next number of rows of `rows` (0: 20 ms after the
+/// start, maybe before the first checkpoint), until one finishes by itself. Returns the number
+/// of kills of a process that was still running.
+fn run_with_kills(first: &[&str], dir: &Path, rows: &[usize]) -> usize {
     let resume = ["run", "--resume", s(dir)];
     let mut again: Vec<&str> = first.to_vec();
     again.push("--force");
     let mut kills = 0;
-    for (k, &delay) in delays_ms.iter().enumerate() {
+    for (k, &target) in rows.iter().enumerate() {
         let started = dir.join("config.toml").exists() || dir.join("checkpoint.bin").exists();
         let mut child = spawn(if k == 0 {
             first
@@ -123,7 +134,19 @@ fn run_with_kills(first: &[&str], dir: &Path, delays_ms: &[u64]) -> usize {
         } else {
             &resume
         });
-        std::thread::sleep(Duration::from_millis(delay));
+        let start = Instant::now();
+        loop {
+            std::thread::sleep(Duration::from_millis(1));
+            let due = if target == 0 {
+                start.elapsed() >= Duration::from_millis(20)
+            } else {
+                part_rows(dir) >= target
+            };
+            if due || child.try_wait().unwrap().is_some() {
+                break;
+            }
+            assert!(start.elapsed() < Duration::from_secs(60), "no progress");
+        }
         if child.try_wait().unwrap().is_none() {
             child.kill().unwrap();
             kills += 1;
@@ -160,7 +183,7 @@ fn killed_runs_resume_to_the_uninterrupted_bytes() {
     let killed = tmp.path().join("killed");
     let first = args(&["run", "--out", s(&killed)], &FIXED);
     // kills at the start (maybe before the first checkpoint), then at several points
-    let kills = run_with_kills(&first, &killed, &[60, 300, 150, 450, 90, 600, 200, 700]);
+    let kills = run_with_kills(&first, &killed, &[0, 3, 10, 11, 20, 30, 38]);
     assert!(kills >= 3, "only {kills} kills landed: make the run longer");
     assert_same_run(&reference, &killed);
 }
@@ -176,7 +199,7 @@ fn killed_deformable_run_resumes_with_its_membrane_frames() {
     assert!(reference.join("membrane/membrane_00006.vtu").is_file());
     let killed = tmp.path().join("killed");
     let first = args(&["run", "--out", s(&killed)], &DEFORMABLE);
-    let kills = run_with_kills(&first, &killed, &[250, 150, 300, 100, 400]);
+    let kills = run_with_kills(&first, &killed, &[2, 6, 12, 20]);
     assert!(kills >= 2, "only {kills} kills landed: make the run longer");
     assert_same_run(&reference, &killed);
 }
@@ -329,8 +352,8 @@ fn killed_extension_resumes() {
     let mut short = args(&["run", "--out", s(&dir)], &FIXED);
     short.extend(["--set", "run.t_max_s=0.35"]);
     ok(&short, tmp.path());
-    let first = ["run", "--extend", s(&dir), "--set", "run.t_max_s=1"];
-    let kills = run_with_kills(&first, &dir, &[400, 300]);
+    let first = ["run", "--extend", s(&dir), "--set", "run.t_max_s=2"];
+    let kills = run_with_kills(&first, &dir, &[12, 20, 30]);
     assert!(kills >= 1);
     assert_same_run(&direct, &dir);
 }

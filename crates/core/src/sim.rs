@@ -641,8 +641,8 @@ impl Simulation {
     }
 }
 
-/// Serde of [`Simulation::mesh`]: the node positions only (the topology and rest geometry are
-/// those of [`Mesh::cylinder`]; [`Simulation::restore_derived`] puts the nodes back into it).
+/// Serde of [`super::Simulation::mesh`]: the node positions only (the topology and rest geometry
+/// are those of [`Mesh::cylinder`]; [`super::Simulation::restore_derived`] puts the nodes back).
 mod mesh_nodes {
     use crate::mesh::Mesh;
     use glam::DVec3;
