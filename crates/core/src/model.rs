@@ -3,11 +3,13 @@
 //! Configuration files (physical units) are read and converted by `axonjam-io`; everything here is
 //! already reduced. [`ForceParams`] is exactly the `params` object of the force-check interface.
 
+use serde::{Deserialize, Serialize};
+
 /// Maximum filling fraction of hexagonally close-packed spheres (π/√18), the paper's φmax.
 pub const PHI_MAX: f64 = 0.740_480_489_693_061;
 
 /// Force-field parameters, reduced; the `params` object of `axonjam forces`.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ForceParams {
     /// Bead radius r_m (0.25 = 125 nm).
     pub r_m: f64,
@@ -69,7 +71,7 @@ impl ForceParams {
 }
 
 /// Geometry of the axon mesh (see [`crate::mesh::Mesh::cylinder`]).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AxonSpec {
     /// Initial radius R0 (1 = 500 nm).
     pub radius: f64,
@@ -128,7 +130,7 @@ impl AxonSpec {
 }
 
 /// When injection stops (docs/design.md "Protocol").
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum StopGeneration {
     /// N_mito mitochondria generated in total (default; the paper's wording).
     Generated,
@@ -137,7 +139,7 @@ pub enum StopGeneration {
 }
 
 /// Through which end a bead may leave.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum ExitRule {
     /// Either end (default).
     Any,
@@ -145,7 +147,7 @@ pub enum ExitRule {
     Far,
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Protocol {
     /// Fraction x of φmax (0.9).
     pub density_fraction: f64,
@@ -193,7 +195,7 @@ impl Protocol {
     }
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Lifecycle {
     /// Fission rate per mitochondrion (reduced = s⁻¹).
     pub fission_rate: f64,
@@ -217,7 +219,7 @@ impl Lifecycle {
 }
 
 /// What a run does when a bead has leaked through the membrane (`run.leak_policy`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum LeakPolicy {
     /// `Error` on a fixed axon (where a leak is a bug of the mesh or the WCA), `Warn` on a
     /// deformable one (whose stretched mesh opens gaps in dense runs); [`LeakPolicy::resolve`].
@@ -239,7 +241,7 @@ impl LeakPolicy {
     }
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunSpec {
     pub dt: f64,
     pub t_max: f64,
@@ -249,6 +251,10 @@ pub struct RunSpec {
     pub membrane_frame_interval: f64,
     /// Resolved: `Error` or `Warn`.
     pub leak_policy: LeakPolicy,
+    /// Simulated time between checkpoints (no effect on the dynamics or the other outputs).
+    pub checkpoint_interval: f64,
+    /// Least wall-clock time between two checkpoints of `checkpoint_interval` (seconds).
+    pub checkpoint_min_wall_s: f64,
 }
 
 impl RunSpec {
@@ -260,12 +266,14 @@ impl RunSpec {
             frame_interval: 0.1,
             membrane_frame_interval: 0.5,
             leak_policy: LeakPolicy::Error,
+            checkpoint_interval: 5.0,
+            checkpoint_min_wall_s: 10.0,
         }
     }
 }
 
 /// Everything a run needs, reduced and validated.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Model {
     pub seed: u64,
     pub force: ForceParams,

@@ -4,10 +4,11 @@
 use crate::mesh::Mesh;
 use crate::state::{Direction, Mitochondria};
 use glam::DVec3;
+use serde::{Deserialize, Serialize};
 
 /// Mean of |v_x| and of |v| over beads, overall and per direction; `None` for a mean over no
 /// beads (an empty axon, or no bead of that direction).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Speeds {
     pub mean_abs_vx: Option<f64>,
     pub mean_speed: Option<f64>,

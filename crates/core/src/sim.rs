@@ -21,6 +21,7 @@ use crate::rng::{Purpose, Stream};
 use crate::state::Mitochondria;
 use glam::DVec3;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 /// Verlet-list skin (reduced length). Beads move ~1e-3 per step, so lists last ~25+ steps; the
 /// forces do not depend on this value (see [`crate::neighbor`]), only the speed does.
@@ -45,7 +46,7 @@ pub const MAX_SUBSTEP_HALVINGS: u32 = 8;
 const INTEGRATE_CHUNK: usize = 1024;
 
 /// Per-term forces on beads (reduced), recomputed every step.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct BeadForces {
     pub spring: Vec<DVec3>,
     pub bend: Vec<DVec3>,
@@ -115,7 +116,7 @@ impl BeadForces {
 }
 
 /// Energies of the bead terms at the last force evaluation.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct BeadEnergies {
     pub spring: f64,
     pub bend: f64,
@@ -231,7 +232,7 @@ fn substep_note(substep: u64, substeps: u64) -> String {
 }
 
 /// Cumulative event counters of a run.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Counters {
     pub exits: Exits,
     pub fissions: u64,
@@ -282,7 +283,7 @@ pub enum SimError {
 }
 
 /// One sample of the observables (docs/design.md "Observables").
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Sample {
     pub t: f64,
     pub n_beads: usize,
@@ -312,17 +313,36 @@ pub struct MembraneState {
     pub next_nodes: Vec<DVec3>,
 }
 
-/// The whole state of a run.
-#[derive(Clone, Debug)]
+impl MembraneState {
+    /// The evaluator of `mesh` and zeroed buffers.
+    fn of(mesh: &Mesh) -> Self {
+        Self {
+            evaluator: MembraneEvaluator::new(mesh),
+            forces: StepForces::default(),
+            wca: vec![DVec3::ZERO; mesh.nodes.len()],
+            next_nodes: mesh.nodes.clone(),
+        }
+    }
+}
+
+/// The whole state of a run. It serializes (serde) to everything a continued run needs for the
+/// same bits as an uninterrupted one; after deserializing, call [`Simulation::restore_derived`].
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Simulation {
     pub model: Model,
     pub mito: Mitochondria,
+    /// Serialized as its node positions only: the rest is [`Mesh::cylinder`] of the model's
+    /// axon, rebuilt by [`Simulation::restore_derived`].
+    #[serde(with = "mesh_nodes")]
     pub mesh: Mesh,
     /// Velocity of each bead in its last Euler step.
     pub velocity: Vec<DVec3>,
     pub forces: BeadForces,
     pub energies: BeadEnergies,
     /// Deformable axon: the membrane evaluator, its per-term node forces, and the WCA reaction.
+    /// Not serialized: all of it is derived from the mesh's topology or recomputed every step,
+    /// and [`Simulation::restore_derived`] rebuilds it.
+    #[serde(skip)]
     pub membrane: Option<Box<MembraneState>>,
     pub lists: VerletLists,
     pub injector: Injector,
@@ -343,14 +363,10 @@ impl Simulation {
     /// A run at t = 0 with its first injection event done.
     pub fn new(model: Model) -> Result<Self, SimError> {
         let mesh = Mesh::cylinder(&model.axon);
-        let membrane = model.axon.deformable.then(|| {
-            Box::new(MembraneState {
-                evaluator: MembraneEvaluator::new(&mesh),
-                forces: StepForces::default(),
-                wca: vec![DVec3::ZERO; mesh.nodes.len()],
-                next_nodes: mesh.nodes.clone(),
-            })
-        });
+        let membrane = model
+            .axon
+            .deformable
+            .then(|| Box::new(MembraneState::of(&mesh)));
         let injector = Injector::new(&model.protocol, &model.force, &model.axon);
         let mut sim = Self {
             injection_rng: Stream::new(model.seed, Purpose::Injection),
@@ -374,6 +390,29 @@ impl Simulation {
         };
         sim.inject();
         Ok(sim)
+    }
+
+    /// Rebuilds what serialization leaves out (the membrane evaluator and its buffers, from the
+    /// mesh). The evaluator depends only on the mesh's topology and rest geometry, and every
+    /// buffer is overwritten before it is read, so the next step has the same bits as in the
+    /// run that was serialized.
+    pub fn restore_derived(&mut self) -> Result<(), SimError> {
+        let mut mesh = Mesh::cylinder(&self.model.axon);
+        if mesh.nodes.len() != self.mesh.nodes.len() {
+            return Err(SimError::Unsupported(format!(
+                "a saved state with {} membrane nodes for a mesh of {}",
+                self.mesh.nodes.len(),
+                mesh.nodes.len()
+            )));
+        }
+        mesh.nodes = std::mem::take(&mut self.mesh.nodes);
+        self.mesh = mesh;
+        self.membrane = self
+            .model
+            .axon
+            .deformable
+            .then(|| Box::new(MembraneState::of(&self.mesh)));
+        Ok(())
     }
 
     fn inject(&mut self) {
@@ -735,5 +774,34 @@ impl Simulation {
     /// Reference propulsion speed v0 for the relief threshold: the mean of v_a and v_r.
     pub fn reference_speed(&self) -> f64 {
         0.5 * (self.model.force.v_a + self.model.force.v_r)
+    }
+}
+
+/// Serde of [`super::Simulation::mesh`]: the node positions only (the topology and rest geometry
+/// are those of [`Mesh::cylinder`]; [`super::Simulation::restore_derived`] puts the nodes back).
+mod mesh_nodes {
+    use crate::mesh::Mesh;
+    use glam::DVec3;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(mesh: &Mesh, s: S) -> Result<S::Ok, S::Error> {
+        mesh.nodes.serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Mesh, D::Error> {
+        let nodes = Vec::<DVec3>::deserialize(d)?;
+        Ok(Mesh {
+            nodes,
+            triangles: Vec::new(),
+            spectrin: Vec::new(),
+            actin: Vec::new(),
+            hinges: Vec::new(),
+            area0: 0.0,
+            clamped: Vec::new(),
+            rest_nodes: Vec::new(),
+            column_of: Vec::new(),
+            column_x: Vec::new(),
+            radius0: 0.0,
+        })
     }
 }

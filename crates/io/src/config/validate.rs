@@ -159,6 +159,8 @@ impl Config {
             frame_interval: units::time_from_s(r.frame_interval_s),
             membrane_frame_interval: units::time_from_s(r.membrane_frame_interval_s),
             leak_policy: axonjam_core::model::LeakPolicy::from(r.leak_policy).resolve(a.deformable),
+            checkpoint_interval: units::time_from_s(r.checkpoint_interval_s),
+            checkpoint_min_wall_s: r.checkpoint_min_wall_s,
         };
         Model {
             seed: self.seed,
@@ -321,6 +323,7 @@ impl Config {
             ("run.sample_interval_s", r.sample_interval_s),
             ("run.frame_interval_s", r.frame_interval_s),
             ("run.membrane_frame_interval_s", r.membrane_frame_interval_s),
+            ("run.checkpoint_interval_s", r.checkpoint_interval_s),
         ] {
             if value < r.dt_s {
                 return err(format!(
