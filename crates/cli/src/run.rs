@@ -6,9 +6,10 @@ use axonjam_core::model::Model;
 use axonjam_core::sim::{SimError, Simulation};
 use axonjam_io::checkpoint::{self, sha256_hex};
 use axonjam_io::config::{resolved_toml, Config};
+use axonjam_io::lock::DirLock;
 use axonjam_io::results::{Summary, CONFIG_FILE};
 use axonjam_io::run_dir::{
-    clear_run, dir_state, write_config, DirState, RunLock, RunWriter, CHECKPOINT_FILE, RUNAWAY_FILE,
+    clear_run, dir_state, write_config, DirState, RunWriter, CHECKPOINT_FILE, RUNAWAY_FILE,
 };
 use axonjam_io::state_json::StateJson;
 use clap::{ArgAction, Args};
@@ -270,7 +271,7 @@ fn read_checkpoint(out: &Path) -> Result<checkpoint::Checkpoint> {
 
 /// Starts, resumes or extends the run in `out` and runs it to its end.
 pub fn execute(start: Start, out: &Path, trajectory: bool, progress: bool) -> Result<Outcome> {
-    let lock = RunLock::acquire(out).map_err(|e| anyhow!("{e}"))?;
+    let lock = DirLock::acquire(out, "axonjam run").map_err(|e| anyhow!("{e}"))?;
     let state = dir_state(out);
     let d = out.display();
     let (sim, writer, hash) = match start {
@@ -396,7 +397,7 @@ pub fn execute(start: Start, out: &Path, trajectory: bool, progress: bool) -> Re
         }
     };
     let outcome = drive(sim, writer, out, &hash, progress)?;
-    lock.release();
+    drop(lock);
     Ok(outcome)
 }
 

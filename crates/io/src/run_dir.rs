@@ -9,13 +9,14 @@
 //! membrane.pvd, membrane/membrane_NNNNN.{vtu,vtk}   deformable axon: membrane frames
 //! checkpoint.bin      the state to continue the run from (crate::checkpoint)
 //! summary.json        written last: its presence marks a complete run
-//! run.lock            while a process writes the run (locked: a second one is refused)
+//! axonjam.lock        the lock of the process writing the run (a second one is refused; see
+//!                     crate::lock)
 //! ```
 //!
 //! Streams are written to `<name>.part` (the membrane frames to `membrane.part/` and
 //! `membrane.pvd.part`) and renamed when the run completes, and `summary.json` is written
 //! (atomically) after every rename, so a run that was killed or stopped never leaves a directory
-//! that looks complete. At every checkpoint each stream is flushed and synced and its length
+//! that looks complete. At every checkpoint each stream is flushed and its length
 //! recorded; [`RunWriter::resume`] cuts the streams back to those lengths and appends, so a
 //! continued run writes the same bytes as one that never stopped. Every write error names the
 //! file.
@@ -35,8 +36,6 @@ use std::path::{Path, PathBuf};
 
 /// The checkpoint of a run ([`crate::checkpoint`]).
 pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
-/// The lock file of a run being written.
-pub const LOCK_FILE: &str = "run.lock";
 /// The state dumped by a run whose forces blew up.
 pub const RUNAWAY_FILE: &str = "runaway_state.json";
 const CHAINS_FILE: &str = "chain_lengths.csv";
@@ -110,60 +109,6 @@ pub fn clear_run(dir: &Path) -> io::Result<()> {
         }
     }
     Ok(())
-}
-
-/// An exclusive lock on a run directory (`run.lock`), held until dropped or released; the
-/// lock file is removed then (a killed process leaves an unlocked one, which is harmless).
-#[derive(Debug)]
-pub struct RunLock {
-    file: Option<File>,
-    path: PathBuf,
-}
-
-impl RunLock {
-    /// Creates `dir` if needed and locks it; fails at once if another process holds the lock.
-    pub fn acquire(dir: &Path) -> io::Result<Self> {
-        fs::create_dir_all(dir).map_err(|e| {
-            io::Error::new(e.kind(), format!("cannot create {}: {e}", dir.display()))
-        })?;
-        let path = dir.join(LOCK_FILE);
-        let file = OpenOptions::new()
-            .create(true)
-            .truncate(false)
-            .write(true)
-            .open(&path)
-            .map_err(|e| {
-                io::Error::new(e.kind(), format!("cannot open {}: {e}", path.display()))
-            })?;
-        match file.try_lock() {
-            Ok(()) => Ok(Self {
-                file: Some(file),
-                path,
-            }),
-            Err(fs::TryLockError::WouldBlock) => Err(io::Error::new(
-                io::ErrorKind::WouldBlock,
-                format!(
-                    "{} is being written by another axonjam process ({} is locked)",
-                    dir.display(),
-                    path.display()
-                ),
-            )),
-            Err(fs::TryLockError::Error(e)) => Err(io::Error::new(
-                e.kind(),
-                format!("cannot lock {}: {e}", path.display()),
-            )),
-        }
-    }
-
-    /// Removes the lock file and unlocks (as dropping does).
-    pub fn release(self) {}
-}
-
-impl Drop for RunLock {
-    fn drop(&mut self) {
-        let _ = fs::remove_file(&self.path);
-        self.file.take();
-    }
 }
 
 fn part(dir: &Path, name: &str) -> PathBuf {
@@ -704,17 +649,5 @@ mod tests {
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(left, ["notes.txt"]);
-    }
-
-    #[test]
-    fn a_second_lock_is_refused_and_released_on_drop() {
-        let dir = tempfile::tempdir().unwrap();
-        let lock = RunLock::acquire(dir.path()).unwrap();
-        let e = RunLock::acquire(dir.path()).unwrap_err();
-        assert_eq!(e.kind(), io::ErrorKind::WouldBlock);
-        assert!(e.to_string().contains("another axonjam process"), "{e}");
-        drop(lock);
-        assert!(!dir.path().join(LOCK_FILE).exists());
-        RunLock::acquire(dir.path()).unwrap().release();
     }
 }
