@@ -461,7 +461,9 @@ fn a_locked_run_directory_is_refused() {
         "the run ended too soon"
     );
     assert!(
-        !o.status.success() && err.contains("another axonjam process"),
+        !o.status.success()
+            && err.contains("is in use by another process (pid")
+            && err.contains("axonjam run"),
         "{err}"
     );
     child.kill().unwrap();
