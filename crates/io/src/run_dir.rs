@@ -398,20 +398,24 @@ impl RunWriter {
         })
     }
 
-    /// Flushes every stream to the OS and returns the state a checkpoint keeps. The streams are
-    /// not synced to the disk (an fsync per stream would cost more than the checkpoint): a
-    /// killed process loses nothing flushed, and after a power cut a stream shorter than its
-    /// checkpoint is refused by [`resume`](Self::resume).
-    pub fn checkpoint_state(&mut self) -> io::Result<WriterState> {
-        let mut streams = Vec::new();
-        for s in [
+    /// The CSV streams of the run, in file order.
+    fn csv_streams(&mut self) -> impl Iterator<Item = &mut CsvStream> {
+        [
             Some(&mut self.timeseries),
             Some(&mut self.chains),
             self.profile.as_mut(),
         ]
         .into_iter()
         .flatten()
-        {
+    }
+
+    /// Flushes every stream to the OS and returns the state a checkpoint keeps. The streams are
+    /// not synced to the disk (an fsync per stream would cost more than the checkpoint): a
+    /// killed process loses nothing flushed, and after a power cut a stream shorter than its
+    /// checkpoint is refused by [`resume`](Self::resume).
+    pub fn checkpoint_state(&mut self) -> io::Result<WriterState> {
+        let mut streams = Vec::new();
+        for s in self.csv_streams() {
             streams.push((s.name.to_string(), s.flush(false)?));
         }
         Ok(WriterState {
@@ -501,14 +505,7 @@ impl RunWriter {
     /// (`summary.json`).
     pub fn finish(mut self, summary: &Summary) -> io::Result<()> {
         let mut names = Vec::new();
-        for s in [
-            Some(&mut self.timeseries),
-            Some(&mut self.chains),
-            self.profile.as_mut(),
-        ]
-        .into_iter()
-        .flatten()
-        {
+        for s in self.csv_streams() {
             s.flush(true)?;
             names.push(s.name);
         }
