@@ -266,6 +266,14 @@ pub struct GsdWriter {
     file: File,
     path: PathBuf,
     part: PathBuf,
+    /// Everything about the file but its handle: what a checkpoint keeps.
+    state: GsdState,
+}
+
+/// What a [`GsdWriter`] knows of its `.part` file, kept by a checkpoint to continue it later
+/// ([`GsdWriter::state`], [`GsdWriter::resume`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GsdState {
     header: GsdHeader,
     /// Every index entry written so far, in file order (sorted by frame, then id).
     index: Vec<IndexEntry>,
@@ -274,18 +282,6 @@ pub struct GsdWriter {
     /// Bytes of the name list as it stands (names with their terminators).
     namelist_used: usize,
     /// End of file (next data location).
-    file_size: u64,
-    frames: u64,
-}
-
-/// What a checkpoint keeps of a [`GsdWriter`] to continue its `.part` file later
-/// ([`GsdWriter::state`], [`GsdWriter::resume`]).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct GsdState {
-    header: GsdHeader,
-    index: Vec<IndexEntry>,
-    names: Vec<String>,
-    namelist_used: usize,
     file_size: u64,
     frames: u64,
 }
@@ -328,26 +324,21 @@ impl GsdWriter {
             file,
             path: path.to_path_buf(),
             part,
-            header,
-            index: Vec::new(),
-            names: Vec::new(),
-            namelist_used: 0,
-            file_size,
-            frames: 0,
+            state: GsdState {
+                header,
+                index: Vec::new(),
+                names: Vec::new(),
+                namelist_used: 0,
+                file_size,
+                frames: 0,
+            },
         })
     }
 
     /// The writer's state after the frames written so far (the file itself is not flushed: the
     /// writer does not buffer).
     pub fn state(&self) -> GsdState {
-        GsdState {
-            header: self.header.clone(),
-            index: self.index.clone(),
-            names: self.names.clone(),
-            namelist_used: self.namelist_used,
-            file_size: self.file_size,
-            frames: self.frames,
-        }
+        self.state.clone()
     }
 
     /// Continues `<path>.part` as it was when `state` was taken: the file is cut back to that
@@ -395,12 +386,7 @@ impl GsdWriter {
             file,
             path: path.to_path_buf(),
             part,
-            header: state.header,
-            index: state.index,
-            names: state.names,
-            namelist_used: state.namelist_used,
-            file_size: state.file_size,
-            frames: state.frames,
+            state,
         })
     }
 
@@ -416,7 +402,7 @@ impl GsdWriter {
 
     /// Number of frames written so far.
     pub fn frames(&self) -> u64 {
-        self.frames
+        self.state.frames
     }
 
     /// Append one frame. On a validation error (`InvalidInput`) nothing is written and the writer
@@ -428,7 +414,7 @@ impl GsdWriter {
             entries: Vec::new(),
             data: Vec::new(),
         };
-        let frame = self.frames;
+        let frame = self.state.frames;
 
         // configuration
         self.chunk(
@@ -555,14 +541,14 @@ impl GsdWriter {
 
     /// Register `name` (new names are only committed to the file in [`commit`](Self::commit)).
     fn name_id(&mut self, name: &str) -> io::Result<u16> {
-        if let Some(i) = self.names.iter().position(|s| s == name) {
+        if let Some(i) = self.state.names.iter().position(|s| s == name) {
             return Ok(i as u16);
         }
-        if self.names.len() >= u16::MAX as usize {
+        if self.state.names.len() >= u16::MAX as usize {
             return Err(invalid("GSD name list full".into()));
         }
-        self.names.push(name.to_string());
-        Ok((self.names.len() - 1) as u16)
+        self.state.names.push(name.to_string());
+        Ok((self.state.names.len() - 1) as u16)
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -594,7 +580,7 @@ impl GsdWriter {
     /// Write the frame's data, then the name list, then the index entries; a block that has to
     /// grow is written whole at the end of the file and then the header repointed to it.
     fn commit(&mut self, mut fb: FrameBuf) -> io::Result<()> {
-        let data_start = self.file_size;
+        let data_start = self.state.file_size;
         for e in &mut fb.entries {
             // zero-length chunks still get a nonzero location (location 0 ends the index)
             e.location += data_start as i64;
@@ -602,69 +588,70 @@ impl GsdWriter {
         fb.entries.sort_by_key(|e| e.id);
         self.file.seek(SeekFrom::Start(data_start))?;
         self.file.write_all(&fb.data)?;
-        self.file_size += fb.data.len() as u64;
+        self.state.file_size += fb.data.len() as u64;
 
         // name list
         let bytes: Vec<u8> = self
+            .state
             .names
             .iter()
             .flat_map(|s| s.bytes().chain(std::iter::once(0)))
             .collect();
-        if bytes.len() != self.namelist_used {
-            let allocated = self.header.namelist_allocated_entries as usize * NAME_UNIT;
+        if bytes.len() != self.state.namelist_used {
+            let allocated = self.state.header.namelist_allocated_entries as usize * NAME_UNIT;
             // keep at least one 0 byte after the last name: it ends the list and the block
             if bytes.len() < allocated {
-                let at = self.header.namelist_location + self.namelist_used as u64;
+                let at = self.state.header.namelist_location + self.state.namelist_used as u64;
                 self.file.seek(SeekFrom::Start(at))?;
-                self.file.write_all(&bytes[self.namelist_used..])?;
+                self.file.write_all(&bytes[self.state.namelist_used..])?;
             } else {
                 let size = (bytes.len() + 1).div_ceil(NAME_UNIT).max(1) * NAME_UNIT * 2;
                 let mut block = bytes.clone();
                 block.resize(size, 0);
-                self.file.seek(SeekFrom::Start(self.file_size))?;
+                self.file.seek(SeekFrom::Start(self.state.file_size))?;
                 self.file.write_all(&block)?;
-                self.header.namelist_location = self.file_size;
-                self.header.namelist_allocated_entries = (size / NAME_UNIT) as u64;
-                self.file_size += size as u64;
+                self.state.header.namelist_location = self.state.file_size;
+                self.state.header.namelist_allocated_entries = (size / NAME_UNIT) as u64;
+                self.state.file_size += size as u64;
                 // repoint now: the old index stays valid with the (longer) new name list, but
                 // new entries must not reference names the header cannot reach
                 self.write_header()?;
             }
-            self.namelist_used = bytes.len();
+            self.state.namelist_used = bytes.len();
         }
 
         // index
-        let first_new = self.index.len();
-        self.index.extend_from_slice(&fb.entries);
-        let allocated = self.header.index_allocated_entries as usize;
+        let first_new = self.state.index.len();
+        self.state.index.extend_from_slice(&fb.entries);
+        let allocated = self.state.header.index_allocated_entries as usize;
         // keep one free slot so that a location-0 entry always ends the list (as gsd.c does)
-        if self.index.len() < allocated {
-            let at = self.header.index_location + (first_new * INDEX_ENTRY_SIZE) as u64;
+        if self.state.index.len() < allocated {
+            let at = self.state.header.index_location + (first_new * INDEX_ENTRY_SIZE) as u64;
             let bytes: Vec<u8> = fb.entries.iter().flat_map(|e| e.to_bytes()).collect();
             self.file.seek(SeekFrom::Start(at))?;
             self.file.write_all(&bytes)?;
         } else {
             let mut new_alloc = allocated.max(1) * 2;
-            while new_alloc <= self.index.len() {
+            while new_alloc <= self.state.index.len() {
                 new_alloc *= 2;
             }
-            let mut block: Vec<u8> = self.index.iter().flat_map(|e| e.to_bytes()).collect();
+            let mut block: Vec<u8> = self.state.index.iter().flat_map(|e| e.to_bytes()).collect();
             block.resize(new_alloc * INDEX_ENTRY_SIZE, 0);
-            self.file.seek(SeekFrom::Start(self.file_size))?;
+            self.file.seek(SeekFrom::Start(self.state.file_size))?;
             self.file.write_all(&block)?;
-            self.header.index_location = self.file_size;
-            self.header.index_allocated_entries = new_alloc as u64;
-            self.file_size += block.len() as u64;
+            self.state.header.index_location = self.state.file_size;
+            self.state.header.index_allocated_entries = new_alloc as u64;
+            self.state.file_size += block.len() as u64;
             self.write_header()?;
         }
-        self.frames += 1;
+        self.state.frames += 1;
         Ok(())
     }
 
     /// Rewrite the header (after the blocks it points to are in place).
     fn write_header(&mut self) -> io::Result<()> {
         self.file.seek(SeekFrom::Start(0))?;
-        self.file.write_all(&self.header.to_bytes()?)
+        self.file.write_all(&self.state.header.to_bytes()?)
     }
 
     /// Flush, fsync, rename `<path>.part` to `path` and fsync the directory.
