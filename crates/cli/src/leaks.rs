@@ -51,7 +51,8 @@ pub fn check(samples: &[Sample], sim: &Simulation, out: &Path, bar: &ProgressBar
     let Some((last, earlier)) = samples.split_last() else {
         return Ok(());
     };
-    if last.leaked_beads == 0 || earlier.iter().any(|s| s.leaked_beads > 0) {
+    // From the newest back: in a leaking run the sample before is usually leaky too.
+    if last.leaked_beads == 0 || earlier.iter().rev().any(|s| s.leaked_beads > 0) {
         return Ok(());
     }
     let what = describe(last, sim).unwrap_or_else(|| {
