@@ -3,10 +3,11 @@
 //! draws the figures into DIR/figures/ (`axonjam_viz::plot`) and writes DIR/REPRODUCTION.md from
 //! their data (`axonjam_analysis::claims`). See docs/reproduction.md.
 
-use crate::sweep::{sweep, SweepArgs};
+use crate::sweep::{prepare, run_all, SweepArgs};
 use anyhow::{bail, Context, Result};
 use axonjam_analysis::claims::{write_report, PRESETS};
 use axonjam_io::results::Summary;
+use axonjam_io::sweep::{run_config, PlannedRun};
 use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -134,6 +135,24 @@ fn run_seconds(sweep_dir: &Path) -> (usize, f64) {
         .fold((0, 0.0), |(n, s), w| (n + 1, s + w))
 }
 
+/// A run's expected cost for ordering, in step units: its steps, a deformable axon's weighted by
+/// its membrane's share of a step. An unreadable config costs nothing here (the run reports it).
+fn expected_cost(run: &PlannedRun) -> f64 {
+    let Ok(model) = run_config(run).and_then(|c| c.to_model()) else {
+        return 0.0;
+    };
+    let steps = model.run.t_max / model.run.dt;
+    if model.axon.deformable {
+        steps * DEFORMABLE_STEP_COST
+    } else {
+        steps
+    }
+}
+
+/// A deformable step's cost in fixed-axon steps of the paper's system (`axonjam bench`: the
+/// dense default's two axons), for ordering only.
+const DEFORMABLE_STEP_COST: f64 = 30.0;
+
 fn git_commit() -> Option<String> {
     let out = std::process::Command::new("git")
         .args(["rev-parse", "--short", "HEAD"])
@@ -187,39 +206,61 @@ pub fn reproduce(args: ReproduceArgs) -> Result<()> {
     std::fs::create_dir_all(args.out.join("presets"))
         .with_context(|| format!("cannot create {}", args.out.display()))?;
 
+    // Every preset's sweep directory is prepared first, then all their pending runs go through
+    // one pool, the most expensive first, so that no preset's last long run leaves a core idle
+    // while the next preset waits.
     let mut errors = Vec::new();
-    let mut walls = Vec::new();
-    let mut run_time = Vec::new();
+    let mut prepared = Vec::new();
     for name in &presets {
-        let t0 = Instant::now();
         let mut text = preset_text(name, args.preset_dir.as_deref())?;
         if let Some(r) = args.replicates {
             text = with_replicates(&text, r).with_context(|| format!("preset {name}"))?;
         }
         let file = args.out.join("presets").join(format!("{name}.toml"));
         std::fs::write(&file, &text).with_context(|| format!("cannot write {}", file.display()))?;
-        let result = sweep(SweepArgs {
+        let sweep_args = SweepArgs {
             file,
             out: Some(args.out.join(name)),
             jobs: args.jobs,
             aggregate_only: false,
             trajectory: false,
-        });
-        let wall = t0.elapsed().as_secs_f64();
-        walls.push(format!("{name} {wall:.0} s"));
-        run_time.push((name.to_string(), run_seconds(&args.out.join(name))));
-        if let Err(e) = result {
-            if e.is::<crate::run::Interrupted>() {
-                return Err(crate::run::Interrupted(format!(
-                    "interrupted in preset {name}; `axonjam reproduce` with the same arguments \
-                     resumes"
-                ))
-                .into());
+        };
+        match prepare(&sweep_args) {
+            Ok(p) => prepared.push((*name, p)),
+            Err(e) => {
+                eprintln!("{name}: {e:#}");
+                errors.push(format!("{name}: {e:#}"));
             }
+        }
+    }
+    let mut pending: Vec<(f64, (&Path, &PlannedRun))> = prepared
+        .iter()
+        .flat_map(|(_, p)| p.pending())
+        .map(|run| (expected_cost(run.1), run))
+        .collect();
+    // Longest first; ties keep the report order.
+    pending.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let pending: Vec<(&Path, &PlannedRun)> = pending.into_iter().map(|(_, r)| r).collect();
+    let total: usize = prepared.iter().map(|(_, p)| p.plan.runs.len()).sum();
+    run_all(&pending, total, total - pending.len(), args.jobs, false)?;
+    if crate::run::interrupted() {
+        return Err(crate::run::Interrupted(
+            "interrupted: the unfinished runs are checkpointed; `axonjam reproduce` with the \
+             same arguments resumes them"
+                .into(),
+        )
+        .into());
+    }
+    let mut run_time = Vec::new();
+    for (name, p) in prepared {
+        let dir = p.out.clone();
+        if let Err(e) = p.finish() {
             eprintln!("{name}: {e:#}");
             errors.push(format!("{name}: {e:#}"));
         }
+        run_time.push((name.to_string(), run_seconds(&dir)));
     }
+    let runs_wall = start.elapsed().as_secs_f64();
 
     // Figures: the paper's panels from the same directories (axonjam_viz::plot, as `axonjam plot`).
     let figures = match axonjam_viz::plot::plot_dir(&args.out, None) {
@@ -246,14 +287,13 @@ pub fn reproduce(args: ReproduceArgs) -> Result<()> {
     let command: Vec<String> = std::env::args().collect();
     let mut header = format!(
         "Written by `axonjam reproduce` from the sweep directories next to this file.\n\n\
-         - command: `{}`\n- presets: {}\n- replicates: {}\n- wall time: {wall:.0} s ({}) on {cores} \
-         cores, --jobs {}\n",
+         - command: `{}`\n- presets: {}\n- replicates: {}\n- wall time: {wall:.0} s (the runs \
+         {runs_wall:.0} s, then the figures and this report) on {cores} cores, --jobs {}\n",
         command.join(" "),
         presets.join(", "),
         args.replicates
             .map(|r| format!("{r} per condition (--replicates; the presets say 10)"))
             .unwrap_or_else(|| "as in the presets (10)".into()),
-        walls.join(", "),
         args.jobs
             .map(|j| j.to_string())
             .unwrap_or_else(|| "all cores".into()),
@@ -292,4 +332,38 @@ pub fn reproduce(args: ReproduceArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::BTreeMap;
+
+    fn run(overrides: &[(&str, toml::Value)]) -> PlannedRun {
+        PlannedRun {
+            index: 0,
+            point: 0,
+            replicate: 0,
+            seed: 1,
+            overrides: overrides
+                .iter()
+                .map(|(k, v)| (k.to_string(), v.clone()))
+                .collect::<BTreeMap<_, _>>(),
+            dir: "runs/p000-r00".into(),
+        }
+    }
+
+    #[test]
+    fn runs_are_ordered_by_steps_and_axon() {
+        let fixed_30 = expected_cost(&run(&[("run.t_max_s", 30.into())]));
+        let fixed_10 = expected_cost(&run(&[("run.t_max_s", 10.into())]));
+        let deformable_10 = expected_cost(&run(&[
+            ("run.t_max_s", 10.into()),
+            ("axon.deformable", true.into()),
+        ]));
+        let bad = expected_cost(&run(&[("run.t_max_s", (-1).into())]));
+        assert!((fixed_30 - 30_000.0).abs() < 1e-6, "{fixed_30}");
+        assert!(fixed_10 < fixed_30 && fixed_30 < deformable_10);
+        assert_eq!(bad, 0.0);
+    }
 }

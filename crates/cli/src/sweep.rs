@@ -71,6 +71,40 @@ pub fn main(cmd: SweepCommand) -> Result<()> {
 }
 
 pub fn sweep(args: SweepArgs) -> Result<()> {
+    let prepared = prepare(&args)?;
+    if !args.aggregate_only {
+        let pending: Vec<(&Path, &PlannedRun)> = prepared.pending().collect();
+        run_all(
+            &pending,
+            prepared.plan.runs.len(),
+            prepared.skipped,
+            args.jobs,
+            args.trajectory,
+        )?;
+        if crate::run::interrupted() {
+            return Err(interrupted(&prepared.out));
+        }
+    }
+    prepared.finish()
+}
+
+/// A sweep directory made ready to run: locked, its plan written, the runs still to do found.
+pub struct Prepared {
+    pub out: PathBuf,
+    pub plan: Plan,
+    /// Indices into `plan.runs` of the runs still to do.
+    pending: Vec<usize>,
+    skipped: usize,
+    resumed: usize,
+    aggregate_only: bool,
+    start: Instant,
+    // One sweep at a time in a directory; held until this is dropped (or the process dies), so a
+    // second sweep on `out` refuses before it reads or writes anything there.
+    _lock: DirLock,
+}
+
+/// Locks the sweep directory of `args`, checks and writes its plan and finds the pending runs.
+pub fn prepare(args: &SweepArgs) -> Result<Prepared> {
     let start = Instant::now();
     let spec = SweepSpec::load(&args.file).map_err(|e| anyhow!("{}", e.message()))?;
     let plan = spec
@@ -87,10 +121,9 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
             args.file.display()
         );
     }
-    // One sweep at a time in a directory; held until this function returns (or the process
-    // dies), so a second sweep on `out` refuses before it reads or writes anything there.
-    let _lock = DirLock::acquire(&out, "axonjam sweep").map_err(|e| anyhow!("{e}"))?;
+    let lock = DirLock::acquire(&out, "axonjam sweep").map_err(|e| anyhow!("{e}"))?;
     check_existing_plan(&out, &plan, &args.file)?;
+    let (mut pending, mut skipped, mut resumed) = (Vec::new(), 0, 0);
     if !args.aggregate_only {
         plan.write(&out)
             .with_context(|| format!("cannot write {}", out.join(PLAN_FILE).display()))?;
@@ -98,88 +131,116 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
             write_atomic(&out.join("sweep.toml"), &text)
                 .with_context(|| format!("cannot write {}", out.join("sweep.toml").display()))?;
         }
-    }
-
-    let mut skipped = 0;
-    let mut ran = 0;
-    let mut resumed = 0;
-    if !args.aggregate_only {
-        let (pending, complete) = pending_runs(&out, plan.runs.iter())?;
-        skipped = complete;
-        ran = pending.len();
+        (pending, skipped) = pending_runs(&out, plan.runs.iter().enumerate())?;
         resumed = pending
             .iter()
-            .filter(|r| out.join(&r.dir).join(CHECKPOINT_FILE).exists())
+            .filter(|&&i| out.join(&plan.runs[i].dir).join(CHECKPOINT_FILE).exists())
             .count();
-        run_all(
-            &out,
-            &pending,
-            plan.runs.len(),
-            skipped,
-            args.jobs,
-            args.trajectory,
-        )?;
+    }
+    Ok(Prepared {
+        out,
+        plan,
+        pending,
+        skipped,
+        resumed,
+        aggregate_only: args.aggregate_only,
+        start,
+        _lock: lock,
+    })
+}
+
+impl Prepared {
+    /// The runs still to do, each with its sweep directory.
+    pub fn pending(&self) -> impl Iterator<Item = (&Path, &PlannedRun)> {
+        self.pending
+            .iter()
+            .map(|&i| (self.out.as_path(), &self.plan.runs[i]))
     }
 
-    let wall = start.elapsed().as_secs_f64();
-    let report = aggregate(&out, &plan, (!args.aggregate_only).then_some(wall))
-        .with_context(|| format!("cannot aggregate {}", out.display()))?;
-    let mut line = format!(
-        "{}: {} runs ({} points × {} replicates): {} complete",
-        out.display(),
-        report.runs,
-        plan.points.len(),
-        plan.replicates,
-        report.complete,
-    );
-    if !args.aggregate_only {
-        let from = if resumed > 0 {
-            format!(", {resumed} from checkpoints")
-        } else {
-            String::new()
-        };
-        line.push_str(&format!(
-            " ({ran} run now, {skipped} already complete{from})"
-        ));
-    }
-    if !report.missing.is_empty() {
-        line.push_str(&format!(", {} not run", report.missing.len()));
-    }
-    line.push_str(&format!(
-        ", {} failed; conditions.csv, conditions_summary.csv, aggregate/ in {wall:.1} s",
-        report.failed.len()
-    ));
-    println!("{line}");
-    if let Some((_, dir, msg)) = report.failed.first() {
-        bail!(
-            "{} of {} runs failed (messages in runs/*/FAILED); first: {}: {msg}",
-            report.failed.len(),
+    /// Aggregates the complete runs, prints the sweep's line, and fails if a run failed.
+    pub fn finish(self) -> Result<()> {
+        let Prepared {
+            out,
+            plan,
+            pending,
+            skipped,
+            resumed,
+            aggregate_only,
+            start,
+            _lock,
+        } = self;
+        let wall = start.elapsed().as_secs_f64();
+        let report = aggregate(&out, &plan, (!aggregate_only).then_some(wall))
+            .with_context(|| format!("cannot aggregate {}", out.display()))?;
+        let mut line = format!(
+            "{}: {} runs ({} points × {} replicates): {} complete",
+            out.display(),
             report.runs,
-            out.join(dir).display()
+            plan.points.len(),
+            plan.replicates,
+            report.complete,
         );
+        if !aggregate_only {
+            let from = if resumed > 0 {
+                format!(", {resumed} from checkpoints")
+            } else {
+                String::new()
+            };
+            let ran = pending.len();
+            line.push_str(&format!(
+                " ({ran} run now, {skipped} already complete{from})"
+            ));
+        }
+        if !report.missing.is_empty() {
+            line.push_str(&format!(", {} not run", report.missing.len()));
+        }
+        line.push_str(&format!(
+            ", {} failed; conditions.csv, conditions_summary.csv, aggregate/ in {wall:.1} s",
+            report.failed.len()
+        ));
+        println!("{line}");
+        if let Some((_, dir, msg)) = report.failed.first() {
+            bail!(
+                "{} of {} runs failed (messages in runs/*/FAILED); first: {}: {msg}",
+                report.failed.len(),
+                report.runs,
+                out.join(dir).display()
+            );
+        }
+        Ok(())
     }
-    Ok(())
+}
+
+/// The error of an interrupted sweep of `out`.
+fn interrupted(out: &Path) -> anyhow::Error {
+    crate::run::Interrupted(format!(
+        "interrupted: the sweep's unfinished runs in {} are checkpointed; the same command \
+         again resumes them",
+        out.display()
+    ))
+    .into()
 }
 
 /// The runs still to do (wiping the directories of failed ones; incomplete ones continue from
 /// their checkpoints) and the number already complete.
+/// `runs` are (index in the plan, run); the indices of the pending ones are returned.
 fn pending_runs<'a>(
     out: &Path,
-    runs: impl Iterator<Item = &'a PlannedRun>,
-) -> Result<(Vec<&'a PlannedRun>, usize)> {
+    runs: impl IntoIterator<Item = (usize, &'a PlannedRun)>,
+) -> Result<(Vec<usize>, usize)> {
     let mut pending = Vec::new();
     let mut complete = 0;
-    for run in runs {
+    for (i, run) in runs {
         let dir = out.join(&run.dir);
         match run_status(&dir) {
             RunStatus::Complete => complete += 1,
             // continued from its checkpoint (or started again without a usable one)
-            RunStatus::Missing | RunStatus::Incomplete => pending.push(run),
+            RunStatus::Missing | RunStatus::Incomplete => pending.push(i),
             RunStatus::Failed(_) => {
                 std::fs::remove_dir_all(&dir).with_context(|| {
                     format!("cannot remove the incomplete run {}", dir.display())
                 })?;
-                pending.push(run);
+                pending.push(i);
             }
         }
     }
@@ -205,12 +266,12 @@ fn check_existing_plan(out: &Path, plan: &Plan, file: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Runs `pending` in parallel over runs (`--jobs` threads), each run single-threaded inside, with
-/// one progress bar for the whole sweep. A failed run writes `FAILED` and the others go on.
-/// Returns the number of failed runs.
-fn run_all(
-    out: &Path,
-    pending: &[&PlannedRun],
+/// Runs `pending` (each with its sweep directory) in parallel over runs (`--jobs` threads), each
+/// run single-threaded inside, in the given order, with one progress bar for all of them. A
+/// failed run writes `FAILED` and the others go on; an interrupt stops taking new runs (the
+/// caller reports it). Returns the number of failed runs.
+pub fn run_all(
+    pending: &[(&Path, &PlannedRun)],
     total: usize,
     done_before: usize,
     jobs: Option<usize>,
@@ -226,7 +287,7 @@ fn run_all(
     bar.set_position(done_before as u64);
     let failures = AtomicUsize::new(0);
     // Plain worker threads, not a rayon pool: see crates/cli/src/workers.rs.
-    crate::workers::map_bounded(pending, jobs, |run| {
+    crate::workers::map_bounded(pending, jobs, |&(out, run)| {
         if crate::run::interrupted() {
             return;
         }
@@ -257,14 +318,6 @@ fn run_all(
         bar.inc(1);
     });
     bar.finish_and_clear();
-    if crate::run::interrupted() {
-        return Err(crate::run::Interrupted(format!(
-            "interrupted: the sweep's unfinished runs in {} are checkpointed; the same command \
-             again resumes them",
-            out.display()
-        ))
-        .into());
-    }
     Ok(failures.into_inner())
 }
 
@@ -572,16 +625,14 @@ pub fn run_task(dir: &Path, task: usize) -> Result<()> {
         );
     };
     let runs: Vec<&PlannedRun> = indices.iter().map(|&i| &plan.runs[i]).collect();
-    let (pending, complete) = pending_runs(dir, runs.iter().copied())?;
+    let (pending, complete) = pending_runs(dir, indices.iter().map(|&i| (i, &plan.runs[i])))?;
     let ran = pending.len();
-    let failed = run_all(
-        dir,
-        &pending,
-        runs.len(),
-        complete,
-        Some(1),
-        tasks.trajectory,
-    )?;
+    let pending: Vec<(&Path, &PlannedRun)> =
+        pending.iter().map(|&i| (dir, &plan.runs[i])).collect();
+    let failed = run_all(&pending, runs.len(), complete, Some(1), tasks.trajectory)?;
+    if crate::run::interrupted() {
+        return Err(interrupted(dir));
+    }
     let names: Vec<&str> = runs.iter().map(|r| r.dir.as_str()).collect();
     println!(
         "{} task {task}: {} runs ({}): {ran} run now, {complete} already complete, {failed} \
