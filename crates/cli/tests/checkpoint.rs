@@ -204,6 +204,24 @@ fn killed_deformable_run_resumes_with_its_membrane_frames() {
     assert_same_run(&reference, &killed);
 }
 
+/// The same with the membrane clock at k = 7: checkpoints every 20 steps fall inside blocks, so
+/// the resumed run must carry the block's WCA impulse to give the same files.
+#[test]
+fn killed_deformable_run_resumes_within_a_membrane_block() {
+    let tmp = tempfile::tempdir().unwrap();
+    let clock = ["--set", "run.membrane_interval_steps=7"];
+    let reference = tmp.path().join("reference");
+    let mut direct = args(&["run", "--out", s(&reference)], &DEFORMABLE);
+    direct.extend(clock);
+    ok(&direct, tmp.path());
+    let killed = tmp.path().join("killed");
+    let mut first = args(&["run", "--out", s(&killed)], &DEFORMABLE);
+    first.extend(clock);
+    let kills = run_with_kills(&first, &killed, &[2, 6, 12, 20]);
+    assert!(kills >= 2, "only {kills} kills landed: make the run longer");
+    assert_same_run(&reference, &killed);
+}
+
 /// What a kill during a checkpoint write leaves (the previous checkpoint, a torn temporary
 /// file, streams longer than the checkpoint says) resumes to the same bytes.
 #[test]

@@ -255,6 +255,10 @@ pub struct RunSpec {
     pub checkpoint_interval: f64,
     /// Least wall-clock time between two checkpoints of `checkpoint_interval` (seconds).
     pub checkpoint_min_wall_s: f64,
+    /// Deformable axon: the membrane nodes move every this many steps (k >= 1), by k·dt, under
+    /// the membrane forces and the bead–node WCA reaction averaged over the k steps
+    /// (`crate::sim` "membrane clock"); 1 moves them every step.
+    pub membrane_interval: u64,
 }
 
 impl RunSpec {
@@ -268,6 +272,7 @@ impl RunSpec {
             leak_policy: LeakPolicy::Error,
             checkpoint_interval: 5.0,
             checkpoint_min_wall_s: 10.0,
+            membrane_interval: 1,
         }
     }
 }
@@ -299,6 +304,15 @@ impl Model {
         }
     }
 
+    /// Largest stable step k·dt of the membrane nodes and the term that sets it (see
+    /// [`membrane_step_limits`]); infinite for a fixed axon.
+    pub fn max_stable_membrane_step(&self) -> (f64, &'static str) {
+        membrane_step_limits(&self.force, &self.axon).into_iter().fold(
+            (f64::INFINITY, "none"),
+            |acc, (dt, name)| if dt < acc.0 { (dt, name) } else { acc },
+        )
+    }
+
     /// Largest stable explicit-Euler step, from the stiffest term (see [`stability_limits`]).
     pub fn max_stable_dt(&self) -> (f64, &'static str) {
         stability_limits(&self.force, &self.axon).into_iter().fold(
@@ -312,6 +326,28 @@ impl Model {
             },
         )
     }
+}
+
+/// Bounds on the membrane nodes' step k·dt of a deformable axon whose nodes move every k steps
+/// (`run.membrane_interval_steps`): the explicit-Euler bound 2γ_a/k_eff of the membrane springs
+/// (4k_A, 12k_S, as in [`stability_limits`]) and of the bead–node WCA on a node held still by its
+/// bead, 2γ_a/(4φ0·114/r_m²). Empty for a fixed axon.
+pub fn membrane_step_limits(force: &ForceParams, axon: &AxonSpec) -> Vec<(f64, &'static str)> {
+    if !axon.deformable {
+        return Vec::new();
+    }
+    let k_wca = 4.0 * force.phi0 * 114.0 / (force.r_m * force.r_m);
+    vec![
+        (
+            2.0 * force.gamma_a / (4.0 * force.k_a),
+            "membrane.actin_n_per_m",
+        ),
+        (
+            2.0 * force.gamma_a / (6.0 * 2.0 * force.k_s),
+            "membrane.spectrin_n_per_m",
+        ),
+        (2.0 * force.gamma_a / k_wca, "membrane.wca_energy_j"),
+    ]
 }
 
 /// Explicit-Euler stability bound of each stiff term: for dx/dt = −(k/γ)x the step must satisfy

@@ -9,6 +9,10 @@
 //! recorded for observables is the one of the Euler step, or for a sub-stepped step the bead's
 //! displacement over the step divided by dt (free propulsion for a bead injected this step).
 
+mod mts;
+
+pub use mts::MembraneClock;
+
 use crate::force::membrane::{MembraneEvaluator, MembraneForces, StepForces};
 use crate::force::pair::{add_cross, add_pairs};
 use crate::force::{bend, spring, steric::Steric, wca::Wca};
@@ -172,8 +176,12 @@ fn runs_away(moved2: f64, limit2: f64) -> bool {
 /// per-term forces are evaluated again here, at the positions of the failed step (the integrator
 /// writes the new positions to a second buffer and has not swapped it in), since a step keeps only
 /// the sums it integrates.
+///
+/// With the membrane clock (k > 1) `h` is the nodes' step k·dt and `wca` the reaction averaged
+/// over the block (impulse / k).
 fn node_runaway(
-    m: &mut MembraneState,
+    evaluator: &mut MembraneEvaluator,
+    wca: DVec3,
     nodes: &[DVec3],
     params: &crate::model::ForceParams,
     i: usize,
@@ -181,13 +189,13 @@ fn node_runaway(
     (h, step, time): (f64, u64, f64),
 ) -> SimError {
     let mut f = MembraneForces::zeros(nodes.len());
-    m.evaluator.evaluate_positions(nodes, params, &mut f);
+    evaluator.evaluate_positions(nodes, params, &mut f);
     let terms = [
         ("bending", f.bending[i]),
         ("area", f.area[i]),
         ("spectrin", f.spectrin[i]),
         ("actin", f.actin[i]),
-        ("wca", m.wca[i]),
+        ("wca", wca),
     ];
     let (term, f) =
         terms
@@ -344,6 +352,9 @@ pub struct Simulation {
     /// and [`Simulation::restore_derived`] rebuilds it.
     #[serde(skip)]
     pub membrane: Option<Box<MembraneState>>,
+    /// Deformable axon whose nodes move every k > 1 steps (`RunSpec::membrane_interval`): the
+    /// WCA impulse of the current block ([`mts`]).
+    pub clock: Option<MembraneClock>,
     pub lists: VerletLists,
     pub injector: Injector,
     pub counters: Counters,
@@ -368,7 +379,13 @@ impl Simulation {
             .deformable
             .then(|| Box::new(MembraneState::of(&mesh)));
         let injector = Injector::new(&model.protocol, &model.force, &model.axon);
+        let clock = model
+            .axon
+            .deformable
+            .then(|| MembraneClock::new(model.run.membrane_interval, mesh.nodes.len()))
+            .flatten();
         let mut sim = Self {
+            clock,
             injection_rng: Stream::new(model.seed, Purpose::Injection),
             fission_rng: Stream::new(model.seed, Purpose::Fission),
             fusion_rng: Stream::new(model.seed, Purpose::Fusion),
@@ -481,14 +498,40 @@ impl Simulation {
                     wca,
                     ..
                 } = membrane;
-                let (bead_side, ()) = rayon::join(
-                    || {
-                        wca.iter_mut().for_each(|f| *f = DVec3::ZERO);
-                        beads(Some(&mut wca[..]))
-                    },
-                    || evaluator.evaluate_for_step(&mesh.nodes, p, forces),
-                );
-                bead_side
+                match self.clock.as_mut() {
+                    None => {
+                        let (bead_side, ()) = rayon::join(
+                            || {
+                                wca.iter_mut().for_each(|f| *f = DVec3::ZERO);
+                                beads(Some(&mut wca[..]))
+                            },
+                            || evaluator.evaluate_for_step(&mesh.nodes, p, forces),
+                        );
+                        bead_side
+                    }
+                    // The membrane clock: the reactions add up in the block's impulse (in a
+                    // retried step, in `wca`, weighed in per sub-step), and the membrane is
+                    // evaluated once, on the block's last step, at the nodes the block saw (a
+                    // retry keeps that evaluation: the nodes have not moved).
+                    Some(clock) => {
+                        let evaluate = clock.moves_nodes(self.step) && !clock.retrying;
+                        let target = if clock.retrying {
+                            wca.iter_mut().for_each(|f| *f = DVec3::ZERO);
+                            &mut wca[..]
+                        } else {
+                            &mut clock.impulse[..]
+                        };
+                        if evaluate {
+                            let (bead_side, ()) = rayon::join(
+                                || beads(Some(target)),
+                                || evaluator.evaluate_for_step(&mesh.nodes, p, forces),
+                            );
+                            bead_side
+                        } else {
+                            beads(Some(target))
+                        }
+                    }
+                }
             }
         };
         if rebuilt {
@@ -503,7 +546,7 @@ impl Simulation {
     pub fn step(&mut self) -> Result<(), SimError> {
         let dt = self.model.run.dt;
         self.compute_forces();
-        if let Err(runaway) = self.integrate(dt) {
+        if let Err(runaway) = self.integrate(dt, true) {
             self.retry_in_substeps(dt, runaway)?;
         }
         self.step += 1;
@@ -518,11 +561,37 @@ impl Simulation {
     /// k = 1, 2, …, [`MAX_SUBSTEP_HALVINGS`], until one division runs through. Each sub-step is a
     /// force evaluation and an integration of beads and nodes, exactly a step of dt/2^k without
     /// the lifecycle events. The recorded velocity becomes the displacement over the step / dt.
-    fn retry_in_substeps(&mut self, dt: f64, mut runaway: SimError) -> Result<(), SimError> {
+    fn retry_in_substeps(&mut self, dt: f64, runaway: SimError) -> Result<(), SimError> {
         // A failed integration moves nothing, so this is the state at the start of the step, and
         // the forces of the failed attempt are those of the first sub-step.
         let start_beads = self.mito.pos.clone();
         let start_nodes = self.membrane.is_some().then(|| self.mesh.nodes.clone());
+        if self.clock.is_some() {
+            // The reactions of the failed attempt, again, into the per-step buffer: the impulse
+            // before the step is the impulse without them.
+            if let Some(c) = self.clock.as_mut() {
+                c.retrying = true;
+            }
+            self.compute_forces();
+            if let (Some(c), Some(m)) = (self.clock.as_mut(), self.membrane.as_deref()) {
+                c.begin_retry(&m.wca);
+            }
+        }
+        let result = self.divide(dt, start_beads, start_nodes, runaway);
+        if let Some(c) = self.clock.as_mut() {
+            c.end_retry();
+        }
+        result
+    }
+
+    /// The divisions of [`Simulation::retry_in_substeps`], from the start state.
+    fn divide(
+        &mut self,
+        dt: f64,
+        start_beads: Vec<DVec3>,
+        start_nodes: Option<Vec<DVec3>>,
+        mut runaway: SimError,
+    ) -> Result<(), SimError> {
         for k in 1..=MAX_SUBSTEP_HALVINGS {
             let n = 1u64 << k;
             let h = dt / n as f64;
@@ -536,7 +605,10 @@ impl Simulation {
                 self.node_step = 0.0;
                 self.compute_forces();
             }
-            match self.substeps(h, n) {
+            if let Some(c) = self.clock.as_mut() {
+                c.restart_division();
+            }
+            match self.substeps(dt, h, n) {
                 Ok(()) => {
                     let c = &mut self.counters;
                     c.retried_steps += 1;
@@ -554,13 +626,16 @@ impl Simulation {
         Err(runaway)
     }
 
-    /// `n` sub-steps of `h` from the current state, whose forces are evaluated.
-    fn substeps(&mut self, h: f64, n: u64) -> Result<(), SimError> {
+    /// `n` sub-steps of `h` (= dt/n) from the current state, whose forces are evaluated.
+    fn substeps(&mut self, dt: f64, h: f64, n: u64) -> Result<(), SimError> {
         for j in 1..=n {
             if j > 1 {
                 self.compute_forces();
             }
-            if let Err(mut e) = self.integrate(h) {
+            if let (Some(c), Some(m)) = (self.clock.as_mut(), self.membrane.as_deref()) {
+                c.weigh_in(&m.wca, h / dt);
+            }
+            if let Err(mut e) = self.integrate(h, j == n) {
                 if let SimError::Runaway {
                     time_s,
                     substep,
@@ -578,8 +653,10 @@ impl Simulation {
 
     /// One Euler update by `h` of every bead and free node, from the evaluated forces. Two
     /// phases: every displacement is computed and checked, and only if none runs away are they
-    /// applied, so a runaway leaves the state exactly as it was evaluated.
-    fn integrate(&mut self, h: f64) -> Result<(), SimError> {
+    /// applied, so a runaway leaves the state exactly as it was evaluated. With the membrane
+    /// clock the nodes move only in the last (sub-)step (`last`) of a block's last step, by
+    /// (k·F + J)·dt/γ_a ([`mts`]).
+    fn integrate(&mut self, h: f64, last: bool) -> Result<(), SimError> {
         let gamma = self.model.force.gamma_m;
         let limit = RUNAWAY_DISPLACEMENT_IN_R_M * self.model.force.r_m;
         let n_beads = self.mito.n_beads();
@@ -594,10 +671,26 @@ impl Simulation {
             self.next_velocity.push(v);
         }
         let mut node_step = 0.0;
-        if let Some(m) = self.membrane.as_deref_mut() {
-            let inv_gamma = h / self.model.force.gamma_a;
+        // The nodes' step: the force's multiplier, the reaction, and h/γ_a.
+        let node_move = match (self.membrane.as_deref_mut(), self.clock.as_ref()) {
+            (None, _) => None,
+            (Some(m), None) => Some((m, 1.0, None, h)),
+            (Some(m), Some(c)) => (last && c.moves_nodes(self.step)).then(|| {
+                let dt = self.model.run.dt;
+                (m, c.interval as f64, Some(&c.impulse[..]), dt)
+            }),
+        };
+        let moves_nodes = node_move.is_some();
+        if let Some((m, scale, impulse, node_h)) = node_move {
+            let inv_gamma = node_h / self.model.force.gamma_a;
             let (clamped, nodes) = (&self.mesh.clamped, &self.mesh.nodes);
-            let (forces, wca) = (&m.forces, &m.wca);
+            let MembraneState {
+                evaluator,
+                forces,
+                wca,
+                next_nodes,
+            } = m;
+            let (forces, wca) = (&*forces, impulse.unwrap_or(&wca[..]));
             let limit2 = limit * limit;
             // Nodes are independent: chunks in parallel. A chunk moves all its nodes in one
             // branch-free loop (LLVM vectorises it), then, only if one ran away, finds its
@@ -621,7 +714,7 @@ impl Simulation {
                     membrane
                         .iter()
                         .zip(wca)
-                        .map(|(f, w)| (f + *w) * inv_gamma)
+                        .map(|(f, w)| (f * scale + *w) * inv_gamma)
                         .zip(clamped)
                 };
                 let mut largest2 = 0.0f64;
@@ -640,15 +733,22 @@ impl Simulation {
                 });
                 (first.map(|(k, (dx, _))| (range.start + k, dx)), largest2)
             };
-            let chunks: Vec<(Option<(usize, DVec3)>, f64)> = m
-                .next_nodes
+            let chunks: Vec<(Option<(usize, DVec3)>, f64)> = next_nodes
                 .par_chunks_mut(INTEGRATE_CHUNK)
                 .enumerate()
                 .map(move_chunk)
                 .collect();
             if let Some((i, dx)) = chunks.iter().find_map(|c| c.0) {
-                let at = (h, self.step, self.time + h);
-                return Err(node_runaway(m, nodes, &self.model.force, i, dx, at));
+                let at = (scale * node_h, self.step, self.time + h);
+                let w = wca[i] / scale;
+                let mut e = node_runaway(evaluator, w, nodes, &self.model.force, i, dx, at);
+                if let (SimError::Runaway { what, .. }, true) = (&mut e, scale > 1.0) {
+                    if dx.is_finite() {
+                        *what = "a displacement larger than r_m in one membrane step (k·dt, \
+                                 run.membrane_interval_steps)";
+                    }
+                }
+                return Err(e);
             }
             // √ of the largest square: the largest length, bit for bit (√ is monotonic and
             // correctly rounded).
@@ -661,9 +761,12 @@ impl Simulation {
             *v = next;
             *p += next * h;
         }
-        if let Some(m) = self.membrane.as_deref_mut() {
+        if let (Some(m), true) = (self.membrane.as_deref_mut(), moves_nodes) {
             self.node_step = node_step;
             std::mem::swap(&mut self.mesh.nodes, &mut m.next_nodes);
+            if let Some(c) = self.clock.as_mut() {
+                c.reset();
+            }
         }
         Ok(())
     }

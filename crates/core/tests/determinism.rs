@@ -2,7 +2,8 @@
 //!
 //! The hash covers every bead position (f64 bits), chain membership and exit count of a short run
 //! of the embedded default (`EXPECTED`), and of a short deformable run with fission and fusion,
-//! with every membrane node too, on 1 and on 2 threads (`EXPECTED_DEFORMABLE`). If you change the
+//! with every membrane node too, on 1 and on 2 threads (`EXPECTED_DEFORMABLE`, and
+//! `EXPECTED_DEFORMABLE_CLOCK` with the nodes moving every 5 steps). If you change the
 //! physics or the protocol on purpose, the hashes change: run
 //! `cargo test -p axonjam-core --test determinism -- --nocapture`, check the change is the one
 //! you meant, and paste the printed values into `EXPECTED` and `EXPECTED_DEFORMABLE`.
@@ -75,9 +76,10 @@ const EXPECTED_DEFORMABLE: u64 = 0x18d1_942b_4756_9e76;
 /// A short run of the deformable axon with fission and fusion on: the beads and chains as in
 /// [`trajectory_hash`], every membrane node, and the fission and fusion counts, every 50 steps.
 /// Returns the hash, the fission and fusion counts and the largest node displacement.
-fn deformable_hash(steps: u64) -> (u64, u64, u64, f64) {
+fn deformable_hash(steps: u64, membrane_interval: u64) -> (u64, u64, u64, f64) {
     let mut m = short_model();
     m.axon.deformable = true;
+    m.run.membrane_interval = membrane_interval;
     m.lifecycle.fission_rate = 20.0;
     m.lifecycle.fusion_rate = 20.0;
     let mut sim = Simulation::new(m).unwrap();
@@ -110,9 +112,34 @@ fn deformable_hash(steps: u64) -> (u64, u64, u64, f64) {
 }
 
 /// The deformable axon with fission and fusion gives the recorded hash on a 2-thread pool (the
-/// membrane and the bead forces in parallel) and on 1 thread.
+/// membrane and the bead forces in parallel) and on 1 thread; with the nodes moving every step
+/// (`run.membrane_interval_steps` = 1, the plain step).
 #[test]
 fn deformable_run_with_fission_and_fusion_has_the_recorded_hash_at_1_and_2_threads() {
+    let h = deformable_hash_at_1_and_2_threads(1);
+    assert_eq!(
+        h, EXPECTED_DEFORMABLE,
+        "the deformable trajectory changed (hash {h:#018x}); if intended, update \
+         EXPECTED_DEFORMABLE (see module docs)"
+    );
+}
+
+const EXPECTED_DEFORMABLE_CLOCK: u64 = 0xf7f7_5731_f24a_13b5;
+
+/// The same with the membrane clock: nodes moving every 5 steps (`mts`), 60 node steps.
+#[test]
+fn deformable_run_on_the_membrane_clock_has_the_recorded_hash_at_1_and_2_threads() {
+    let h = deformable_hash_at_1_and_2_threads(5);
+    assert_eq!(
+        h, EXPECTED_DEFORMABLE_CLOCK,
+        "the deformable trajectory at k = 5 changed (hash {h:#018x}); if intended, update \
+         EXPECTED_DEFORMABLE_CLOCK (see module docs)"
+    );
+}
+
+/// The hash of [`deformable_hash`] on 2 and 1 threads, checked equal, with fission, fusion and
+/// moving nodes.
+fn deformable_hash_at_1_and_2_threads(membrane_interval: u64) -> u64 {
     let steps = 300;
     let mut hashes = Vec::new();
     for threads in [2, 1] {
@@ -121,7 +148,8 @@ fn deformable_run_with_fission_and_fusion_has_the_recorded_hash_at_1_and_2_threa
             .build()
             .unwrap();
         let t = std::time::Instant::now();
-        let (h, fissions, fusions, moved) = pool.install(|| deformable_hash(steps));
+        let (h, fissions, fusions, moved) =
+            pool.install(|| deformable_hash(steps, membrane_interval));
         println!(
             "{threads} thread(s): hash {h:#018x}, {fissions} fissions, {fusions} fusions, \
              largest node displacement {moved:.2e}, {:.2?}",
@@ -135,10 +163,5 @@ fn deformable_run_with_fission_and_fusion_has_the_recorded_hash_at_1_and_2_threa
         hashes.push(h);
     }
     assert_eq!(hashes[0], hashes[1], "1 and 2 threads differ");
-    assert_eq!(
-        hashes[0], EXPECTED_DEFORMABLE,
-        "the deformable trajectory changed (hash {:#018x}); if intended, update \
-         EXPECTED_DEFORMABLE (see module docs)",
-        hashes[0]
-    );
+    hashes[0]
 }

@@ -161,6 +161,7 @@ impl Config {
             leak_policy: axonjam_core::model::LeakPolicy::from(r.leak_policy).resolve(a.deformable),
             checkpoint_interval: units::time_from_s(r.checkpoint_interval_s),
             checkpoint_min_wall_s: r.checkpoint_min_wall_s,
+            membrane_interval: r.membrane_interval_steps as u64,
         };
         Model {
             seed: self.seed,
@@ -300,6 +301,20 @@ impl Config {
             ));
         }
         self.check_propulsion_step(model)?;
+        let (bound, term) = model.max_stable_membrane_step();
+        let k = r.membrane_interval_steps;
+        if (k as f64 * model.run.dt).partial_cmp(&bound) != Some(std::cmp::Ordering::Less) {
+            return err(format!(
+                "run.membrane_interval_steps = {k}: the membrane step k·dt = {} s must be below \
+                 its explicit-Euler stability bound {} s set by {} (at most {} steps with \
+                 run.dt_s = {})",
+                fmt_sig(k as f64 * r.dt_s),
+                fmt_sig(units::time_to_s(bound)),
+                term,
+                ((bound / model.run.dt).ceil() as u64).saturating_sub(1).max(1),
+                fmt_float(r.dt_s),
+            ));
+        }
 
         // Event probabilities per step.
         for (key, rate) in [
