@@ -59,6 +59,10 @@ pub struct BenchArgs {
     /// deformable axon uses them; runs of a sweep get 1.
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
+    /// The deformable axon's `run.membrane_interval_steps` (the nodes move every this many
+    /// steps); default the configuration's default.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub membrane_interval_steps: Option<u64>,
 }
 
 pub fn bench(args: &BenchArgs) -> Result<()> {
@@ -82,6 +86,17 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         }
         let mut model = sys.model;
         model.run.t_max = seconds;
+        if let Some(k) = args.membrane_interval_steps {
+            let (bound, term) = model.max_stable_membrane_step();
+            if k as f64 * model.run.dt >= bound {
+                anyhow::bail!(
+                    "--membrane-interval-steps = {k}: k·dt = {} s must be below the membrane's \
+                     stability bound {bound:.4} s set by {term}",
+                    k as f64 * model.run.dt
+                );
+            }
+            model.run.membrane_interval = k;
+        }
         let mut rates = Vec::with_capacity(repeat);
         let mut step_times = Vec::new();
         let mut steps = 0;

@@ -360,5 +360,5 @@ fn every_declared_range_is_checked() {
         );
         checked += 1;
     }
-    assert_eq!(checked, 34);
+    assert_eq!(checked, 35);
 }
