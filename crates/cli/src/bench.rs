@@ -23,6 +23,7 @@ fn systems() -> Vec<System> {
     granular.protocol.beads_per_mitochondrion = 1;
     let mut deformable = Model::paper();
     deformable.axon.deformable = true;
+    deformable.run.membrane_interval = deformable.default_membrane_interval();
     vec![
         System {
             name: "dense-fixed",
@@ -36,7 +37,7 @@ fn systems() -> Vec<System> {
         },
         System {
             name: "dense-deformable",
-            about: "243 beads, N_chain = 5, deformable axon (9,648 moving nodes)",
+            about: "243 beads, N_chain = 5, deformable axon (9,648 moving nodes, moving every k steps)",
             model: deformable,
         },
     ]
@@ -60,7 +61,7 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
     /// The deformable axon's `run.membrane_interval_steps` (the nodes move every this many
-    /// steps); default the configuration's default.
+    /// steps); default the configuration's default (13 at the paper's values).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     pub membrane_interval_steps: Option<u64>,
 }

@@ -304,6 +304,20 @@ impl Model {
         }
     }
 
+    /// The membrane interval a deformable axon gets when `run.membrane_interval_steps` is not
+    /// set: [`DEFAULT_MEMBRANE_INTERVAL`], or the largest k whose k·dt is below
+    /// [`Model::max_stable_membrane_step`] if that is smaller (at least 1); 1 on a fixed axon.
+    pub fn default_membrane_interval(&self) -> u64 {
+        if !self.axon.deformable {
+            return 1;
+        }
+        let (bound, _) = self.max_stable_membrane_step();
+        (1..=DEFAULT_MEMBRANE_INTERVAL)
+            .rev()
+            .find(|&k| k as f64 * self.run.dt < bound)
+            .unwrap_or(1)
+    }
+
     /// Largest stable step k·dt of the membrane nodes and the term that sets it (see
     /// [`membrane_step_limits`]); infinite for a fixed axon.
     pub fn max_stable_membrane_step(&self) -> (f64, &'static str) {
@@ -327,6 +341,11 @@ impl Model {
         )
     }
 }
+
+/// The membrane interval of a deformable axon by default (capped by the stability bound, see
+/// [`Model::default_membrane_interval`]): the largest that the accuracy study at Fig 6's
+/// conditions allows (docs/deformable-axon.md "Membrane clock").
+pub const DEFAULT_MEMBRANE_INTERVAL: u64 = 13;
 
 /// Bounds on the membrane nodes' step k·dt of a deformable axon whose nodes move every k steps
 /// (`run.membrane_interval_steps`): the explicit-Euler bound 2γ_a/k_eff of the membrane springs

@@ -1,5 +1,6 @@
 //! Fig 6's run p003-r00 (configs/paper/fig6.toml: N_chain = 5, k_fission = 10 1/s, replicate 0),
-//! built exactly as the sweep builds it, used to stop at step 6155 (t = 6.155 s) with "a
+//! built exactly as the sweep builds it but with the nodes moving every step
+//! (`run.membrane_interval_steps = 1`), used to stop at step 6155 (t = 6.155 s) with "a
 //! displacement larger than r_m in one step in the wca force on bead 160". Step 6155 is now
 //! retried in sub-steps and the run goes on; no earlier step needs a retry, so everything before
 //! it is the trajectory of a run without sub-stepping.
@@ -25,9 +26,11 @@ fn fig6_p003_r00_passes_6_155_s_with_sub_steps() {
         .find(|r| r.dir == "runs/p003-r00")
         .expect("fig6 has run p003-r00");
     assert_eq!(run.seed, 9163764708235751583);
-    let model = run_config(run)
+    let mut model = run_config(run)
         .and_then(|c| c.to_model())
         .unwrap_or_else(|e| panic!("{}", e.message()));
+    // The plain step (nodes moving every step), whose trajectory reaches step 6155.
+    model.run.membrane_interval = 1;
     assert!(model.axon.deformable);
     let mut sim = Simulation::new(model).unwrap();
     while sim.step < 6200 {

@@ -83,10 +83,11 @@ config_keys! {
         checkpoint_min_wall_s: f64 = 10.0, "s", NonNegative;
         /// Deformable axon: the membrane nodes move every this many steps k (at least 1), by k·dt,
         /// under the membrane forces evaluated once per k steps and the bead-node WCA reaction
-        /// averaged over the k steps; the beads move every step against the still nodes. k·dt
-        /// must stay below the membrane's stability bound (actin, spectrin, and the WCA on a
-        /// node). 1 moves the nodes every step. docs/deformable-axon.md "Membrane clock".
-        membrane_interval_steps: usize = 1, "", AtLeast(1);
+        /// summed over the k steps; the beads move every step against the still nodes. k·dt must
+        /// stay below the membrane's stability bound (actin, spectrin, and the WCA on a node).
+        /// 1 moves the nodes every step. Absent: 13, or the largest k below the bound if that
+        /// is smaller (the accuracy study: docs/deformable-axon.md "Membrane clock").
+        membrane_interval_steps: Option<usize> = None, "", AtLeast(1);
     }
 
     /// Axon geometry and the membrane mesh (docs/design.md "Axon membrane mesh").

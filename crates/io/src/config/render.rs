@@ -56,6 +56,12 @@ fn optional_note(spec: &KeySpec, config: &Config) -> Option<String> {
             spec.name,
             fmt_sig(r)
         ))
+    } else if spec.section == "run" && spec.name == "membrane_interval_steps" {
+        Some(format!(
+            "# {} = {}   # the computed default (13 on a deformable axon); uncomment to set\n",
+            spec.name,
+            config.to_model().map_or(1, |m| m.run.membrane_interval)
+        ))
     } else {
         None
     }
@@ -226,6 +232,11 @@ fn reduced_section(model: &Model) -> String {
             "",
         ),
         ("checkpoint_interval", fmt_float(r.checkpoint_interval), ""),
+        (
+            "membrane_interval",
+            r.membrane_interval.to_string(),
+            "steps between node moves",
+        ),
         (
             "max_steps",
             format!("{:.0}", (r.t_max / r.dt).ceil()),

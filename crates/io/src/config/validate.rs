@@ -161,16 +161,21 @@ impl Config {
             leak_policy: axonjam_core::model::LeakPolicy::from(r.leak_policy).resolve(a.deformable),
             checkpoint_interval: units::time_from_s(r.checkpoint_interval_s),
             checkpoint_min_wall_s: r.checkpoint_min_wall_s,
-            membrane_interval: r.membrane_interval_steps as u64,
+            membrane_interval: 1,
         };
-        Model {
+        let mut model = Model {
             seed: self.seed,
             force,
             axon,
             protocol,
             lifecycle,
             run,
-        }
+        };
+        model.run.membrane_interval = match r.membrane_interval_steps {
+            Some(k) => k as u64,
+            None => model.default_membrane_interval(),
+        };
+        model
     }
 
     /// The mesh against the bead: a bead must not fit through the membrane between its nodes.
@@ -302,7 +307,7 @@ impl Config {
         }
         self.check_propulsion_step(model)?;
         let (bound, term) = model.max_stable_membrane_step();
-        let k = r.membrane_interval_steps;
+        let k = model.run.membrane_interval;
         if (k as f64 * model.run.dt).partial_cmp(&bound) != Some(std::cmp::Ordering::Less) {
             return err(format!(
                 "run.membrane_interval_steps = {k}: the membrane step k·dt = {} s must be below \
