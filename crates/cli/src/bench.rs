@@ -37,7 +37,8 @@ fn systems() -> Vec<System> {
         },
         System {
             name: "dense-deformable",
-            about: "243 beads, N_chain = 5, deformable axon (9,648 moving nodes, moving every k steps)",
+            about:
+                "243 beads, N_chain = 5, deformable axon (9,648 moving nodes, moving every k steps)",
             model: deformable,
         },
     ]

@@ -321,10 +321,15 @@ impl Model {
     /// Largest stable step k·dt of the membrane nodes and the term that sets it (see
     /// [`membrane_step_limits`]); infinite for a fixed axon.
     pub fn max_stable_membrane_step(&self) -> (f64, &'static str) {
-        membrane_step_limits(&self.force, &self.axon).into_iter().fold(
-            (f64::INFINITY, "none"),
-            |acc, (dt, name)| if dt < acc.0 { (dt, name) } else { acc },
-        )
+        membrane_step_limits(&self.force, &self.axon)
+            .into_iter()
+            .fold((f64::INFINITY, "none"), |acc, (dt, name)| {
+                if dt < acc.0 {
+                    (dt, name)
+                } else {
+                    acc
+                }
+            })
     }
 
     /// Largest stable explicit-Euler step, from the stiffest term (see [`stability_limits`]).

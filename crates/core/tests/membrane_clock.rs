@@ -28,7 +28,10 @@ fn nodes_stand_still_within_a_block_and_then_take_its_impulse() {
         assert!(sim.mesh.nodes == before, "a node moved within the block");
     }
     let clock = sim.clock.as_ref().expect("a clock at k = 4");
-    assert!(clock.impulse.iter().any(|j| j.length() > 1e-6), "no impulse");
+    assert!(
+        clock.impulse.iter().any(|j| j.length() > 1e-6),
+        "no impulse"
+    );
     // The block's last step, by hand: its forces (the step's reactions join the impulse), then
     // the Euler step of the nodes over 4 dt.
     let mut by_hand = sim.clone();
@@ -45,10 +48,16 @@ fn nodes_stand_still_within_a_block_and_then_take_its_impulse() {
         .collect();
     sim.step().unwrap();
     assert_eq!(sim.counters.retried_steps, 0);
-    assert!(sim.mesh.nodes != before, "the nodes did not move at the block's end");
+    assert!(
+        sim.mesh.nodes != before,
+        "the nodes did not move at the block's end"
+    );
     assert_eq!(bits(&sim.mesh.nodes), bits(&expected));
     let clock = sim.clock.as_ref().unwrap();
-    assert!(clock.impulse.iter().all(|j| *j == DVec3::ZERO), "impulse not reset");
+    assert!(
+        clock.impulse.iter().all(|j| *j == DVec3::ZERO),
+        "impulse not reset"
+    );
 }
 
 /// One bead close to a node (only its WCA acts on it), at k = 2: its first step runs away at dt
@@ -92,5 +101,8 @@ fn a_retried_step_adds_the_impulse_of_its_sub_steps() {
         assert!(sim.mesh.nodes != before);
         checked += 1;
     }
-    assert!(checked >= 3, "only {checked} gaps needed two or more halvings");
+    assert!(
+        checked >= 3,
+        "only {checked} gaps needed two or more halvings"
+    );
 }

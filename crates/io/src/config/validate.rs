@@ -316,7 +316,9 @@ impl Config {
                 fmt_sig(k as f64 * r.dt_s),
                 fmt_sig(units::time_to_s(bound)),
                 term,
-                ((bound / model.run.dt).ceil() as u64).saturating_sub(1).max(1),
+                ((bound / model.run.dt).ceil() as u64)
+                    .saturating_sub(1)
+                    .max(1),
                 fmt_float(r.dt_s),
             ));
         }
