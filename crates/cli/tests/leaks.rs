@@ -142,11 +142,12 @@ fn a_leak_under_the_warn_policy_warns_once_and_is_counted() {
 
 #[test]
 fn a_leak_on_a_deformable_axon_warns_by_default_and_stops_under_error() {
-    // The paper's mesh with a WCA 500 times weaker: a bead is outside at t = 1.0 s.
+    // The paper's mesh with a WCA 500 times weaker: a bead is outside at t = 1.15 s (1.0 s with
+    // the nodes moving every step, run.membrane_interval_steps = 1).
     let weak = [
         "axon.deformable=true",
         "membrane.wca_energy_j=1e-17",
-        "run.t_max_s=1.1",
+        "run.t_max_s=1.3",
         "run.membrane_frame_interval_s=1",
     ];
     let tmp = tempfile::tempdir().unwrap();
