@@ -106,3 +106,43 @@ fn a_retried_step_adds_the_impulse_of_its_sub_steps() {
         "only {checked} gaps needed two or more halvings"
     );
 }
+
+/// A node pulled far out, at k = 2: the first step moves only beads; the second (the block's
+/// last) runs away on the node step, is redone in sub-steps down to the floor and stops with the
+/// node, naming the membrane step, with the nodes where they were.
+#[test]
+fn a_runaway_node_step_stops_cleanly_at_the_floor() {
+    use axonjam_core::sim::{SimError, MAX_SUBSTEP_HALVINGS};
+    let mut model = Model::paper();
+    model.axon.deformable = true;
+    model.run.membrane_interval = 2;
+    model.protocol.density_fraction = 0.01;
+    let mut sim = Simulation::new(model).unwrap();
+    sim.mito = Mitochondria::new();
+    sim.velocity.clear();
+    sim.injector.done = true;
+    let p = sim.mesh.nodes[5000];
+    sim.mesh.nodes[5000] = p + DVec3::new(0.0, p.y, p.z) * 5e9;
+    sim.lists.invalidate();
+    sim.step()
+        .expect("the first step of the block moves no node");
+    let before = sim.mesh.nodes.clone();
+    match sim.step() {
+        Err(SimError::Runaway {
+            object,
+            step,
+            substep,
+            substeps,
+            what,
+            ..
+        }) => {
+            assert_eq!(object, "membrane node");
+            assert_eq!(step, 2);
+            let n = 1 << MAX_SUBSTEP_HALVINGS;
+            assert_eq!((substep, substeps), (n, n));
+            assert!(what.contains("membrane step"), "{what}");
+        }
+        other => panic!("expected a runaway, got {other:?}"),
+    }
+    assert!(sim.mesh.nodes == before, "a failed step moved the membrane");
+}
