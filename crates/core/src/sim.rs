@@ -3,14 +3,14 @@
 //!
 //! Beads: dr/dt = F/γ_m + v·n̂ (n̂ = +x̂ anterograde, −x̂ retrograde). Membrane nodes (deformable
 //! axon): dr/dt = F/γ_a, clamped nodes fixed; every step, or every k steps by k·dt on the membrane
-//! clock ([`mts`], `RunSpec::membrane_interval`). A step whose Euler update would move a bead or node
-//! farther than [`RUNAWAY_DISPLACEMENT_IN_R_M`] r_m is retried from its start in 2, 4, …
+//! clock ([`mts`], `RunSpec::membrane_interval`). A step whose Euler update would move a bead or
+//! node farther than [`RUNAWAY_DISPLACEMENT_IN_R_M`] r_m is retried from its start in 2, 4, …
 //! sub-steps (down to dt/2^[`MAX_SUBSTEP_HALVINGS`]), each a full force evaluation and
 //! integration; fission, fusion, exits and injection then run once with the full dt. The velocity
 //! recorded for observables is the one of the Euler step, or for a sub-stepped step the bead's
 //! displacement over the step divided by dt (free propulsion for a bead injected this step).
 
-mod mts;
+pub mod mts;
 
 pub use mts::MembraneClock;
 
