@@ -48,14 +48,19 @@ fn a_mesh_a_bead_fits_through_is_refused_before_the_run() {
             "bead radius mitochondria.bead_radius_nm = 125.0 nm",
         ],
     );
-    // A 15.6 mm axon with the default 201 columns: columns 78 µm apart.
+    // A 15.6 mm axon with the paper's 201 columns: columns 78 µm apart.
     refused_up_front(
-        &["axon.length_um=15600"],
+        &["axon.length_um=15600", "axon.columns=201"],
         &[
             "axon.columns = 201",
-            "columns 78000 nm apart",
+            "201 columns 78000 nm apart",
             "axon.columns >= 63509",
         ],
+    );
+    // At the paper's 19 nm spacing it needs more than 10^7 nodes.
+    refused_up_front(
+        &["axon.length_um=15600"],
+        &["axon.column_spacing_nm = 19", "821054 columns × 48 nodes"],
     );
 }
 

@@ -70,6 +70,14 @@ impl ForceParams {
     }
 }
 
+/// The paper's spacing of the mesh columns along the axon, Δx = 19 nm (axial spectrin edges of
+/// 2Δx = 38 nm), reduced.
+pub const PAPER_COLUMN_SPACING: f64 = 19.0 / 500.0;
+
+/// The paper's spacing of the nodes around a column, along the circle: 65.4 nm (48 nodes on the
+/// 500 nm circle), reduced.
+pub const PAPER_NODE_SPACING: f64 = 65.4 / 500.0;
+
 /// Geometry of the axon mesh (see [`crate::mesh::Mesh::cylinder`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AxonSpec {
@@ -106,6 +114,19 @@ impl AxonSpec {
             rest_dihedral: false,
             literal_rest_lengths: None,
         }
+    }
+
+    /// Columns of a mesh whose columns are `spacing` apart along an axon of `length`:
+    /// round(L/Δx) + 1, so that the spacing L/(columns − 1) is the nearest to Δx (as a float, for
+    /// a size check before it is used as a count).
+    pub fn columns_for_spacing(length: f64, spacing: f64) -> f64 {
+        (length / spacing).round() + 1.0
+    }
+
+    /// Nodes per column of a mesh whose nodes are `spacing` apart along the circle of `radius`:
+    /// round(2πR/s) (as a float, like [`AxonSpec::columns_for_spacing`]).
+    pub fn nodes_for_spacing(radius: f64, spacing: f64) -> f64 {
+        (std::f64::consts::TAU * radius / spacing).round()
     }
 
     /// Spacing of the mesh columns along the axon, L/(columns − 1).
@@ -369,6 +390,32 @@ mod tests {
             assert_eq!(p.target_beads(&m.force, &m.axon), n, "x = {x}");
         }
         assert_eq!(m.protocol.target_mitochondria(&m.force, &m.axon), 49);
+    }
+
+    /// The paper's spacings give the paper's 201 × 48 mesh; a 16 times longer axon gets 16 times
+    /// the gaps, at the same spacing and the same largest hole.
+    #[test]
+    fn mesh_counts_follow_the_spacings() {
+        let paper = AxonSpec::paper();
+        let cols = AxonSpec::columns_for_spacing(paper.length, PAPER_COLUMN_SPACING);
+        let nodes = AxonSpec::nodes_for_spacing(paper.radius, PAPER_NODE_SPACING);
+        assert_eq!((cols, nodes), (201.0, 48.0));
+        let long = AxonSpec {
+            length: 16.0 * paper.length,
+            columns: AxonSpec::columns_for_spacing(16.0 * paper.length, PAPER_COLUMN_SPACING)
+                as usize,
+            ..paper.clone()
+        };
+        assert_eq!(long.columns, 3201);
+        assert!((long.column_spacing() - PAPER_COLUMN_SPACING).abs() < 1e-15);
+        assert!((long.mesh_hole_radius() - paper.mesh_hole_radius()).abs() < 1e-15);
+        // The nearest spacing: 3.8 µm at 25 nm is 152 gaps of exactly 25 nm; at 26 nm, 146 of
+        // 26.03 nm.
+        assert_eq!(AxonSpec::columns_for_spacing(7.6, 0.05), 153.0);
+        assert_eq!(AxonSpec::columns_for_spacing(7.6, 0.052), 147.0);
+        // 2π·500 nm / 100 nm = 31.4: 31 nodes; / 90 nm = 34.9: 35.
+        assert_eq!(AxonSpec::nodes_for_spacing(1.0, 0.2), 31.0);
+        assert_eq!(AxonSpec::nodes_for_spacing(1.0, 0.18), 35.0);
     }
 
     #[test]

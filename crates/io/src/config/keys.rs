@@ -100,12 +100,22 @@ config_keys! {
         /// docs/design.md); true = membrane.spectrin_rest_nm and membrane.actin_rest_nm (paper
         /// Table 1).
         literal_rest_lengths: bool = false, "", Any;
-        /// Membrane nodes around each lattice column (at least 3). docs/design.md mesh layout: 48
-        /// on the 500 nm circle gives the paper's 38 nm spectrin edges (Table 1, l_0).
-        nodes_per_column: usize = 48, "", AtLeast(3);
-        /// Lattice columns along the axon (at least 5), spaced L/(columns - 1) = 19 nm.
-        /// docs/design.md mesh layout (9,648 nodes with 48 per column).
-        columns: usize = 201, "", AtLeast(5);
+        /// Spacing Δx of the lattice columns along the axon [nm]: the mesh has round(L/Δx) + 1
+        /// columns, L/(columns - 1) apart (the axial spectrin edge is 2Δx). Absent: 19 nm (38 nm
+        /// axial edges, 201 columns on the 3.8 µm axon), unless axon.columns is given. docs/design.md
+        /// mesh layout (paper Table 1, l_0 = 38 nm).
+        column_spacing_nm: Option<f64> = None, "nm", Positive;
+        /// Spacing s of the nodes around each column, along the circle [nm]: round(2πR/s) nodes
+        /// per column (at least 3). Absent: 65.4 nm (48 nodes on the 500 nm circle, the paper's
+        /// 38 nm spectrin edges and 65 nm actin chords), unless axon.nodes_per_column is given.
+        /// docs/design.md mesh layout.
+        node_spacing_nm: Option<f64> = None, "nm", Positive;
+        /// Lattice columns along the axon (at least 5), instead of axon.column_spacing_nm (give
+        /// one or the other). Absent: computed from the spacing. docs/design.md mesh layout.
+        columns: Option<usize> = None, "", AtLeast(5);
+        /// Membrane nodes around each column (at least 3), instead of axon.node_spacing_nm (give
+        /// one or the other). Absent: computed from the spacing. docs/design.md mesh layout.
+        nodes_per_column: Option<usize> = None, "", AtLeast(3);
         /// An actin ring every this many columns (10: every 190 nm, 21 rings of 65 nm chords).
         /// docs/design.md mesh layout; the paper's periodic actin-spectrin skeleton.
         actin_ring_every: usize = 10, "", AtLeast(1);

@@ -1,7 +1,7 @@
 //! Writing a configuration: [`commented_default_toml`] (every key under its documentation) and
 //! [`resolved_toml`] (a run's keys followed by the reduced values as a commented section).
 
-use axonjam_core::model::Model;
+use axonjam_core::model::{AxonSpec, Model, PAPER_COLUMN_SPACING, PAPER_NODE_SPACING};
 use axonjam_core::units;
 use toml::Value;
 
@@ -49,16 +49,38 @@ fn value_text(v: &Value) -> String {
 }
 
 fn optional_note(spec: &KeySpec, config: &Config) -> Option<String> {
-    if spec.section == "protocol" && spec.name == "injection_disc_radius_nm" {
-        let r = config.axon.radius_nm - wca_factor() * config.mitochondria.bead_radius_nm;
-        Some(format!(
-            "# {} = {}   # the computed default R - 2^(1/6)·r_m; uncomment to set\n",
-            spec.name,
-            fmt_sig(r)
-        ))
-    } else {
-        None
-    }
+    let a = &config.axon;
+    let nm = |x: f64| units::length_to_um(x) * 1e3;
+    let (value, note) = match (spec.section, spec.name) {
+        ("protocol", "injection_disc_radius_nm") => (
+            fmt_sig(a.radius_nm - wca_factor() * config.mitochondria.bead_radius_nm),
+            "the computed default R - 2^(1/6)·r_m; uncomment to set",
+        ),
+        ("axon", "column_spacing_nm") if a.columns.is_none() => (
+            fmt_sig(nm(PAPER_COLUMN_SPACING)),
+            "the default; uncomment to set",
+        ),
+        ("axon", "node_spacing_nm") if a.nodes_per_column.is_none() => (
+            fmt_sig(nm(PAPER_NODE_SPACING)),
+            "the default; uncomment to set",
+        ),
+        ("axon", "columns") if a.column_spacing_nm.is_none() => (
+            fmt_sig(AxonSpec::columns_for_spacing(
+                units::length_from_um(a.length_um),
+                PAPER_COLUMN_SPACING,
+            )),
+            "from the default spacing; uncomment to set instead",
+        ),
+        ("axon", "nodes_per_column") if a.node_spacing_nm.is_none() => (
+            fmt_sig(AxonSpec::nodes_for_spacing(
+                units::length_from_nm(a.radius_nm),
+                PAPER_NODE_SPACING,
+            )),
+            "from the default spacing; uncomment to set instead",
+        ),
+        _ => return None,
+    };
+    Some(format!("# {} = {value}   # {note}\n", spec.name))
 }
 
 /// Writes every key of `config` in schema order, with the documentation when `docs` is set.
@@ -174,6 +196,12 @@ fn reduced_section(model: &Model) -> String {
             "column_spacing",
             fmt_float(a.length / (a.columns.max(2) - 1) as f64),
             "L/(columns - 1)",
+        ),
+        ("columns", a.columns.to_string(), "mesh columns"),
+        (
+            "nodes_per_column",
+            a.nodes_per_column.to_string(),
+            "mesh nodes around",
         ),
         (
             "mesh_nodes",

@@ -16,6 +16,8 @@ pub enum Kind {
     OptionalFloat,
     /// A non-negative integer.
     Count,
+    /// A non-negative integer that may be absent (its default is computed).
+    OptionalCount,
     /// `true` or `false`.
     Bool,
     /// One of the listed strings.
@@ -50,7 +52,7 @@ impl Range {
             Range::Positive | Range::NonNegative | Range::OpenClosed(..) | Range::Closed(..) => {
                 matches!(kind, Kind::Float | Kind::OptionalFloat)
             }
-            Range::AtLeast(_) => kind == Kind::Count,
+            Range::AtLeast(_) => matches!(kind, Kind::Count | Kind::OptionalCount),
         }
     }
 }
@@ -147,6 +149,18 @@ impl KeyValue for usize {
             }
             _ => Ok(()),
         }
+    }
+}
+
+impl KeyValue for Option<usize> {
+    const KIND: Kind = Kind::OptionalCount;
+
+    fn check(&self, dotted: &str, unit: &str, range: Range) -> Result<(), ConfigError> {
+        self.map_or(Ok(()), |n| n.check(dotted, unit, range))
+    }
+
+    fn is_absent(&self) -> bool {
+        self.is_none()
     }
 }
 
@@ -421,13 +435,13 @@ pub(super) fn check_type(dotted: &str, kind: Kind, v: &Value) -> Result<Value, C
         (Kind::Float | Kind::OptionalFloat, Value::Float(_)) => Ok(v.clone()),
         (Kind::Float | Kind::OptionalFloat, Value::Integer(i)) => Ok(Value::Float(*i as f64)),
         (Kind::Float | Kind::OptionalFloat, _) => bad("expected a number".into()),
-        (Kind::Count, Value::Integer(i)) if *i >= 0 => Ok(v.clone()),
-        (Kind::Count, Value::Integer(_)) => bad("expected a non-negative integer".into()),
-        (Kind::Count, Value::Float(f)) if f.fract() == 0.0 => bad(format!(
+        (Kind::Count | Kind::OptionalCount, Value::Integer(i)) if *i >= 0 => Ok(v.clone()),
+        (Kind::Count | Kind::OptionalCount, Value::Integer(_)) => bad("expected a non-negative integer".into()),
+        (Kind::Count | Kind::OptionalCount, Value::Float(f)) if f.fract() == 0.0 => bad(format!(
             "expected an integer (write {} without a decimal point)",
             fmt_float(*f).trim_end_matches(".0")
         )),
-        (Kind::Count, _) => bad("expected a non-negative integer".into()),
+        (Kind::Count | Kind::OptionalCount, _) => bad("expected a non-negative integer".into()),
         (Kind::Bool, Value::Boolean(_)) => Ok(v.clone()),
         (Kind::Bool, _) => bad("expected true or false".into()),
         (Kind::Choice(choices), Value::String(s)) if choices.contains(&s.as_str()) => Ok(v.clone()),

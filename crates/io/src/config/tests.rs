@@ -183,6 +183,35 @@ fn set_value_for_sweeps() {
     assert!(set_value(&mut t, "mitochondria.densty", Value::Float(0.3)).is_err());
 }
 
+/// The mesh follows the spacing keys: the paper's axon gets exactly the paper's 201 × 48 mesh
+/// (the same model as the counts), a 16 times longer one 16 times the gaps at 19 nm and the same
+/// largest hole, and other spacings the nearest whole numbers of gaps and nodes.
+#[test]
+fn long_axon_mesh_spacing_follows_the_keys() {
+    let model = |text: &str| Config::from_toml_str(text).unwrap().to_model().unwrap();
+    let paper = model("");
+    assert_eq!((paper.axon.columns, paper.axon.nodes_per_column), (201, 48));
+    let spec = AxonSpec::paper();
+    assert_eq!((spec.columns, spec.nodes_per_column), (201, 48));
+    assert_eq!(
+        model("[axon]\ncolumns = 201\nnodes_per_column = 48"),
+        paper
+    );
+    assert_eq!(
+        model("[axon]\ncolumn_spacing_nm = 19\nnode_spacing_nm = 65.4"),
+        paper
+    );
+    let long = model("[axon]\nlength_um = 60.8").axon;
+    assert_eq!((long.columns, long.nodes_per_column), (3201, 48));
+    assert!((long.column_spacing() * 500.0 - 19.0).abs() < 1e-12);
+    assert!((long.mesh_hole_radius() - paper.axon.mesh_hole_radius()).abs() < 1e-15);
+    let other = model("[axon]\nlength_um = 10\nradius_nm = 400\ncolumn_spacing_nm = 24\nnode_spacing_nm = 60").axon;
+    // 10 µm / 24 nm = 416.7 gaps: 417 (23.98 nm); 2π·400 nm / 60 nm = 41.9: 42 nodes.
+    assert_eq!((other.columns, other.nodes_per_column), (418, 42));
+    // The 60.8 µm axon with the paper's 201 columns has 0.3 µm gaps: refused.
+    assert!(model_err("[axon]\nlength_um = 60.8\ncolumns = 201").contains("304 nm apart"));
+}
+
 #[test]
 fn messages_are_specific() {
     assert_eq!(
@@ -360,5 +389,5 @@ fn every_declared_range_is_checked() {
         );
         checked += 1;
     }
-    assert_eq!(checked, 34);
+    assert_eq!(checked, 36);
 }

@@ -1,7 +1,10 @@
 //! [`Config::to_model`]: every key's declared range, the checks that involve several keys, and
 //! the conversion to reduced units (through [`axonjam_core::units`] only).
 
-use axonjam_core::model::{AxonSpec, ForceParams, Lifecycle, Model, Protocol, RunSpec};
+use axonjam_core::model::{
+    AxonSpec, ForceParams, Lifecycle, Model, Protocol, RunSpec, PAPER_COLUMN_SPACING,
+    PAPER_NODE_SPACING,
+};
 use axonjam_core::units;
 
 use super::fmt::{fmt_float, fmt_sig};
@@ -23,6 +26,59 @@ fn sig3(x: f64) -> String {
     }
 }
 
+/// `x` rounded down to three significant digits, in shortest form: a bound that, written in a
+/// message, still satisfies it.
+fn sig3_down(x: f64) -> String {
+    if x <= 0.0 || !x.is_finite() {
+        return fmt_sig(x);
+    }
+    let p = 10f64.powi(x.log10().floor() as i32 - 2);
+    fmt_sig((x / p).floor() * p)
+}
+
+/// How one mesh count was set: the key and value that set it (`axon.columns = 201` or
+/// `axon.column_spacing_nm = 19.0`, the default spacing written out when neither is given) and
+/// the count.
+struct Setting {
+    key_value: String,
+    given_as_count: bool,
+    count: f64,
+}
+
+impl Setting {
+    fn count(key: &str, count: f64) -> Self {
+        Self {
+            key_value: format!("{key} = {count}"),
+            given_as_count: true,
+            count,
+        }
+    }
+
+    fn spacing(key: &str, spacing_nm: f64, count: f64) -> Self {
+        Self {
+            key_value: format!("{key} = {}", fmt_sig(spacing_nm)),
+            given_as_count: false,
+            count,
+        }
+    }
+}
+
+/// The mesh's counts, as set by the configuration ([`Config::mesh_counts`]).
+struct MeshCounts {
+    columns: Setting,
+    nodes: Setting,
+}
+
+impl MeshCounts {
+    fn columns(&self) -> usize {
+        self.columns.count as usize
+    }
+
+    fn nodes_per_column(&self) -> usize {
+        self.nodes.count as usize
+    }
+}
+
 /// The WCA cutoff 2^(1/6)·r_m in units of r_m.
 pub(super) fn wca_factor() -> f64 {
     2f64.powf(1.0 / 6.0)
@@ -35,31 +91,102 @@ impl Config {
     /// intervals per step).
     pub fn to_model(&self) -> Result<Model, ConfigError> {
         self.check_ranges()?;
-        self.check_geometry()?;
-        let model = self.reduced();
-        self.check_against_model(&model)?;
+        let mesh = self.mesh_counts()?;
+        self.check_geometry(&mesh)?;
+        let model = self.reduced(&mesh);
+        self.check_against_model(&model, &mesh)?;
         Ok(model)
     }
 
-    /// Checks between the mesh, bead and axon keys.
-    fn check_geometry(&self) -> Result<(), ConfigError> {
+    /// The mesh's columns and nodes per column: the count keys where given, else from the
+    /// spacing keys (the paper's 19 nm and 65.4 nm when absent); a count and its spacing
+    /// together are refused, as are meshes of fewer than 5 columns, 3 nodes per column or more
+    /// than 10^7 nodes.
+    fn mesh_counts(&self) -> Result<MeshCounts, ConfigError> {
+        const MAX_NODES: f64 = 10_000_000.0;
         let a = &self.axon;
-        let m = &self.mitochondria;
-        const MAX_NODES: usize = 10_000_000;
-        if a.nodes_per_column.saturating_mul(a.columns) > MAX_NODES {
+        let length = units::length_from_um(a.length_um);
+        let radius = units::length_from_nm(a.radius_nm);
+        let nm = |x: f64| units::length_to_um(x) * 1e3;
+        let columns = match (a.columns, a.column_spacing_nm) {
+            (Some(c), Some(dx)) => {
+                return err(format!(
+                    "axon.columns = {c}: axon.column_spacing_nm = {} is also given; set the \
+                     columns by one of them only",
+                    fmt_float(dx)
+                ))
+            }
+            (Some(c), None) => Setting::count("axon.columns", c as f64),
+            (None, dx_nm) => {
+                let dx = dx_nm.map_or(PAPER_COLUMN_SPACING, units::length_from_nm);
+                let c = AxonSpec::columns_for_spacing(length, dx);
+                if c < 5.0 {
+                    return err(format!(
+                        "axon.column_spacing_nm = {}: gives {c} columns over axon.length_um = {} \
+                         µm, fewer than 5; the spacing must be at most {} nm",
+                        fmt_float(nm(dx)),
+                        fmt_float(a.length_um),
+                        sig3_down(a.length_um * 1e3 / 3.5)
+                    ));
+                }
+                Setting::spacing("axon.column_spacing_nm", nm(dx), c)
+            }
+        };
+        let nodes = match (a.nodes_per_column, a.node_spacing_nm) {
+            (Some(n), Some(s)) => {
+                return err(format!(
+                    "axon.nodes_per_column = {n}: axon.node_spacing_nm = {} is also given; set \
+                     the nodes per column by one of them only",
+                    fmt_float(s)
+                ))
+            }
+            (Some(n), None) => Setting::count("axon.nodes_per_column", n as f64),
+            (None, s_nm) => {
+                let s = s_nm.map_or(PAPER_NODE_SPACING, units::length_from_nm);
+                let n = AxonSpec::nodes_for_spacing(radius, s);
+                if n < 3.0 {
+                    return err(format!(
+                        "axon.node_spacing_nm = {}: gives {n} nodes around the circle of \
+                         axon.radius_nm = {} nm, fewer than 3; the spacing must be at most {} nm",
+                        fmt_float(nm(s)),
+                        fmt_float(a.radius_nm),
+                        sig3_down(std::f64::consts::TAU * a.radius_nm / 2.5)
+                    ));
+                }
+                Setting::spacing("axon.node_spacing_nm", nm(s), n)
+            }
+        };
+        if columns.count * nodes.count > MAX_NODES {
             return err(format!(
-                "axon.nodes_per_column = {}: with axon.columns = {} the mesh has more than \
-                 {MAX_NODES} nodes",
-                a.nodes_per_column, a.columns
+                "{}: with {} the mesh has {:.0} columns × {:.0} nodes = {:.0} nodes over \
+                 axon.length_um = {} µm, more than {MAX_NODES:e}",
+                columns.key_value,
+                nodes.key_value,
+                columns.count,
+                nodes.count,
+                columns.count * nodes.count,
+                fmt_float(a.length_um),
             ));
         }
-        if a.clamped_columns.saturating_mul(2) >= a.columns {
+        Ok(MeshCounts {
+            columns,
+            nodes,
+        })
+    }
+
+    /// Checks between the mesh, bead and axon keys.
+    fn check_geometry(&self, mesh: &MeshCounts) -> Result<(), ConfigError> {
+        let a = &self.axon;
+        let m = &self.mitochondria;
+        let columns = mesh.columns();
+        if a.clamped_columns.saturating_mul(2) >= columns {
             return err(format!(
-                "axon.clamped_columns = {}: must leave free columns, at most {} with \
-                 axon.columns = {}",
+                "axon.clamped_columns = {}: must leave free columns, at most {} with {} columns \
+                 ({})",
                 a.clamped_columns,
-                (a.columns - 1) / 2,
-                a.columns
+                (columns - 1) / 2,
+                columns,
+                mesh.columns.key_value
             ));
         }
         if m.bead_radius_nm * wca_factor() >= a.radius_nm {
@@ -97,7 +224,7 @@ impl Config {
     }
 
     /// The model in reduced units: one line per model field.
-    fn reduced(&self) -> Model {
+    fn reduced(&self, mesh: &MeshCounts) -> Model {
         let m = &self.mitochondria;
         let a = &self.axon;
         let mem = &self.membrane;
@@ -123,8 +250,8 @@ impl Config {
             radius: units::length_from_nm(a.radius_nm),
             length: units::length_from_um(a.length_um),
             deformable: a.deformable,
-            nodes_per_column: a.nodes_per_column,
-            columns: a.columns,
+            nodes_per_column: mesh.nodes_per_column(),
+            columns: mesh.columns(),
             actin_ring_every: a.actin_ring_every,
             clamped_columns: a.clamped_columns,
             rest_dihedral: a.rest_dihedral,
@@ -177,8 +304,7 @@ impl Config {
     /// hole of radius below r_m, so the largest node-free disc of the mesh
     /// ([`AxonSpec::mesh_hole_radius`]) must be smaller than r_m. Softer squeezing through a
     /// mesh that passes is caught during the run (`run.leak_policy`).
-    fn check_mesh_resolution(&self, model: &Model) -> Result<(), ConfigError> {
-        let a = &self.axon;
+    fn check_mesh_resolution(&self, model: &Model, mesh: &MeshCounts) -> Result<(), ConfigError> {
         let axon = &model.axon;
         let r_m = model.force.r_m;
         let hole = axon.mesh_hole_radius();
@@ -191,25 +317,37 @@ impl Config {
         // else more nodes around (q = 2R·sin(π/2n) below r_m).
         let fix = if q < r_m {
             let dx_max = r_m + (r_m * r_m - q * q).sqrt();
-            format!(
-                "axon.columns >= {} would do",
-                (axon.length / dx_max).floor() as usize + 2
-            )
+            let columns = (axon.length / dx_max).floor() as usize + 2;
+            if mesh.columns.given_as_count {
+                format!("axon.columns >= {columns} would do")
+            } else {
+                format!(
+                    "axon.column_spacing_nm <= {} would do",
+                    sig3_down(nm(axon.length) / (columns - 1) as f64)
+                )
+            }
         } else {
             let n_min = std::f64::consts::PI / (2.0 * (r_m / (2.0 * axon.radius)).asin());
-            format!(
-                "needs axon.nodes_per_column >= {}",
-                n_min.floor() as usize + 1
-            )
+            let n_min = n_min.floor() as usize + 1;
+            if mesh.nodes.given_as_count {
+                format!("needs axon.nodes_per_column >= {n_min}")
+            } else {
+                format!(
+                    "needs axon.node_spacing_nm <= {}",
+                    sig3_down(std::f64::consts::TAU * nm(axon.radius) / n_min as f64)
+                )
+            }
         };
         err(format!(
-            "axon.nodes_per_column = {}, axon.columns = {}: the membrane has holes of radius {} \
-             nm between its nodes (columns {} nm apart, {} nm across), not below the bead radius \
+            "{}, {}: the membrane has holes of radius {} nm between its nodes ({} columns {} nm \
+             apart, {} nodes around, {} nm across), not below the bead radius \
              mitochondria.bead_radius_nm = {} nm, so beads pass through it; {fix}",
-            a.nodes_per_column,
-            a.columns,
+            mesh.nodes.key_value,
+            mesh.columns.key_value,
             sig3(nm(hole)),
+            axon.columns,
             sig3(nm(dx)),
+            axon.nodes_per_column,
             sig3(nm(q)),
             fmt_float(self.mitochondria.bead_radius_nm),
         ))
@@ -260,13 +398,13 @@ impl Config {
     /// Checks that need the converted model or the time step: the mesh against the bead, bead
     /// counts, the stability bound, the propulsion step, event probabilities and intervals per
     /// step.
-    fn check_against_model(&self, model: &Model) -> Result<(), ConfigError> {
+    fn check_against_model(&self, model: &Model, mesh: &MeshCounts) -> Result<(), ConfigError> {
         let m = &self.mitochondria;
         let l = &self.lifecycle;
         let p = &self.protocol;
         let r = &self.run;
 
-        self.check_mesh_resolution(model)?;
+        self.check_mesh_resolution(model, mesh)?;
 
         const MAX_BEADS: usize = 10_000_000;
         let n_beads = model.protocol.target_beads(&model.force, &model.axon);
