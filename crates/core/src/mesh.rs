@@ -47,7 +47,7 @@ pub struct Mesh {
     pub area0: f64,
     /// Whether each node is clamped (never moves).
     pub clamped: Vec<bool>,
-    /// Initial positions (for displacement observables).
+    /// Initial positions (for displacement observables); empty in [`Mesh::cylinder_nodes`].
     pub rest_nodes: Vec<DVec3>,
     /// Column of each node for the cylinder layout (used by radius profiles); empty otherwise.
     pub column_of: Vec<u32>,
@@ -58,13 +58,25 @@ pub struct Mesh {
 }
 
 impl Mesh {
-    /// The cylinder of docs/design.md for `spec`.
-    pub fn cylinder(spec: &AxonSpec) -> Self {
+    /// The mesh a run of `spec` uses: the whole [`Mesh::cylinder`] for a deformable axon, only
+    /// its nodes ([`Mesh::cylinder_nodes`]) for a fixed one, whose membrane exerts nothing but
+    /// the bead–node WCA.
+    pub fn for_axon(spec: &AxonSpec) -> Self {
+        if spec.deformable {
+            Self::cylinder(spec)
+        } else {
+            Self::cylinder_nodes(spec)
+        }
+    }
+
+    /// The nodes of [`Mesh::cylinder`] (the same positions, columns and clamps) without its
+    /// topology: no triangles, bonds or hinges, zero area and no rest positions. What a fixed
+    /// axon needs: the bead–node WCA, the leak check and the trajectory read only the nodes.
+    pub fn cylinder_nodes(spec: &AxonSpec) -> Self {
         let n = spec.nodes_per_column;
         let cols = spec.columns;
         let dx = spec.length / (cols - 1) as f64;
         let dtheta = std::f64::consts::TAU / n as f64;
-        let id = |c: usize, k: usize| (c * n + (k % n)) as u32;
         let mut nodes = Vec::with_capacity(n * cols);
         let mut column_of = Vec::with_capacity(n * cols);
         for c in 0..cols {
@@ -79,6 +91,41 @@ impl Mesh {
                 column_of.push(c as u32);
             }
         }
+        let clamped = column_of
+            .iter()
+            .map(|&c| {
+                let c = c as usize;
+                c < spec.clamped_columns || c + spec.clamped_columns >= cols
+            })
+            .collect();
+        let column_x = (0..cols).map(|c| c as f64 * dx).collect();
+        Self {
+            nodes,
+            triangles: Vec::new(),
+            spectrin: Vec::new(),
+            actin: Vec::new(),
+            hinges: Vec::new(),
+            area0: 0.0,
+            clamped,
+            rest_nodes: Vec::new(),
+            column_of,
+            column_x,
+            radius0: spec.radius,
+        }
+    }
+
+    /// The cylinder of docs/design.md for `spec`.
+    pub fn cylinder(spec: &AxonSpec) -> Self {
+        let Self {
+            nodes,
+            clamped,
+            column_of,
+            column_x,
+            ..
+        } = Self::cylinder_nodes(spec);
+        let n = spec.nodes_per_column;
+        let cols = spec.columns;
+        let id = |c: usize, k: usize| (c * n + (k % n)) as u32;
         // Node (c+1, k') lies between (c, k) and (c, k+1) at angle (k + 1/2)·dθ when c is even:
         // k' = k. When c is odd, (c, k) is at k + 1/2, so the nodes of column c+1 beside it are k
         // and k + 1.
@@ -125,14 +172,6 @@ impl Mesh {
                 actin.push(MeshBond { i, j, rest });
             }
         }
-        let clamped = column_of
-            .iter()
-            .map(|&c| {
-                let c = c as usize;
-                c < spec.clamped_columns || c + spec.clamped_columns >= cols
-            })
-            .collect();
-        let column_x = (0..cols).map(|c| c as f64 * dx).collect();
         let mut mesh = Self {
             area0: 0.0,
             rest_nodes: nodes.clone(),
@@ -260,6 +299,31 @@ mod tests {
         assert!((lengths[lengths.len() - 1] - 38.0).abs() < 1e-9);
         for b in &m.actin {
             assert!((b.rest * 500.0 - 65.4).abs() < 0.05);
+        }
+    }
+
+    /// A fixed axon's mesh is the cylinder's nodes, columns and clamps, without topology.
+    #[test]
+    fn cylinder_nodes_are_the_cylinders_nodes() {
+        for deformable in [false, true] {
+            let spec = AxonSpec {
+                deformable,
+                ..AxonSpec::paper()
+            };
+            let (full, nodes) = (Mesh::cylinder(&spec), Mesh::cylinder_nodes(&spec));
+            assert_eq!(nodes.nodes, full.nodes);
+            assert_eq!(nodes.rest_nodes, Vec::<DVec3>::new());
+            assert_eq!(full.rest_nodes, full.nodes);
+            assert_eq!(
+                (&nodes.column_of, &nodes.column_x, &nodes.clamped),
+                (&full.column_of, &full.column_x, &full.clamped)
+            );
+            assert_eq!(nodes.radius0, full.radius0);
+            assert!(nodes.triangles.is_empty() && nodes.spectrin.is_empty());
+            assert!(nodes.actin.is_empty() && nodes.hinges.is_empty());
+            let run = Mesh::for_axon(&spec);
+            assert_eq!(run.triangles.len(), if deformable { 19104 } else { 0 });
+            assert_eq!(run.nodes, full.nodes);
         }
     }
 

@@ -118,8 +118,8 @@ pub fn max_dilation(mesh: &Mesh) -> f64 {
 }
 
 /// Number of beads whose centre lies outside the local membrane radius ([`leaked`]).
-pub fn leaked_beads(pos: &[DVec3], mesh: &Mesh) -> usize {
-    leaked(pos, mesh).count()
+pub fn leaked_beads(pos: &[DVec3], mesh: &Mesh, deformable: bool) -> usize {
+    leaked(pos, mesh, deformable).count()
 }
 
 /// A bead outside the membrane: its index, its radial distance ρ and the local membrane radius
@@ -136,7 +136,15 @@ pub struct Leak {
 /// nearest the bead's (R0 for meshes without columns). A bead there has crossed the membrane:
 /// report it, never lose it silently. Using the node at the bead's own angle (not the column's
 /// mean radius) keeps a bead in a one-sided bulge from counting as leaked.
-pub fn leaked<'a>(pos: &'a [DVec3], mesh: &'a Mesh) -> impl Iterator<Item = Leak> + 'a {
+///
+/// The cost is O(beads): each bead looks at the nodes of one column. On a fixed axon
+/// (`deformable` false: the nodes are those of [`Mesh::cylinder`], at ρ = R0 to rounding) a
+/// bead inside R0·(1 − 1e-12) cannot be outside any node and is skipped without looking.
+pub fn leaked<'a>(
+    pos: &'a [DVec3],
+    mesh: &'a Mesh,
+    deformable: bool,
+) -> impl Iterator<Item = Leak> + 'a {
     let columns = mesh.column_x.len() >= 2;
     let dx = if columns {
         mesh.column_x[1] - mesh.column_x[0]
@@ -145,14 +153,13 @@ pub fn leaked<'a>(pos: &'a [DVec3], mesh: &'a Mesh) -> impl Iterator<Item = Leak
     };
     let last = mesh.column_x.len().saturating_sub(1);
     let per_column = mesh.nodes.len() / mesh.column_x.len().max(1);
-    // No bead inside the innermost node can be outside the membrane: skip those cheaply.
-    let rho_min = if columns {
-        mesh.nodes
-            .iter()
-            .map(|q| radial(*q))
-            .fold(f64::INFINITY, f64::min)
-    } else {
+    // No bead inside every node can be outside the membrane: skip those cheaply.
+    let rho_min = if !columns {
         mesh.radius0
+    } else if deformable {
+        0.0
+    } else {
+        mesh.radius0 * (1.0 - FIXED_NODE_RADIUS_TOLERANCE)
     };
     pos.iter().enumerate().filter_map(move |(bead, p)| {
         let rho = radial(*p);
@@ -188,6 +195,10 @@ pub fn leaked<'a>(pos: &'a [DVec3], mesh: &'a Mesh) -> impl Iterator<Item = Leak
         })
     })
 }
+
+/// How far below R0 a node of the undeformed cylinder may lie through rounding, relative: its ρ
+/// is computed from R0·cos θ and R0·sin θ, a few ulps (1e-16) from R0.
+const FIXED_NODE_RADIUS_TOLERANCE: f64 = 1e-12;
 
 /// Radius profile along the axon: for each segment of `columns_per_bin` columns (an actin period),
 /// (x of the segment centre, mean ρ, max ρ) over its nodes.
@@ -352,10 +363,80 @@ mod tests {
             DVec3::new(mesh.column_x[10], 1.2, 0.0),
             DVec3::new(0.5, 1.05, 0.0),
         ];
-        assert_eq!(leaked_beads(&beads, &mesh), 1);
-        let leaks: Vec<Leak> = leaked(&beads, &mesh).collect();
+        assert_eq!(leaked_beads(&beads, &mesh, true), 1);
+        let leaks: Vec<Leak> = leaked(&beads, &mesh, true).collect();
         assert_eq!(leaks.len(), 1);
         assert_eq!(leaks[0].bead, 1);
         assert!((leaks[0].rho - 1.05).abs() < 1e-12 && (leaks[0].membrane_rho - 1.0).abs() < 1e-12);
+    }
+
+    /// Every node scanned for the innermost one, then the bead's column: the leak check as it
+    /// was first written, the oracle of [`leaked`].
+    fn leaked_brute(pos: &[DVec3], mesh: &Mesh) -> Vec<Leak> {
+        let dx = mesh.column_x[1] - mesh.column_x[0];
+        let per_column = mesh.nodes.len() / mesh.column_x.len();
+        let rho_min = mesh
+            .nodes
+            .iter()
+            .map(|q| radial(*q))
+            .fold(f64::INFINITY, f64::min);
+        let mut out = Vec::new();
+        for (bead, p) in pos.iter().enumerate() {
+            let rho = radial(*p);
+            if rho <= rho_min {
+                continue;
+            }
+            let c = ((p.x - mesh.column_x[0]) / dx).round();
+            let c = (c.max(0.0) as usize).min(mesh.column_x.len() - 1);
+            let (_, rho_node) = mesh.nodes[c * per_column..(c + 1) * per_column]
+                .iter()
+                .map(|q| ((p.y * q.y + p.z * q.z) / radial(*q), radial(*q)))
+                .fold((f64::NEG_INFINITY, 0.0), |a, b| if b.0 > a.0 { b } else { a });
+            if rho > rho_node {
+                out.push(Leak {
+                    bead,
+                    rho,
+                    membrane_rho: rho_node,
+                });
+            }
+        }
+        out
+    }
+
+    /// Beads scattered across the membrane (about half outside it), on the fixed cylinder and
+    /// on a mesh whose nodes moved in and out: the same leaks as the full scan, bead for bead,
+    /// including beads exactly on a node's radius and beyond the ends.
+    #[test]
+    fn leak_check_matches_the_full_scan() {
+        use crate::force::testing::random_points;
+        let spec = AxonSpec {
+            columns: 41,
+            nodes_per_column: 16,
+            ..AxonSpec::paper()
+        };
+        let fixed = Mesh::cylinder_nodes(&spec);
+        let mut moved = Mesh::cylinder(&spec);
+        for (q, d) in moved.nodes.iter_mut().zip(random_points(3, 16 * 41, 1.0)) {
+            let f = 0.8 + 0.4 * d.x;
+            q.y *= f;
+            q.z *= f;
+            q.x += 0.05 * (d.y - 0.5);
+        }
+        let mut beads: Vec<DVec3> = random_points(7, 4000, 1.0)
+            .into_iter()
+            .map(|u| {
+                let (theta, rho) = (std::f64::consts::TAU * u.y, 0.7 + 0.6 * u.z);
+                DVec3::new(-0.5 + 8.6 * u.x, rho * theta.cos(), rho * theta.sin())
+            })
+            .collect();
+        beads.extend(fixed.nodes.iter().step_by(7).copied());
+        beads.extend(moved.nodes.iter().step_by(5).copied());
+        for (mesh, deformable) in [(&fixed, false), (&fixed, true), (&moved, true)] {
+            let want = leaked_brute(&beads, mesh);
+            let got: Vec<Leak> = leaked(&beads, mesh, deformable).collect();
+            assert!(want.len() > 1000 && want.len() < 3000, "{}", want.len());
+            assert_eq!(got, want, "deformable = {deformable}");
+            assert_eq!(leaked_beads(&beads, mesh, deformable), want.len());
+        }
     }
 }

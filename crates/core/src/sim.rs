@@ -331,8 +331,9 @@ impl MembraneState {
 pub struct Simulation {
     pub model: Model,
     pub mito: Mitochondria,
-    /// Serialized as its node positions only: the rest is [`Mesh::cylinder`] of the model's
-    /// axon, rebuilt by [`Simulation::restore_derived`].
+    /// [`Mesh::for_axon`]: the whole cylinder of a deformable axon, the nodes only of a fixed one.
+    /// Serialized as its node positions only: the rest is rebuilt by
+    /// [`Simulation::restore_derived`].
     #[serde(with = "mesh_nodes")]
     pub mesh: Mesh,
     /// Velocity of each bead in its last Euler step.
@@ -362,7 +363,7 @@ pub struct Simulation {
 impl Simulation {
     /// A run at t = 0 with its first injection event done.
     pub fn new(model: Model) -> Result<Self, SimError> {
-        let mesh = Mesh::cylinder(&model.axon);
+        let mesh = Mesh::for_axon(&model.axon);
         let membrane = model
             .axon
             .deformable
@@ -397,7 +398,7 @@ impl Simulation {
     /// buffer is overwritten before it is read, so the next step has the same bits as in the
     /// run that was serialized.
     pub fn restore_derived(&mut self) -> Result<(), SimError> {
-        let mut mesh = Mesh::cylinder(&self.model.axon);
+        let mut mesh = Mesh::for_axon(&self.model.axon);
         if mesh.nodes.len() != self.mesh.nodes.len() {
             return Err(SimError::Unsupported(format!(
                 "a saved state with {} membrane nodes for a mesh of {}",
@@ -767,7 +768,7 @@ impl Simulation {
             } else {
                 0.0
             },
-            leaked_beads: observe::leaked_beads(&m.pos, &self.mesh),
+            leaked_beads: observe::leaked_beads(&m.pos, &self.mesh, self.model.axon.deformable),
         }
     }
 
@@ -778,7 +779,7 @@ impl Simulation {
 }
 
 /// Serde of [`super::Simulation::mesh`]: the node positions only (the topology and rest geometry
-/// are those of [`Mesh::cylinder`]; [`super::Simulation::restore_derived`] puts the nodes back).
+/// are those of [`Mesh::for_axon`]; [`super::Simulation::restore_derived`] puts the nodes back).
 mod mesh_nodes {
     use crate::mesh::Mesh;
     use glam::DVec3;

@@ -145,7 +145,16 @@ impl StateJson {
                     beads: c.beads.clone(),
                 })
                 .collect(),
-            membrane: with_membrane.then(|| MembraneJson::from_mesh(&sim.mesh)),
+            membrane: with_membrane.then(|| {
+                if sim.model.axon.deformable {
+                    MembraneJson::from_mesh(&sim.mesh)
+                } else {
+                    // A fixed axon's run holds only the nodes: the topology is the cylinder's.
+                    let mut mesh = Mesh::cylinder(&sim.model.axon);
+                    mesh.nodes.clone_from(&sim.mesh.nodes);
+                    MembraneJson::from_mesh(&mesh)
+                }
+            }),
         }
     }
 }
