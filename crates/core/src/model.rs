@@ -168,8 +168,19 @@ pub enum ExitRule {
     Far,
 }
 
+/// What the axon holds at t = 0 (`protocol.initial`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum InitialState {
+    /// No beads: injection fills the axon (default; the paper).
+    Empty,
+    /// All N_mito chains placed without overlap at t = 0 ([`crate::protocol::Injector::fill`]);
+    /// no injection.
+    Filled,
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Protocol {
+    pub initial: InitialState,
     /// Fraction x of φmax (0.9).
     pub density_fraction: f64,
     /// Beads per injected mitochondrion N_chain (5).
@@ -187,6 +198,7 @@ pub struct Protocol {
 impl Protocol {
     pub fn paper(force: &ForceParams, axon: &AxonSpec) -> Self {
         Self {
+            initial: InitialState::Empty,
             density_fraction: 0.9,
             beads_per_mitochondrion: 5,
             stop_generation: StopGeneration::Generated,

@@ -7,6 +7,10 @@
 //! rule says otherwise. With an odd N_mito the last event generates only the anterograde one.
 //!
 //! Draws (injection stream): per chain, u1 then u2, (y, z) = r·(cos 2πu2, sin 2πu2), r = R_inj·√u1.
+//!
+//! A pre-filled start ([`Injector::fill`], `protocol.initial = "filled"`) instead places all
+//! N_mito chains at t = 0 on the rows of a hexagonal close packing of spheres of radius r_m
+//! ([`fill_slots`]), so that no two beads overlap, and injects nothing.
 
 use crate::model::{AxonSpec, ExitRule, ForceParams, Model, Protocol, StopGeneration};
 use crate::rng::Stream;
@@ -83,6 +87,55 @@ impl Injector {
         injected
     }
 
+    /// The pre-filled start: N_mito straight chains of N_chain beads on `N_mito` of the slots
+    /// of [`fill_slots`], drawn without replacement from the injection stream (slot k of the
+    /// draw: index k + below(slots − k), a partial Fisher–Yates shuffle); the k-th chain drawn is
+    /// anterograde for even k and retrograde for odd k, as injection alternates them (an odd
+    /// N_mito has one more anterograde). Each chain is listed front first, as injected. Marks
+    /// generation done (every mitochondrion is generated). Returns the chains placed, or the
+    /// number of slots when N_mito does not fit.
+    pub fn fill(
+        &mut self,
+        model: &Model,
+        m: &mut Mitochondria,
+        rng: &mut Stream,
+    ) -> Result<usize, usize> {
+        let (protocol, force, axon) = (&model.protocol, &model.force, &model.axon);
+        let mut slots = fill_slots(protocol, force, axon);
+        let n_mito = self.target_mitochondria;
+        if n_mito > slots.len() {
+            return Err(slots.len());
+        }
+        for k in 0..n_mito {
+            let j = k + rng.below(slots.len() - k);
+            slots.swap(k, j);
+        }
+        let n = protocol.beads_per_mitochondrion;
+        let d = 2.0 * force.r_m;
+        let chains: Vec<(Vec<DVec3>, Direction)> = slots[..n_mito]
+            .iter()
+            .enumerate()
+            .map(|(k, &(x0, y, z))| {
+                let direction = if k % 2 == 0 {
+                    Direction::Anterograde
+                } else {
+                    Direction::Retrograde
+                };
+                let at = |i: usize| DVec3::new(x0 + d * i as f64, y, z);
+                let positions = match direction {
+                    Direction::Anterograde => (0..n).rev().map(at).collect(),
+                    Direction::Retrograde => (0..n).map(at).collect(),
+                };
+                (positions, direction)
+            })
+            .collect();
+        m.add_chains(chains.iter().map(|(p, d)| (p.as_slice(), *d)));
+        self.generated_mitochondria += n_mito;
+        self.generated_beads += n_mito * n;
+        self.done = true;
+        Ok(n_mito)
+    }
+
     fn inject_one(
         &mut self,
         direction: Direction,
@@ -110,6 +163,58 @@ impl Injector {
         m.add_chain(&positions, direction);
         self.generated_mitochondria += 1;
         self.generated_beads += n;
+    }
+}
+
+/// Where a pre-filled start may put a chain: the x of its first (lowest-x) bead and its (y, z).
+///
+/// The beads sit on a hexagonal close packing of spheres of diameter d = 2r_m (layers A and B
+/// of close-packed planes z = l·h, h = d·√(2/3), layer B shifted by (d/2, d/(2√3))), whose rows
+/// of touching beads run along x: row j of layer l lies at y = j·(√3/2)·d (+ d/(2√3) in layer
+/// B), its beads at x = φ + i·d with phase φ = d/2 on odd rows and on layer B (both: 0). Every
+/// pair of lattice beads is at least d apart. Rows whose axis lies within the injection disc
+/// (ρ ≤ `protocol.injection_disc_radius`, outside the membrane's WCA range by default) each hold
+/// ⌊m/N_chain⌋ chains of consecutive beads, m the beads with 0 ≤ x ≤ L. Of the two lattice
+/// origins (0, 0) and (d√3/4, h/2) in (y, z) the one with more slots is used (the first on a
+/// tie). The order is rows by layer then row, chains by x.
+pub fn fill_slots(protocol: &Protocol, force: &ForceParams, axon: &AxonSpec) -> Vec<(f64, f64, f64)> {
+    let d = 2.0 * force.r_m;
+    let h = d * (2.0f64 / 3.0).sqrt();
+    let dy = d * 3f64.sqrt() / 2.0;
+    let shift_b = d / (2.0 * 3f64.sqrt());
+    let rho_max = protocol.injection_disc_radius;
+    let n_chain = protocol.beads_per_mitochondrion.max(1);
+    let slots_from = |y0: f64, z0: f64| {
+        let mut out = Vec::new();
+        let layers = (rho_max / h).ceil() as i64 + 1;
+        let rows = (rho_max / dy).ceil() as i64 + 1;
+        for l in -layers..=layers {
+            let layer_b = l.rem_euclid(2) == 1;
+            let z = z0 + l as f64 * h;
+            for j in -rows..=rows {
+                let y = y0 + j as f64 * dy + if layer_b { shift_b } else { 0.0 };
+                if y.hypot(z) > rho_max {
+                    continue;
+                }
+                let phase = (j.rem_euclid(2) == 1) != layer_b;
+                let x_first = if phase { 0.5 * d } else { 0.0 };
+                if x_first > axon.length {
+                    continue;
+                }
+                let beads = ((axon.length - x_first) / d).floor() as usize + 1;
+                for c in 0..beads / n_chain {
+                    out.push((x_first + (c * n_chain) as f64 * d, y, z));
+                }
+            }
+        }
+        out
+    };
+    let a = slots_from(0.0, 0.0);
+    let b = slots_from(0.25 * 3f64.sqrt() * d, 0.5 * h);
+    if b.len() > a.len() {
+        b
+    } else {
+        a
     }
 }
 
@@ -289,5 +394,102 @@ mod tests {
         assert_eq!(exits.wall_contacts, 2);
         assert_eq!(pos[0].x, 0.0);
         assert_eq!(pos[3].x, 7.6);
+    }
+
+    /// A filled paper axon at 0.4 φmax (the densest the lattice holds is about 0.5) through the
+    /// simulation's start.
+    fn filled(density: f64, seed: u64) -> crate::sim::Simulation {
+        let mut model = Model::paper();
+        model.seed = seed;
+        model.protocol.initial = crate::model::InitialState::Filled;
+        model.protocol.density_fraction = density;
+        crate::sim::Simulation::new(model).unwrap()
+    }
+
+    #[test]
+    fn filled_start_places_the_chains_without_overlap() {
+        let sim = filled(0.4, 3);
+        let (m, model) = (&sim.mito, &sim.model);
+        let (r_m, n_chain) = (model.force.r_m, model.protocol.beads_per_mitochondrion);
+        let n_mito = model.protocol.target_mitochondria(&model.force, &model.axon);
+        assert_eq!(n_mito, 22);
+        assert_eq!(m.chains.len(), n_mito);
+        assert_eq!(m.n_beads(), n_mito * n_chain);
+        assert_eq!(sim.velocity.len(), m.n_beads());
+        assert!(sim.injector.done && sim.injector.generated_mitochondria == n_mito);
+        m.check_invariants().unwrap();
+        // Bead–bead: never closer than the steric contact 2 r_m (to rounding); inside the axon
+        // and within the injection disc, outside the membrane's WCA range.
+        for i in 0..m.n_beads() {
+            let p = m.pos[i];
+            assert!((0.0..=model.axon.length).contains(&p.x), "{p}");
+            assert!(p.y.hypot(p.z) <= model.protocol.injection_disc_radius + 1e-12);
+            assert!(model.axon.radius - p.y.hypot(p.z) >= model.force.wca_cutoff() - 1e-12);
+            for j in 0..i {
+                let dist = p.distance(m.pos[j]);
+                assert!(dist >= 2.0 * r_m * (1.0 - 1e-12), "beads {i} and {j}: {dist}");
+            }
+        }
+        // Chains as injection makes them: straight along x, bonded 2 r_m apart, front first,
+        // anterograde and retrograde alternating in the order drawn.
+        for (k, c) in m.chains.iter().enumerate() {
+            assert_eq!(c.beads.len(), n_chain);
+            let want = if k % 2 == 0 {
+                Direction::Anterograde
+            } else {
+                Direction::Retrograde
+            };
+            assert_eq!(c.direction, want);
+            for w in c.beads.windows(2) {
+                let (front, back) = (m.pos[w[0] as usize], m.pos[w[1] as usize]);
+                assert!(m.are_bonded(w[0] as usize, w[1] as usize));
+                let step = (front - back).x * c.direction.sign();
+                assert!((step - 2.0 * r_m).abs() < 1e-12);
+                assert_eq!((front.y, front.z), (back.y, back.z));
+            }
+        }
+        assert_eq!(m.bonds.len(), n_mito * (n_chain - 1));
+        let antero = m
+            .chains
+            .iter()
+            .filter(|c| c.direction == Direction::Anterograde)
+            .count();
+        assert_eq!(antero, n_mito.div_ceil(2));
+    }
+
+    #[test]
+    fn filled_start_is_deterministic_from_the_seed() {
+        let (a, b, c) = (filled(0.3, 5), filled(0.3, 5), filled(0.3, 6));
+        assert_eq!(a.mito, b.mito);
+        assert_ne!(a.mito.pos, c.mito.pos);
+        assert_eq!(a.mito.n_beads(), c.mito.n_beads());
+    }
+
+    #[test]
+    fn filled_start_refuses_what_does_not_fit() {
+        let model = Model::paper();
+        let slots = fill_slots(&model.protocol, &model.force, &model.axon);
+        // The dense default (49 chains) does not fit the paper's axon; every slot is used by
+        // the largest N_mito that fits.
+        assert!(slots.len() < 49 && slots.len() > 20, "{}", slots.len());
+        let mut inj = Injector::new(&model.protocol, &model.force, &model.axon);
+        let mut m = Mitochondria::new();
+        let mut rng = Stream::new(1, Purpose::Injection);
+        assert_eq!(inj.fill(&model, &mut m, &mut rng), Err(slots.len()));
+        assert_eq!(m.n_beads(), 0);
+        inj.target_mitochondria = slots.len();
+        assert_eq!(inj.fill(&model, &mut m, &mut rng), Ok(slots.len()));
+        for i in 0..m.n_beads() {
+            for j in 0..i {
+                assert!(m.pos[i].distance(m.pos[j]) >= 0.5 * (1.0 - 1e-12));
+            }
+        }
+        // A long axon holds proportionally more.
+        let long = AxonSpec {
+            length: 16.0 * model.axon.length,
+            ..model.axon.clone()
+        };
+        let long_slots = fill_slots(&model.protocol, &model.force, &long).len();
+        assert!(long_slots > 15 * slots.len(), "{long_slots}");
     }
 }

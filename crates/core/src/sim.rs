@@ -13,7 +13,7 @@ use crate::force::membrane::{MembraneEvaluator, MembraneForces, StepForces};
 use crate::force::pair::{add_cross, add_pairs};
 use crate::force::{bend, spring, steric::Steric, wca::Wca};
 use crate::mesh::Mesh;
-use crate::model::Model;
+use crate::model::{InitialState, Model};
 use crate::neighbor::VerletLists;
 use crate::observe;
 use crate::protocol::{mark_exits, Exits, Injector};
@@ -389,7 +389,10 @@ impl Simulation {
             next_velocity: Vec::new(),
             model,
         };
-        sim.inject();
+        match sim.model.protocol.initial {
+            InitialState::Empty => sim.inject(),
+            InitialState::Filled => sim.fill()?,
+        }
         Ok(sim)
     }
 
@@ -425,12 +428,32 @@ impl Simulation {
             &mut self.injection_rng,
         );
         if n > 0 {
-            for i in before..self.mito.n_beads() {
-                let v = self.free_velocity(i);
-                self.velocity.push(v);
-            }
-            self.lists.append_beads(self.mito.n_beads() - before);
+            self.added_beads(before);
         }
+    }
+
+    /// The pre-filled start (`protocol.initial = "filled"`, [`Injector::fill`]).
+    fn fill(&mut self) -> Result<(), SimError> {
+        let before = self.mito.n_beads();
+        self.injector
+            .fill(&self.model, &mut self.mito, &mut self.injection_rng)
+            .map_err(|slots| {
+                SimError::Unsupported(format!(
+                    "a filled start with {} chains in an axon that holds {slots}",
+                    self.injector.target_mitochondria
+                ))
+            })?;
+        self.added_beads(before);
+        Ok(())
+    }
+
+    /// Free velocities and list entries of the beads from `before` on, just added.
+    fn added_beads(&mut self, before: usize) {
+        for i in before..self.mito.n_beads() {
+            let v = self.free_velocity(i);
+            self.velocity.push(v);
+        }
+        self.lists.append_beads(self.mito.n_beads() - before);
     }
 
     fn free_velocity(&self, i: usize) -> DVec3 {

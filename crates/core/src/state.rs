@@ -98,6 +98,21 @@ impl Mitochondria {
 
     /// Appends a chain with the given bead positions (in order); returns its chain index.
     pub fn add_chain(&mut self, positions: &[DVec3], direction: Direction) -> usize {
+        self.push_chain(positions, direction);
+        self.rebuild_topology();
+        self.chains.len() - 1
+    }
+
+    /// Appends chains as [`Mitochondria::add_chain`] one after the other would (the same ids and
+    /// order), deriving the topology once.
+    pub fn add_chains<'a>(&mut self, chains: impl IntoIterator<Item = (&'a [DVec3], Direction)>) {
+        for (positions, direction) in chains {
+            self.push_chain(positions, direction);
+        }
+        self.rebuild_topology();
+    }
+
+    fn push_chain(&mut self, positions: &[DVec3], direction: Direction) {
         let mut beads = Vec::with_capacity(positions.len());
         for &p in positions {
             beads.push(self.pos.len() as u32);
@@ -111,8 +126,6 @@ impl Mitochondria {
             direction,
             beads,
         });
-        self.rebuild_topology();
-        self.chains.len() - 1
     }
 
     /// Builds a state from explicit positions and chains (force-check input). Beads that are in no

@@ -3,7 +3,7 @@
 //! `name: type = default, "unit", range;` (see [`config_keys!`](super::schema)); the unit is the
 //! one written after a number in messages and the range is a [`Range`](super::Range).
 
-use axonjam_core::model::{ExitRule, LeakPolicy, StopGeneration};
+use axonjam_core::model::{ExitRule, InitialState, LeakPolicy, StopGeneration};
 
 #[allow(clippy::enum_glob_use)]
 use super::schema::Range::*;
@@ -15,6 +15,16 @@ choice_key! {
         Generated = "generated" => StopGeneration::Generated,
         /// `"present"`: until the beads present first reach N.
         Present = "present" => StopGeneration::Present,
+    }
+}
+
+choice_key! {
+    /// `protocol.initial`.
+    pub enum InitialKey -> InitialState {
+        /// `"empty"`: no beads at t = 0; injection fills the axon.
+        Empty = "empty" => InitialState::Empty,
+        /// `"filled"`: every mitochondrion placed without overlap at t = 0.
+        Filled = "filled" => InitialState::Filled,
     }
 }
 
@@ -165,6 +175,12 @@ config_keys! {
 
     /// Injection and exit rules (paper "Simulation Protocol"; docs/design.md "Protocol").
     [protocol] pub struct ProtocolConfig {
+        /// What the axon holds at t = 0: "empty" = nothing, injection fills it (the paper);
+        /// "filled" = all N_mito chains of N_chain beads, anterograde and retrograde alternating,
+        /// placed straight along x without overlap on the rows of a close packing within the
+        /// injection disc, chosen from the seed; nothing is injected. docs/design.md "Protocol"
+        /// (not in the paper).
+        initial: InitialKey = InitialKey::Empty, "", Any;
         /// When injection stops: "generated" = N_mito = round(N/N_chain) generated in total (the
         /// paper's wording); "present" = until the beads present first reach N. docs/design.md
         /// "Protocol".

@@ -2,9 +2,10 @@
 //! the conversion to reduced units (through [`axonjam_core::units`] only).
 
 use axonjam_core::model::{
-    AxonSpec, ForceParams, Lifecycle, Model, Protocol, RunSpec, PAPER_COLUMN_SPACING,
-    PAPER_NODE_SPACING,
+    AxonSpec, ForceParams, InitialState, Lifecycle, Model, Protocol, RunSpec,
+    PAPER_COLUMN_SPACING, PAPER_NODE_SPACING,
 };
+use axonjam_core::protocol::fill_slots;
 use axonjam_core::units;
 
 use super::fmt::{fmt_float, fmt_sig};
@@ -263,6 +264,7 @@ impl Config {
             }),
         };
         let protocol = Protocol {
+            initial: p.initial.into(),
             density_fraction: m.density_fraction,
             beads_per_mitochondrion: m.beads_per_mitochondrion,
             stop_generation: p.stop_generation.into(),
@@ -424,6 +426,24 @@ impl Config {
                  N_mito = round(N / N_chain) = 0 mitochondria; need at least 1",
                 fmt_float(m.density_fraction)
             ));
+        }
+
+        if model.protocol.initial == InitialState::Filled {
+            let slots = fill_slots(&model.protocol, &model.force, &model.axon).len();
+            if n_mito > slots {
+                let per_unit = n_beads as f64 / m.density_fraction;
+                return err(format!(
+                    "protocol.initial = \"filled\": N_mito = {n_mito} chains of {} beads \
+                     (mitochondria.density_fraction = {}) do not fit without overlap; this axon \
+                     holds {slots} within the injection disc of radius {} nm, so \
+                     mitochondria.density_fraction <= {} (or \
+                     protocol.initial = \"empty\")",
+                    m.beads_per_mitochondrion,
+                    fmt_float(m.density_fraction),
+                    sig3(units::length_to_um(model.protocol.injection_disc_radius) * 1e3),
+                    sig3_down((slots * m.beads_per_mitochondrion) as f64 / per_unit),
+                ));
+            }
         }
 
         // Stability of explicit Euler.
