@@ -391,7 +391,10 @@ mod tests {
             let (_, rho_node) = mesh.nodes[c * per_column..(c + 1) * per_column]
                 .iter()
                 .map(|q| ((p.y * q.y + p.z * q.z) / radial(*q), radial(*q)))
-                .fold((f64::NEG_INFINITY, 0.0), |a, b| if b.0 > a.0 { b } else { a });
+                .fold(
+                    (f64::NEG_INFINITY, 0.0),
+                    |a, b| if b.0 > a.0 { b } else { a },
+                );
             if rho > rho_node {
                 out.push(Leak {
                     bead,

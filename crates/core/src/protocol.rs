@@ -177,7 +177,11 @@ impl Injector {
 /// ⌊m/N_chain⌋ chains of consecutive beads, m the beads with 0 ≤ x ≤ L. Of the two lattice
 /// origins (0, 0) and (d√3/4, h/2) in (y, z) the one with more slots is used (the first on a
 /// tie). The order is rows by layer then row, chains by x.
-pub fn fill_slots(protocol: &Protocol, force: &ForceParams, axon: &AxonSpec) -> Vec<(f64, f64, f64)> {
+pub fn fill_slots(
+    protocol: &Protocol,
+    force: &ForceParams,
+    axon: &AxonSpec,
+) -> Vec<(f64, f64, f64)> {
     let d = 2.0 * force.r_m;
     let h = d * (2.0f64 / 3.0).sqrt();
     let dy = d * 3f64.sqrt() / 2.0;
@@ -411,7 +415,9 @@ mod tests {
         let sim = filled(0.4, 3);
         let (m, model) = (&sim.mito, &sim.model);
         let (r_m, n_chain) = (model.force.r_m, model.protocol.beads_per_mitochondrion);
-        let n_mito = model.protocol.target_mitochondria(&model.force, &model.axon);
+        let n_mito = model
+            .protocol
+            .target_mitochondria(&model.force, &model.axon);
         assert_eq!(n_mito, 22);
         assert_eq!(m.chains.len(), n_mito);
         assert_eq!(m.n_beads(), n_mito * n_chain);
@@ -427,7 +433,10 @@ mod tests {
             assert!(model.axon.radius - p.y.hypot(p.z) >= model.force.wca_cutoff() - 1e-12);
             for j in 0..i {
                 let dist = p.distance(m.pos[j]);
-                assert!(dist >= 2.0 * r_m * (1.0 - 1e-12), "beads {i} and {j}: {dist}");
+                assert!(
+                    dist >= 2.0 * r_m * (1.0 - 1e-12),
+                    "beads {i} and {j}: {dist}"
+                );
             }
         }
         // Chains as injection makes them: straight along x, bonded 2 r_m apart, front first,

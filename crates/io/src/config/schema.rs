@@ -436,7 +436,9 @@ pub(super) fn check_type(dotted: &str, kind: Kind, v: &Value) -> Result<Value, C
         (Kind::Float | Kind::OptionalFloat, Value::Integer(i)) => Ok(Value::Float(*i as f64)),
         (Kind::Float | Kind::OptionalFloat, _) => bad("expected a number".into()),
         (Kind::Count | Kind::OptionalCount, Value::Integer(i)) if *i >= 0 => Ok(v.clone()),
-        (Kind::Count | Kind::OptionalCount, Value::Integer(_)) => bad("expected a non-negative integer".into()),
+        (Kind::Count | Kind::OptionalCount, Value::Integer(_)) => {
+            bad("expected a non-negative integer".into())
+        }
         (Kind::Count | Kind::OptionalCount, Value::Float(f)) if f.fract() == 0.0 => bad(format!(
             "expected an integer (write {} without a decimal point)",
             fmt_float(*f).trim_end_matches(".0")

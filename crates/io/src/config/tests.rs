@@ -193,10 +193,7 @@ fn long_axon_mesh_spacing_follows_the_keys() {
     assert_eq!((paper.axon.columns, paper.axon.nodes_per_column), (201, 48));
     let spec = AxonSpec::paper();
     assert_eq!((spec.columns, spec.nodes_per_column), (201, 48));
-    assert_eq!(
-        model("[axon]\ncolumns = 201\nnodes_per_column = 48"),
-        paper
-    );
+    assert_eq!(model("[axon]\ncolumns = 201\nnodes_per_column = 48"), paper);
     assert_eq!(
         model("[axon]\ncolumn_spacing_nm = 19\nnode_spacing_nm = 65.4"),
         paper
@@ -205,7 +202,10 @@ fn long_axon_mesh_spacing_follows_the_keys() {
     assert_eq!((long.columns, long.nodes_per_column), (3201, 48));
     assert!((long.column_spacing() * 500.0 - 19.0).abs() < 1e-12);
     assert!((long.mesh_hole_radius() - paper.axon.mesh_hole_radius()).abs() < 1e-15);
-    let other = model("[axon]\nlength_um = 10\nradius_nm = 400\ncolumn_spacing_nm = 24\nnode_spacing_nm = 60").axon;
+    let other = model(
+        "[axon]\nlength_um = 10\nradius_nm = 400\ncolumn_spacing_nm = 24\nnode_spacing_nm = 60",
+    )
+    .axon;
     // 10 µm / 24 nm = 416.7 gaps: 417 (23.98 nm); 2π·400 nm / 60 nm = 41.9: 42 nodes.
     assert_eq!((other.columns, other.nodes_per_column), (418, 42));
     // The 60.8 µm axon with the paper's 201 columns has 0.3 µm gaps: refused.

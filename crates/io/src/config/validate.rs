@@ -2,8 +2,8 @@
 //! the conversion to reduced units (through [`axonjam_core::units`] only).
 
 use axonjam_core::model::{
-    AxonSpec, ForceParams, InitialState, Lifecycle, Model, Protocol, RunSpec,
-    PAPER_COLUMN_SPACING, PAPER_NODE_SPACING,
+    AxonSpec, ForceParams, InitialState, Lifecycle, Model, Protocol, RunSpec, PAPER_COLUMN_SPACING,
+    PAPER_NODE_SPACING,
 };
 use axonjam_core::protocol::fill_slots;
 use axonjam_core::units;
@@ -169,10 +169,7 @@ impl Config {
                 fmt_float(a.length_um),
             ));
         }
-        Ok(MeshCounts {
-            columns,
-            nodes,
-        })
+        Ok(MeshCounts { columns, nodes })
     }
 
     /// Checks between the mesh, bead and axon keys.
