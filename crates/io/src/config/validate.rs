@@ -432,7 +432,7 @@ impl Config {
                 return err(format!(
                     "protocol.initial = \"filled\": N_mito = {n_mito} chains of {} beads \
                      (mitochondria.density_fraction = {}) do not fit without overlap; this axon \
-                     holds {slots} within the injection disc of radius {} nm, so \
+                     holds {slots} chains within the injection disc of radius {} nm, so \
                      mitochondria.density_fraction <= {} (or \
                      protocol.initial = \"empty\")",
                     m.beads_per_mitochondrion,
