@@ -501,4 +501,27 @@ mod tests {
         let long_slots = fill_slots(&model.protocol, &model.force, &long).len();
         assert!(long_slots > 15 * slots.len(), "{long_slots}");
     }
+
+    /// A 60.8 µm axon meshed at the paper's spacing (3201 columns 19 nm apart), filled at
+    /// 0.4 φmax: its 1,730 colliding beads stay inside the membrane.
+    #[test]
+    fn a_long_axon_at_the_paper_spacing_keeps_its_beads() {
+        use crate::model::{InitialState, PAPER_COLUMN_SPACING};
+        let mut model = Model::paper();
+        model.axon.length *= 16.0;
+        model.axon.columns =
+            AxonSpec::columns_for_spacing(model.axon.length, PAPER_COLUMN_SPACING) as usize;
+        assert_eq!(model.axon.columns, 3201);
+        model.protocol.initial = InitialState::Filled;
+        model.protocol.density_fraction = 0.4;
+        let mut sim = crate::sim::Simulation::new(model).unwrap();
+        assert_eq!(sim.mito.n_beads(), 1730);
+        for _ in 0..10 {
+            for _ in 0..50 {
+                sim.step().unwrap();
+            }
+            assert_eq!(sim.sample().leaked_beads, 0, "t = {}", sim.time);
+        }
+        assert!(sim.sample().speeds.mean_abs_vx.unwrap() < 0.99);
+    }
 }
