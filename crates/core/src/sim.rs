@@ -18,7 +18,7 @@ use crate::force::membrane::{MembraneEvaluator, MembraneForces, StepForces};
 use crate::force::pair::{add_cross, add_pairs};
 use crate::force::{bend, spring, steric::Steric, wca::Wca};
 use crate::mesh::Mesh;
-use crate::model::Model;
+use crate::model::{InitialState, Model};
 use crate::neighbor::VerletLists;
 use crate::observe;
 use crate::protocol::{mark_exits, Exits, Injector};
@@ -340,8 +340,9 @@ impl MembraneState {
 pub struct Simulation {
     pub model: Model,
     pub mito: Mitochondria,
-    /// Serialized as its node positions only: the rest is [`Mesh::cylinder`] of the model's
-    /// axon, rebuilt by [`Simulation::restore_derived`].
+    /// [`Mesh::for_axon`]: the whole cylinder of a deformable axon, the nodes only of a fixed one.
+    /// Serialized as its node positions only: the rest is rebuilt by
+    /// [`Simulation::restore_derived`].
     #[serde(with = "mesh_nodes")]
     pub mesh: Mesh,
     /// Velocity of each bead in its last Euler step.
@@ -374,7 +375,7 @@ pub struct Simulation {
 impl Simulation {
     /// A run at t = 0 with its first injection event done.
     pub fn new(model: Model) -> Result<Self, SimError> {
-        let mesh = Mesh::cylinder(&model.axon);
+        let mesh = Mesh::for_axon(&model.axon);
         let membrane = model
             .axon
             .deformable
@@ -406,7 +407,10 @@ impl Simulation {
             next_velocity: Vec::new(),
             model,
         };
-        sim.inject();
+        match sim.model.protocol.initial {
+            InitialState::Empty => sim.inject(),
+            InitialState::Filled => sim.fill()?,
+        }
         Ok(sim)
     }
 
@@ -415,7 +419,7 @@ impl Simulation {
     /// buffer is overwritten before it is read, so the next step has the same bits as in the
     /// run that was serialized.
     pub fn restore_derived(&mut self) -> Result<(), SimError> {
-        let mut mesh = Mesh::cylinder(&self.model.axon);
+        let mut mesh = Mesh::for_axon(&self.model.axon);
         if mesh.nodes.len() != self.mesh.nodes.len() {
             return Err(SimError::Unsupported(format!(
                 "a saved state with {} membrane nodes for a mesh of {}",
@@ -442,12 +446,32 @@ impl Simulation {
             &mut self.injection_rng,
         );
         if n > 0 {
-            for i in before..self.mito.n_beads() {
-                let v = self.free_velocity(i);
-                self.velocity.push(v);
-            }
-            self.lists.append_beads(self.mito.n_beads() - before);
+            self.added_beads(before);
         }
+    }
+
+    /// The pre-filled start (`protocol.initial = "filled"`, [`Injector::fill`]).
+    fn fill(&mut self) -> Result<(), SimError> {
+        let before = self.mito.n_beads();
+        self.injector
+            .fill(&self.model, &mut self.mito, &mut self.injection_rng)
+            .map_err(|slots| {
+                SimError::Unsupported(format!(
+                    "a filled start with {} chains in an axon that holds {slots}",
+                    self.injector.target_mitochondria
+                ))
+            })?;
+        self.added_beads(before);
+        Ok(())
+    }
+
+    /// Free velocities and list entries of the beads from `before` on, just added.
+    fn added_beads(&mut self, before: usize) {
+        for i in before..self.mito.n_beads() {
+            let v = self.free_velocity(i);
+            self.velocity.push(v);
+        }
+        self.lists.append_beads(self.mito.n_beads() - before);
     }
 
     fn free_velocity(&self, i: usize) -> DVec3 {
@@ -871,7 +895,7 @@ impl Simulation {
             } else {
                 0.0
             },
-            leaked_beads: observe::leaked_beads(&m.pos, &self.mesh),
+            leaked_beads: observe::leaked_beads(&m.pos, &self.mesh, self.model.axon.deformable),
         }
     }
 
@@ -882,7 +906,7 @@ impl Simulation {
 }
 
 /// Serde of [`super::Simulation::mesh`]: the node positions only (the topology and rest geometry
-/// are those of [`Mesh::cylinder`]; [`super::Simulation::restore_derived`] puts the nodes back).
+/// are those of [`Mesh::for_axon`]; [`super::Simulation::restore_derived`] puts the nodes back).
 mod mesh_nodes {
     use crate::mesh::Mesh;
     use glam::DVec3;
