@@ -212,6 +212,139 @@ impl CrossList {
     }
 }
 
+/// The regular node lattice of a cylinder that does not move: `per_ring` nodes per column, node
+/// `c·per_ring + k` at x = `column_x[c]`, angle `theta0[c] + k·dθ` (dθ = 2π/per_ring) and radius
+/// `radius`, each within `tol` of that ideal place (the membrane of a fixed axon, `Mesh::cylinder`).
+/// A bead's candidate nodes follow from its (x, ρ, θ) by arithmetic: the columns within range
+/// along x, and in each the angles within range on the ring, as one or two runs of indices (two
+/// when the run crosses θ = 0), with no grid query and no sort ([`Lattice::query_into`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Lattice {
+    per_ring: usize,
+    column_x: Vec<f64>,
+    theta0: Vec<f64>,
+    radius: f64,
+    tol: f64,
+}
+
+impl Lattice {
+    /// The lattice the nodes lie on, if they do: columns of equal x (the count of leading nodes
+    /// sharing node 0's x), at least 3 nodes a ring, x increasing from column to column, and
+    /// every node within 1e-9 (relative to the radius) of its ideal place. Anything else (a
+    /// moved membrane, another mesh) gives `None`, and the cell grid serves.
+    pub fn detect(nodes: &[DVec3]) -> Option<Self> {
+        let first = *nodes.first()?;
+        let per_ring = nodes.iter().take_while(|p| p.x == first.x).count();
+        if per_ring < 3 || !nodes.len().is_multiple_of(per_ring) {
+            return None;
+        }
+        let radius = (first.y * first.y + first.z * first.z).sqrt();
+        if !(radius > 0.0 && radius.is_finite()) {
+            return None;
+        }
+        let tol = 1e-9 * radius;
+        let dtheta = std::f64::consts::TAU / per_ring as f64;
+        let mut column_x = Vec::with_capacity(nodes.len() / per_ring);
+        let mut theta0 = Vec::with_capacity(nodes.len() / per_ring);
+        for ring in nodes.chunks_exact(per_ring) {
+            let (x, t0) = (ring[0].x, ring[0].z.atan2(ring[0].y));
+            if column_x.last().is_some_and(|&last| x <= last) || !x.is_finite() {
+                return None;
+            }
+            for (k, p) in ring.iter().enumerate() {
+                let th = t0 + k as f64 * dtheta;
+                let ideal = DVec3::new(x, radius * th.cos(), radius * th.sin());
+                if !(p.distance(ideal) <= tol) {
+                    return None;
+                }
+            }
+            column_x.push(x);
+            theta0.push(t0);
+        }
+        Some(Self {
+            per_ring,
+            column_x,
+            theta0,
+            radius,
+            tol,
+        })
+    }
+
+    /// Fills `out` with the sorted indices of `nodes` (the nodes this lattice was detected on)
+    /// within `range` of `q`: the list [`query_into`] gives through a grid.
+    pub fn query_into(&self, q: DVec3, nodes: &[DVec3], range: f64, out: &mut Vec<u32>) {
+        out.clear();
+        let r2 = range * range;
+        // Every node within `range` of q lies within `reach` of q's ideal place, with room for
+        // the rounding of the bounds below.
+        let reach = range + 2.0 * self.tol;
+        let rho = (q.y * q.y + q.z * q.z).sqrt();
+        let radial = rho - self.radius;
+        if !(radial.abs() <= reach) || !q.x.is_finite() {
+            return;
+        }
+        let n = self.per_ring as i64;
+        let dtheta = std::f64::consts::TAU / self.per_ring as f64;
+        let theta = q.z.atan2(q.y);
+        let c0 = self.column_x.partition_point(|&x| x < q.x - reach);
+        let c1 = self.column_x.partition_point(|&x| x <= q.x + reach);
+        for c in c0..c1 {
+            let dx = q.x - self.column_x[c];
+            // |q − node|² = dx² + (ρ − R)² + 4ρR sin²(Δθ/2): within reach iff
+            // sin(Δθ/2) ≤ w/(2√(ρR)) with w² = reach² − dx² − (ρ − R)².
+            let w2 = reach * reach - dx * dx - radial * radial;
+            if w2 < 0.0 {
+                continue;
+            }
+            let y = w2.sqrt() / (2.0 * (rho * self.radius).sqrt());
+            let base = (c * self.per_ring) as u32;
+            let push = |k: i64, out: &mut Vec<u32>| {
+                let t = base + k as u32;
+                if nodes[t as usize].distance_squared(q) <= r2 {
+                    out.push(t);
+                }
+            };
+            // asin(y) ≤ y/√(1 − y²) (tan ≥ sin), and a little more for rounding.
+            let half = if y < 0.9 {
+                2.0 * y / (1.0 - y * y).sqrt() + 1e-9
+            } else {
+                f64::INFINITY
+            };
+            // Node k is at θ0 + k·dθ: the ks of the window [θ − half, θ + half], one more at
+            // the low end (floor, not ceil). A window as wide as the ring takes it all.
+            if !(2.0 * half < (n - 1) as f64 * dtheta) {
+                (0..n).for_each(|k| push(k, out));
+                continue;
+            }
+            let lo = floor_i64((theta - half - self.theta0[c]) / dtheta);
+            let hi = floor_i64((theta + half - self.theta0[c]) / dtheta);
+            if hi - lo + 1 >= n {
+                (0..n).for_each(|k| push(k, out));
+                continue;
+            }
+            let (lo, hi) = (lo.rem_euclid(n), hi.rem_euclid(n));
+            if lo <= hi {
+                (lo..=hi).for_each(|k| push(k, out));
+            } else {
+                // The run crosses θ = 0: its low indices first, ascending.
+                (0..=hi).for_each(|k| push(k, out));
+                (lo..n).for_each(|k| push(k, out));
+            }
+        }
+    }
+}
+
+/// ⌊v⌋ for finite v of moderate size (`f64::floor` is a libm call on baseline x86-64).
+#[inline]
+fn floor_i64(v: f64) -> i64 {
+    let t = v as i64;
+    if (t as f64) > v {
+        t - 1
+    } else {
+        t
+    }
+}
+
 /// Fills `out` with the sorted targets within `range` of `q`.
 fn query_into(q: DVec3, grid: &CellGrid, targets: &[DVec3], range: f64, out: &mut Vec<u32>) {
     let r2 = range * range;
@@ -282,6 +415,13 @@ pub struct VerletLists {
     node_motion: f64,
     /// Grid of the nodes, rebuilt when nodes have moved.
     node_grid: Option<CellGrid>,
+    /// The nodes' regular lattice, when they never move and lie on one: it replaces the grid
+    /// queries. Derived from the nodes, so not serialized; `lattice_checked` says whether it was
+    /// looked for since the nodes were last binned.
+    #[serde(skip)]
+    lattice: Option<Lattice>,
+    #[serde(skip)]
+    lattice_checked: bool,
     rho_min: f64,
     pub builds: u64,
     pub node_list_builds: u64,
@@ -302,6 +442,7 @@ impl VerletLists {
         self.node_built_at.clear();
         // Nodes may have been moved outside the integrator: the grid cannot be trusted.
         self.node_grid = None;
+        self.lattice_checked = false;
     }
 
     /// Beads were removed (`leave[i]`): drop their pairs and node lists and renumber the rest.
@@ -407,6 +548,11 @@ impl VerletLists {
             self.node_built_at.iter_mut().for_each(|p| *p = DVec3::NAN);
             self.node_motion = 0.0;
             node_moved = 0.0;
+            self.lattice_checked = false;
+        }
+        if !self.lattice_checked {
+            self.lattice = node_motion.is_none().then(|| Lattice::detect(nodes)).flatten();
+            self.lattice_checked = true;
         }
         let grid = self.node_grid.as_ref().expect("grid built above");
         let budget2 = (self.node_skin - node_moved).powi(2);
@@ -419,6 +565,8 @@ impl VerletLists {
             let out = &mut self.bead_nodes.lists[q];
             if (p.y * p.y + p.z * p.z).sqrt() < self.rho_min - range {
                 out.clear();
+            } else if let Some(lattice) = &self.lattice {
+                lattice.query_into(p, nodes, range, out);
             } else {
                 query_into(p, grid, nodes, range, out);
             }
@@ -463,6 +611,76 @@ mod tests {
             let grid = CellGrid::new(&t, range);
             prop_assert_eq!(cell_cross(&q, &grid, &t, range, |_| false), brute_force_cross(&q, &t, range));
         }
+    }
+
+    /// The paper's cylinder (201 columns of 48, odd columns turned half a step).
+    fn paper_nodes() -> Vec<DVec3> {
+        crate::mesh::Mesh::cylinder(&crate::model::Model::paper().axon).nodes
+    }
+
+    /// Beads at random (x, ρ, θ) around the membrane, beyond both ends, and on the seam θ = 0 /
+    /// ±π and on node angles exactly.
+    fn beads_around(seed: u64, n: usize, length: f64) -> Vec<DVec3> {
+        let mut r = crate::rng::Stream::new(seed, crate::rng::Purpose::Injection);
+        let dtheta = std::f64::consts::TAU / 48.0;
+        let special = [0.0, 1e-15, -1e-15, std::f64::consts::PI, -std::f64::consts::PI, dtheta];
+        (0..n)
+            .map(|i| {
+                let x = -0.6 + (length + 1.2) * r.uniform();
+                let rho = 0.4 + 0.75 * r.uniform();
+                let theta = match i % 4 {
+                    0 => special[(r.uniform() * special.len() as f64) as usize % special.len()],
+                    1 => (r.uniform() * 96.0).floor() * 0.5 * dtheta,
+                    _ => std::f64::consts::TAU * (r.uniform() - 0.5),
+                };
+                DVec3::new(x, rho * theta.cos(), rho * theta.sin())
+            })
+            .collect()
+    }
+
+    proptest! {
+        /// The lattice finds exactly the nodes within range that a scan of every node finds,
+        /// for beads anywhere around the cylinder, near its ends and on the seam.
+        #[test]
+        fn lattice_query_equals_brute_force(seed in 0u64..1000, range in 0.02f64..1.3) {
+            let nodes = paper_nodes();
+            let lattice = Lattice::detect(&nodes).expect("the paper cylinder is a lattice");
+            let beads = beads_around(seed, 40, 7.6);
+            let mut out = Vec::new();
+            let brute = brute_force_cross(&beads, &nodes, range);
+            for (q, b) in beads.iter().enumerate() {
+                lattice.query_into(*b, &nodes, range, &mut out);
+                prop_assert_eq!(&out, &brute.lists[q], "bead {} at {:?}", q, b);
+            }
+        }
+    }
+
+    /// The lists of a fixed cylinder come from the lattice and equal the grid's.
+    #[test]
+    fn fixed_cylinder_lists_use_the_lattice_and_match_the_grid() {
+        let nodes = paper_nodes();
+        let beads = beads_around(11, 400, 7.6);
+        let mut fixed = VerletLists::new(0.1, 0.02);
+        fixed.update(&beads, &nodes, None, 0.5, 0.28);
+        assert!(fixed.lattice.is_some());
+        // Nodes that may move: the grid.
+        let mut moving = VerletLists::new(0.1, 0.02);
+        moving.update(&beads, &nodes, Some(0.0), 0.5, 0.28);
+        assert!(moving.lattice.is_none());
+        assert_eq!(fixed.bead_nodes, moving.bead_nodes);
+        assert_eq!(fixed.bead_nodes, brute_force_cross(&beads, &nodes, 0.30));
+        assert!(fixed.bead_nodes.pairs() > 1000);
+    }
+
+    /// A node off its lattice place, a cloud, a single ring of two: no lattice.
+    #[test]
+    fn irregular_nodes_have_no_lattice() {
+        let mut nodes = paper_nodes();
+        nodes[5000].y += 1e-6;
+        assert!(Lattice::detect(&nodes).is_none());
+        assert!(Lattice::detect(&cloud(1, 300, 1.0)).is_none());
+        assert!(Lattice::detect(&[DVec3::Y, -DVec3::Y]).is_none());
+        assert!(Lattice::detect(&[]).is_none());
     }
 
     /// Points far outside the grid's box are clamped into border cells and still found.
