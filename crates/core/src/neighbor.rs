@@ -578,11 +578,24 @@ impl VerletLists {
     }
 }
 
+/// The largest squared distance between paired points (NaN distances are ignored, as by
+/// `f64::max`). Four running maxima, so that the loop is not one chain of dependent maxima; the
+/// maximum does not depend on the order.
 fn max_displacement2(a: &[DVec3], b: &[DVec3]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(p, q)| p.distance_squared(*q))
-        .fold(0.0, f64::max)
+    let mut m = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (pa, pb) in ca.zip(cb) {
+        for k in 0..4 {
+            let d = pa[k].distance_squared(pb[k]);
+            m[k] = if d > m[k] { d } else { m[k] };
+        }
+    }
+    for (p, q) in ra.iter().zip(rb) {
+        let d = p.distance_squared(*q);
+        m[0] = if d > m[0] { d } else { m[0] };
+    }
+    m.into_iter().fold(0.0, f64::max)
 }
 
 #[cfg(test)]

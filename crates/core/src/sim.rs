@@ -11,7 +11,8 @@
 
 use crate::force::membrane::{MembraneEvaluator, MembraneForces, StepForces};
 use crate::force::pair::{add_cross, add_pairs};
-use crate::force::{bend, spring, steric::Steric, wca::Wca};
+use crate::force::bend::{self, BendScratch};
+use crate::force::{spring, steric::Steric, wca::Wca};
 use crate::mesh::Mesh;
 use crate::model::Model;
 use crate::neighbor::VerletLists;
@@ -26,10 +27,15 @@ use serde::{Deserialize, Serialize};
 /// Verlet-list skin (reduced length). Beads move ~1e-3 per step, so lists last ~25+ steps; the
 /// forces do not depend on this value (see [`crate::neighbor`]), only the speed does.
 pub const DEFAULT_SKIN: f64 = 0.1;
-/// Skin of the bead–node lists: smaller, because candidates grow with the area of a disc on the
-/// membrane while per-bead rebuilds are cheap (callgrind, dense default, 6 s: 0.04 → 1.70e9,
-/// 0.02 → 1.65e9, 0.01 → 1.78e9 instructions).
+/// Skin of the bead–node lists of a deformable axon: smaller than the bead skin, because
+/// candidates grow with the area of a disc on the membrane while per-bead rebuilds are cheap
+/// (callgrind, dense default, 6 s: 0.04 → 1.70e9, 0.02 → 1.65e9, 0.01 → 1.78e9 instructions);
+/// node motion counts against it too, and half of it used up rebuilds the node grid.
 pub const DEFAULT_NODE_SKIN: f64 = 0.02;
+/// Skin of the bead–node lists of a fixed axon, whose lists come from the lattice
+/// ([`crate::neighbor::Lattice`]): a rebuild is a few dozen distance tests, so a thin skin, with
+/// fewer candidates per step, wins.
+pub const FIXED_NODE_SKIN: f64 = 0.005;
 
 /// A step that moves any bead or node farther than this (in units of r_m) is a runaway: the forces
 /// have blown up (dt too large for the configuration, or overlapping injection far beyond the
@@ -52,6 +58,9 @@ pub struct BeadForces {
     pub bend: Vec<DVec3>,
     pub steric: Vec<DVec3>,
     pub wca: Vec<DVec3>,
+    /// Working arrays of the bending lanes (no state: rebuilt at every evaluation).
+    #[serde(skip)]
+    pub bend_scratch: BendScratch,
 }
 
 /// A bead force term, in the order of [`BeadForces::TERMS`].
@@ -137,7 +146,14 @@ pub fn bead_forces(
     let p = &model.force;
     out.reset(m.n_beads());
     let spring = spring::add(p, &m.pos, &m.bonds, &mut out.spring);
-    let bend = bend::add(p, &m.pos, &m.triples, &mut out.bend);
+    let bend = bend::add_with(
+        p,
+        &m.pos,
+        &m.triples,
+        &mut out.bend,
+        &mut out.bend_scratch,
+        bend::Isa::detect(),
+    );
     let steric = add_pairs(
         &Steric::new(p),
         &m.pos,
@@ -159,6 +175,16 @@ pub fn bead_forces(
         steric,
         wca,
     }
+}
+
+/// The self-propulsion v·n̂ of a bead moving in direction `d`.
+#[inline(always)]
+fn free_velocity(d: crate::state::Direction, v_a: f64, v_r: f64) -> DVec3 {
+    let speed = match d {
+        crate::state::Direction::Anterograde => v_a,
+        crate::state::Direction::Retrograde => v_r,
+    };
+    DVec3::X * (speed * d.sign())
 }
 
 /// A squared step that is NaN or beyond the squared limit.
@@ -378,7 +404,14 @@ impl Simulation {
             forces: BeadForces::default(),
             energies: BeadEnergies::default(),
             membrane,
-            lists: VerletLists::new(DEFAULT_SKIN, DEFAULT_NODE_SKIN),
+            lists: VerletLists::new(
+                DEFAULT_SKIN,
+                if model.axon.deformable {
+                    DEFAULT_NODE_SKIN
+                } else {
+                    FIXED_NODE_SKIN
+                },
+            ),
             injector,
             counters: Counters::default(),
             step: 0,
@@ -434,11 +467,7 @@ impl Simulation {
 
     fn free_velocity(&self, i: usize) -> DVec3 {
         let p = &self.model.force;
-        let speed = match self.mito.direction[i] {
-            crate::state::Direction::Anterograde => p.v_a,
-            crate::state::Direction::Retrograde => p.v_r,
-        };
-        DVec3::X * (speed * self.mito.direction[i].sign())
+        free_velocity(self.mito.direction[i], p.v_a, p.v_r)
     }
 
     /// True when every generated bead has left (after generation ended) or t ≥ t_max.
@@ -584,15 +613,24 @@ impl Simulation {
         let limit = RUNAWAY_DISPLACEMENT_IN_R_M * self.model.force.r_m;
         let n_beads = self.mito.n_beads();
         self.next_velocity.clear();
-        for i in 0..n_beads {
-            let f = self.forces.total(i);
-            let v = f / gamma + self.free_velocity(i);
-            let moved = (v * h).length();
-            if moved.is_nan() || moved > limit {
-                return Err(self.runaway(i, v * h, h));
+        let f = &self.forces;
+        let totals = f.spring.iter().zip(&f.bend).zip(&f.steric).zip(&f.wca);
+        let (v_a, v_r) = (self.model.force.v_a, self.model.force.v_r);
+        let limit2 = limit * limit;
+        let mut runaway = None;
+        for (i, ((((s, b), st), w), d)) in totals.zip(&self.mito.direction).enumerate() {
+            // BeadForces::total and free_velocity, without the indexing.
+            let v = (*s + *b + *st + *w) / gamma + free_velocity(*d, v_a, v_r);
+            if runs_away((v * h).length_squared(), limit2) {
+                runaway = Some((i, v));
+                break;
             }
             self.next_velocity.push(v);
         }
+        if let Some((i, v)) = runaway {
+            return Err(self.runaway(i, v * h, h));
+        }
+        assert_eq!(self.next_velocity.len(), n_beads, "a force array is short");
         let mut node_step = 0.0;
         if let Some(m) = self.membrane.as_deref_mut() {
             let inv_gamma = h / self.model.force.gamma_a;

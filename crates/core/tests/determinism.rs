@@ -10,7 +10,7 @@
 use axonjam_core::model::Model;
 use axonjam_core::sim::Simulation;
 
-const EXPECTED: u64 = 0x4b00_108e_cda7_9525;
+const EXPECTED: u64 = 0x95c9_8ecb_f781_3ccc;
 
 /// FNV-1a over 64-bit words (written out so no dependency can change it).
 fn fnv(hash: &mut u64, word: u64) {
@@ -70,7 +70,7 @@ fn different_seed_different_hash() {
     );
 }
 
-const EXPECTED_DEFORMABLE: u64 = 0x18d1_942b_4756_9e76;
+const EXPECTED_DEFORMABLE: u64 = 0x4d0f_01d3_3505_b8cc;
 
 /// A short run of the deformable axon with fission and fusion on: the beads and chains as in
 /// [`trajectory_hash`], every membrane node, and the fission and fusion counts, every 50 steps.

@@ -21,7 +21,7 @@ pub trait PairPotential {
     }
 }
 
-/// Adds the forces of `pairs` (each i < j, within or beyond the cutoff) to `out`, skipping pairs
+/// Adds the forces of `pairs` (each i ≠ j, within or beyond the cutoff) to `out`, skipping pairs
 /// for which `excluded(i, j)` holds; returns the energy.
 pub fn add_pairs<P: PairPotential>(
     pot: &P,
@@ -32,6 +32,11 @@ pub fn add_pairs<P: PairPotential>(
 ) -> f64 {
     let rc2 = pot.cutoff() * pot.cutoff();
     let mut e = 0.0;
+    // The force on i is summed in a register over its run of pairs (i, ·), loaded from and
+    // stored back to `out` at the run's ends: the same additions in the same order as adding to
+    // `out[i]` pair by pair, without a store-to-load chain through memory.
+    let mut run = usize::MAX;
+    let mut f_run = DVec3::ZERO;
     for &[i, j] in pairs {
         let (i, j) = (i as usize, j as usize);
         let rij = pos[i] - pos[j];
@@ -41,9 +46,18 @@ pub fn add_pairs<P: PairPotential>(
         }
         let (u, f_over_r) = pot.eval(r2);
         let f = rij * f_over_r;
-        out[i] += f;
+        if i != run {
+            if run != usize::MAX {
+                out[run] = f_run;
+            }
+            (run, f_run) = (i, out[i]);
+        }
+        f_run += f;
         out[j] -= f;
         e += u;
+    }
+    if run != usize::MAX {
+        out[run] = f_run;
     }
     e
 }
@@ -62,6 +76,9 @@ pub fn add_cross<P: PairPotential>(
     let mut e = 0.0;
     for (q, &pq) in queries.iter().enumerate() {
         let mut fq = DVec3::ZERO;
+        // The energy of q's pairs, then of all: a short chain of additions per query instead of
+        // one through every pair.
+        let mut eq = 0.0;
         for &t in list.of(q) {
             let rij = pq - targets[t as usize];
             let r2 = rij.length_squared();
@@ -74,9 +91,10 @@ pub fn add_cross<P: PairPotential>(
             if let Some(out_t) = out_t.as_deref_mut() {
                 out_t[t as usize] -= f;
             }
-            e += u;
+            eq += u;
         }
         out_q[q] += fq;
+        e += eq;
     }
     e
 }
