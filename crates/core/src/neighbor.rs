@@ -212,6 +212,58 @@ impl CrossList {
     }
 }
 
+/// SIMD width of the bead–node lanes ([`NodeChunk`]): eight f64, one AVX-512 register, two AVX2
+/// ones; fixed, so that every instruction set sums the same lanes.
+pub const LANES: usize = 8;
+
+/// The lane of node `t` in a bead's [`NodeChunk`]s: a function of the node alone, so that a
+/// lane's sum runs over the same contributing nodes in the same order whatever else the list
+/// holds (a thicker skin, a brute-force list): the forces do not depend on when lists were
+/// rebuilt. The mix spreads a bead's nodes (a few neighbouring angles of a dozen neighbouring
+/// columns) over the lanes: chunks per bead of the jammed dense default 1.27× the densest packing.
+#[inline]
+pub fn lane_of(t: u32) -> usize {
+    ((t + 3 * (t >> 4)) % LANES as u32) as usize
+}
+
+/// The coordinates of up to [`LANES`] listed nodes of one bead, each in its lane
+/// ([`lane_of`]); unused lanes hold [`NodeChunk::PAD`], far from every bead, which no cutoff
+/// reaches.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NodeChunk {
+    pub x: [f64; LANES],
+    pub y: [f64; LANES],
+    pub z: [f64; LANES],
+}
+
+impl NodeChunk {
+    /// Where unused lanes sit (reduced length): 1e6 from anything in an axon.
+    pub const PAD: f64 = 1e6;
+    const EMPTY: NodeChunk = NodeChunk {
+        x: [Self::PAD; LANES],
+        y: [Self::PAD; LANES],
+        z: [Self::PAD; LANES],
+    };
+
+    /// The chunks of the nodes `list` (ascending) of `nodes`: node t goes to lane
+    /// [`lane_of`]`(t)` of the first chunk whose lane is free, so each lane holds its nodes in
+    /// ascending order.
+    pub fn of(list: &[u32], nodes: &[DVec3], out: &mut Vec<NodeChunk>) {
+        out.clear();
+        let mut fill = [0usize; LANES];
+        for &t in list {
+            let l = lane_of(t);
+            if fill[l] == out.len() {
+                out.push(Self::EMPTY);
+            }
+            let c = &mut out[fill[l]];
+            let p = nodes[t as usize];
+            (c.x[l], c.y[l], c.z[l]) = (p.x, p.y, p.z);
+            fill[l] += 1;
+        }
+    }
+}
+
 /// The regular node lattice of a cylinder that does not move: `per_ring` nodes per column, node
 /// `c·per_ring + k` at x = `column_x[c]`, angle `theta0[c] + k·dθ` (dθ = 2π/per_ring) and radius
 /// `radius`, each within `tol` of that ideal place (the membrane of a fixed axon, `Mesh::cylinder`).
@@ -422,6 +474,10 @@ pub struct VerletLists {
     lattice: Option<Lattice>,
     #[serde(skip)]
     lattice_checked: bool,
+    /// With a lattice (nodes that never move): each bead's listed nodes as [`NodeChunk`]s, kept
+    /// with its list, for the WCA lanes. Empty otherwise. Derived, so not serialized.
+    #[serde(skip)]
+    node_chunks: Vec<Vec<NodeChunk>>,
     rho_min: f64,
     pub builds: u64,
     pub node_list_builds: u64,
@@ -436,6 +492,13 @@ impl VerletLists {
         }
     }
 
+    /// Each bead's listed nodes as [`NodeChunk`]s, when the lists keep them (nodes on a lattice
+    /// that never move); `None` otherwise.
+    pub fn node_chunks(&self) -> Option<&[Vec<NodeChunk>]> {
+        (self.lattice.is_some() && self.node_chunks.len() == self.bead_nodes.len())
+            .then_some(&self.node_chunks[..])
+    }
+
     /// Marks every list stale.
     pub fn invalidate(&mut self) {
         self.built_beads.clear();
@@ -443,6 +506,7 @@ impl VerletLists {
         // Nodes may have been moved outside the integrator: the grid cannot be trusted.
         self.node_grid = None;
         self.lattice_checked = false;
+        self.node_chunks.clear();
     }
 
     /// Beads were removed (`leave[i]`): drop their pairs and node lists and renumber the rest.
@@ -482,6 +546,15 @@ impl VerletLists {
                 k += 1;
                 !leave[k - 1]
             });
+            if self.node_chunks.len() == leave.len() {
+                let mut k = 0;
+                self.node_chunks.retain(|_| {
+                    k += 1;
+                    !leave[k - 1]
+                });
+            } else {
+                self.node_chunks.clear();
+            }
         } else {
             self.node_built_at.clear();
         }
@@ -493,6 +566,9 @@ impl VerletLists {
         for _ in 0..n {
             self.node_built_at.push(DVec3::NAN);
             self.bead_nodes.lists.push(Vec::new());
+            if !self.node_chunks.is_empty() {
+                self.node_chunks.push(Vec::new());
+            }
         }
     }
 
@@ -521,6 +597,7 @@ impl VerletLists {
         }
         if self.node_built_at.len() != beads.len() {
             self.node_built_at = vec![DVec3::NAN; beads.len()];
+            self.node_chunks.clear();
             self.bead_nodes = CrossList::empty(beads.len());
         }
         let range = node_cutoff + self.node_skin;
@@ -553,6 +630,21 @@ impl VerletLists {
         if !self.lattice_checked {
             self.lattice = node_motion.is_none().then(|| Lattice::detect(nodes)).flatten();
             self.lattice_checked = true;
+            self.node_chunks.clear();
+        }
+        if self.lattice.is_some() && self.node_chunks.len() != beads.len() {
+            // (Re)derive every bead's chunks from its list (after a restore, or a renumbering
+            // that could not keep them).
+            self.node_chunks = self
+                .bead_nodes
+                .lists
+                .iter()
+                .map(|l| {
+                    let mut c = Vec::new();
+                    NodeChunk::of(l, nodes, &mut c);
+                    c
+                })
+                .collect();
         }
         let grid = self.node_grid.as_ref().expect("grid built above");
         let budget2 = (self.node_skin - node_moved).powi(2);
@@ -569,6 +661,9 @@ impl VerletLists {
                 lattice.query_into(p, nodes, range, out);
             } else {
                 query_into(p, grid, nodes, range, out);
+            }
+            if self.lattice.is_some() {
+                NodeChunk::of(out, nodes, &mut self.node_chunks[q]);
             }
             self.node_built_at[q] = p;
             self.node_list_builds += 1;

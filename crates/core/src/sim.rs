@@ -12,7 +12,8 @@
 use crate::force::membrane::{MembraneEvaluator, MembraneForces, StepForces};
 use crate::force::pair::{add_cross, add_pairs};
 use crate::force::bend::{self, BendScratch};
-use crate::force::{spring, steric::Steric, wca::Wca};
+use crate::force::wca::{self, Wca};
+use crate::force::{spring, steric::Steric};
 use crate::mesh::Mesh;
 use crate::model::Model;
 use crate::neighbor::VerletLists;
@@ -61,6 +62,9 @@ pub struct BeadForces {
     /// Working arrays of the bending lanes (no state: rebuilt at every evaluation).
     #[serde(skip)]
     pub bend_scratch: BendScratch,
+    /// Node chunks of the WCA lanes when the lists keep none (no state).
+    #[serde(skip)]
+    pub node_chunks: Vec<crate::neighbor::NodeChunk>,
 }
 
 /// A bead force term, in the order of [`BeadForces::TERMS`].
@@ -161,14 +165,27 @@ pub fn bead_forces(
         |i, j| m.are_bonded(i, j),
         &mut out.steric,
     );
-    let wca = add_cross(
-        &Wca::new(p),
-        &m.pos,
-        nodes,
-        &lists.bead_nodes,
-        &mut out.wca,
-        node_wca,
-    );
+    // Nodes that feel the reaction (a deformable axon): pair by pair. Otherwise in lanes.
+    let wca = match node_wca {
+        Some(node_wca) => add_cross(
+            &Wca::new(p),
+            &m.pos,
+            nodes,
+            &lists.bead_nodes,
+            &mut out.wca,
+            Some(node_wca),
+        ),
+        None => wca::add_lanes(
+            &Wca::new(p),
+            &m.pos,
+            nodes,
+            &lists.bead_nodes,
+            lists.node_chunks(),
+            &mut out.wca,
+            &mut out.node_chunks,
+            wca::Isa::detect(),
+        ),
+    };
     BeadEnergies {
         spring,
         bend,

@@ -10,7 +10,7 @@
 use axonjam_core::model::Model;
 use axonjam_core::sim::Simulation;
 
-const EXPECTED: u64 = 0x95c9_8ecb_f781_3ccc;
+const EXPECTED: u64 = 0x8f25_8768_2a4b_d1f8;
 
 /// FNV-1a over 64-bit words (written out so no dependency can change it).
 fn fnv(hash: &mut u64, word: u64) {

@@ -62,9 +62,13 @@ fn dense_state_third_law_and_lists_equal_brute_force() {
     let mut brute = VerletLists::new(0.0, 0.0);
     brute.bead_pairs = brute_force_pairs(&m.pos, 2.0 * p.r_m);
     brute.bead_nodes = brute_force_cross(&m.pos, nodes, p.wca_cutoff());
+    // Without node reactions (the fixed axon's path, the WCA in lanes) for the comparison with
+    // the lists; with them (the deformable's pair loop) for the third law below.
     let mut fb = BeadForces::default();
+    bead_forces(&sim.model, m, nodes, &brute, &mut fb, None);
+    let mut fb_reaction = BeadForces::default();
     let mut node_wca = vec![DVec3::ZERO; nodes.len()];
-    bead_forces(&sim.model, m, nodes, &brute, &mut fb, Some(&mut node_wca));
+    bead_forces(&sim.model, m, nodes, &brute, &mut fb_reaction, Some(&mut node_wca));
     let mut fv = BeadForces::default();
     sim.lists
         .update(&m.pos, nodes, None, 2.0 * p.r_m, p.wca_cutoff());
@@ -86,8 +90,12 @@ fn dense_state_third_law_and_lists_equal_brute_force() {
         let scale: f64 = fb.term(term).iter().map(|f| f.length()).sum();
         assert!(total.length() <= 1e-12 * scale, "{term}: net {total}");
     }
-    let net: DVec3 = fb.wca.iter().chain(&node_wca).sum();
-    assert!(net.length() < 1e-12 * fb.wca.iter().map(|f| f.length()).sum::<f64>());
+    let net: DVec3 = fb_reaction.wca.iter().chain(&node_wca).sum();
+    assert!(net.length() < 1e-12 * fb_reaction.wca.iter().map(|f| f.length()).sum::<f64>());
+    // The two WCA sums differ by rounding only.
+    for (a, b) in fb.wca.iter().zip(&fb_reaction.wca) {
+        assert!((*a - *b).length() <= 1e-13 * a.length().max(1e-6), "{a} vs {b}");
+    }
     // And the force check evaluates the same state to the same forces.
     let report = evaluate(&CheckState {
         params: p.clone(),

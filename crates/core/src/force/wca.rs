@@ -3,7 +3,10 @@
 //! of the force on the bead.
 
 use super::pair::PairPotential;
+pub use crate::force::membrane::Isa;
 use crate::model::ForceParams;
+use crate::neighbor::{CrossList, NodeChunk, LANES};
+use glam::DVec3;
 
 #[derive(Clone, Copy, Debug)]
 pub struct Wca {
@@ -48,13 +51,102 @@ impl PairPotential for Wca {
     }
 }
 
+/// The WCA force of each bead against its listed nodes into `out`, summed in [`LANES`] lanes
+/// ([`NodeChunk`]: node t in lane `lane_of(t)`), the lanes then added in a fixed tree; returns
+/// the energy. Each pair's force has the bits of [`super::pair::add_cross`]'s; the sum differs
+/// from its ascending-node order by rounding only. Pairs at or beyond the cutoff add zero (a
+/// lane is ±0 until its first contribution), so the result depends only on the nodes within
+/// the cutoff, not on the rest of the list. `chunks`: the lists' own ([`crate::neighbor::VerletLists::node_chunks`]);
+/// `None` derives them from `list` into `scratch`. The lanes run with the widest SIMD of
+/// `isa`, element by element, so every instruction set gives the same bits.
+#[allow(unsafe_code, clippy::too_many_arguments)]
+pub fn add_lanes(
+    pot: &Wca,
+    beads: &[DVec3],
+    nodes: &[DVec3],
+    list: &CrossList,
+    chunks: Option<&[Vec<NodeChunk>]>,
+    out: &mut [DVec3],
+    scratch: &mut Vec<NodeChunk>,
+    isa: Isa,
+) -> f64 {
+    let mut e = 0.0;
+    for (q, (&p, o)) in beads.iter().zip(out.iter_mut()).enumerate() {
+        let c = match chunks {
+            Some(c) => &c[q][..],
+            None => {
+                NodeChunk::of(list.of(q), nodes, scratch);
+                &scratch[..]
+            }
+        };
+        if c.is_empty() {
+            continue;
+        }
+        let (f, eq) = match isa {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `Isa::Avx512` comes from `Isa::detect` on this CPU (or a test that
+            // checked `Isa::available`).
+            Isa::Avx512 => unsafe { bead_avx512(pot, p, c) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: as above, for AVX2.
+            Isa::Avx2 => unsafe { bead_avx2(pot, p, c) },
+            _ => bead_lanes(pot, p, c),
+        };
+        *o += f;
+        e += eq;
+    }
+    e
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn bead_avx512(pot: &Wca, p: DVec3, chunks: &[NodeChunk]) -> (DVec3, f64) {
+    bead_lanes(pot, p, chunks)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn bead_avx2(pot: &Wca, p: DVec3, chunks: &[NodeChunk]) -> (DVec3, f64) {
+    bead_lanes(pot, p, chunks)
+}
+
+/// One bead's force and energy over its chunks.
+#[inline(always)]
+fn bead_lanes(pot: &Wca, p: DVec3, chunks: &[NodeChunk]) -> (DVec3, f64) {
+    let rc2 = pot.cutoff * pot.cutoff;
+    let (mut fx, mut fy, mut fz, mut u) = ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
+    for c in chunks {
+        for l in 0..LANES {
+            // r_ij = bead − node, r² as `DVec3::length_squared`, F = r_ij · (−U'/r).
+            let (dx, dy, dz) = (p.x - c.x[l], p.y - c.y[l], p.z - c.z[l]);
+            let r2 = dx * dx + dy * dy + dz * dz;
+            let (e, f) = pot.eval(r2);
+            let inside = r2 < rc2;
+            let f = if inside { f } else { 0.0 };
+            fx[l] += dx * f;
+            fy[l] += dy * f;
+            fz[l] += dz * f;
+            u[l] += if inside { e } else { 0.0 };
+        }
+    }
+    (
+        DVec3::new(lane_sum(&fx), lane_sum(&fy), lane_sum(&fz)),
+        lane_sum(&u),
+    )
+}
+
+/// The lanes added in a fixed tree.
+#[inline(always)]
+fn lane_sum(a: &[f64; LANES]) -> f64 {
+    ((a[0] + a[4]) + (a[2] + a[6])) + ((a[1] + a[5]) + (a[3] + a[7]))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::force::pair::add_cross;
     use crate::force::testing::{assert_gradient, numeric_forces, random_points};
     use crate::neighbor::brute_force_cross;
-    use glam::DVec3;
     use proptest::prelude::*;
 
     fn energy(pot: &Wca, beads: &[DVec3], nodes: &[DVec3]) -> f64 {
@@ -102,6 +194,57 @@ mod tests {
             // Newton's third law: the reaction on the nodes is exactly opposite.
             let total: DVec3 = fb.iter().chain(&fn_).sum();
             prop_assert!(total.abs().max_element() <= 1e-12 * scale);
+        }
+    }
+
+    /// The lanes: the same bits on every instruction set and from the lists' own chunks; the
+    /// same bits from a list with more (non-contributing) nodes; within 1e-13 of the pair loop.
+    #[test]
+    fn lanes_are_exact_and_independent_of_the_list() {
+        let pot = Wca::new(&ForceParams::paper());
+        let nodes = crate::mesh::Mesh::cylinder(&crate::model::Model::paper().axon).nodes;
+        let mut r = crate::rng::Stream::new(9, crate::rng::Purpose::Injection);
+        let beads: Vec<DVec3> = (0..300)
+            .map(|_| {
+                let (x, rho, th) = (7.8 * r.uniform() - 0.1, 0.72 + 0.08 * r.uniform(), 7.0 * r.uniform());
+                DVec3::new(x, rho * th.cos(), rho * th.sin())
+            })
+            .collect();
+        let tight = brute_force_cross(&beads, &nodes, pot.cutoff);
+        let loose = brute_force_cross(&beads, &nodes, pot.cutoff + 0.05);
+        assert!(tight.pairs() > 1000 && loose.pairs() > tight.pairs());
+        let run = |list: &CrossList, isa: Isa, own: bool| {
+            let mut f = vec![DVec3::ZERO; beads.len()];
+            let chunks: Vec<Vec<NodeChunk>> = list
+                .lists
+                .iter()
+                .map(|l| {
+                    let mut c = Vec::new();
+                    NodeChunk::of(l, &nodes, &mut c);
+                    c
+                })
+                .collect();
+            let own = own.then_some(&chunks[..]);
+            let e = add_lanes(&pot, &beads, &nodes, list, own, &mut f, &mut Vec::new(), isa);
+            (f, e)
+        };
+        let bits = |(f, e): &(Vec<DVec3>, f64)| {
+            let mut b: Vec<u64> = f.iter().flat_map(|v| v.to_array()).map(f64::to_bits).collect();
+            b.push(e.to_bits());
+            b
+        };
+        let want = run(&tight, Isa::Baseline, false);
+        for isa in Isa::available() {
+            for own in [false, true] {
+                assert_eq!(bits(&run(&tight, isa, own)), bits(&want), "{isa:?}, own {own}");
+                assert_eq!(bits(&run(&loose, isa, own)), bits(&want), "{isa:?}, loose list");
+            }
+        }
+        let mut pairwise = vec![DVec3::ZERO; beads.len()];
+        let e = add_cross(&pot, &beads, &nodes, &loose, &mut pairwise, None);
+        assert!((e - want.1).abs() <= 1e-13 * e.abs());
+        for (a, b) in pairwise.iter().zip(&want.0) {
+            assert!((*a - *b).length() <= 1e-13 * a.length().max(1e-3), "{a} vs {b}");
         }
     }
 
