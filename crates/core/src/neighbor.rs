@@ -1,9 +1,14 @@
-//! Neighbour search: a uniform cell grid, and Verlet lists built from it.
+//! Neighbour search: a uniform cell grid, the regular lattice of a fixed cylinder, and Verlet
+//! lists built from them.
 //!
 //! Lists hold every pair within `cutoff + skin` and are rebuilt when the largest displacement since
 //! the last build could have brought an unlisted pair inside `cutoff`. Lists are kept sorted
 //! (pairs lexicographically, node lists ascending), so the forces summed over them do not depend on
 //! when the last rebuild happened: the contributing pairs, and their order, are the same.
+//! Membrane nodes that never move and lie on the cylinder's column × angle lattice
+//! ([`Lattice`]) are found by arithmetic instead of through the grid, with the same lists, and
+//! each bead's listed nodes are also kept as coordinate chunks for the WCA's SIMD lanes
+//! ([`NodeChunk`], lane by node, so that those sums too are independent of the list).
 //! [`brute_force_pairs`] and [`brute_force_cross`] are the reference paths used by tests.
 
 use glam::DVec3;
@@ -628,7 +633,10 @@ impl VerletLists {
             self.lattice_checked = false;
         }
         if !self.lattice_checked {
-            self.lattice = node_motion.is_none().then(|| Lattice::detect(nodes)).flatten();
+            self.lattice = node_motion
+                .is_none()
+                .then(|| Lattice::detect(nodes))
+                .flatten();
             self.lattice_checked = true;
             self.node_chunks.clear();
         }
@@ -731,7 +739,14 @@ mod tests {
     fn beads_around(seed: u64, n: usize, length: f64) -> Vec<DVec3> {
         let mut r = crate::rng::Stream::new(seed, crate::rng::Purpose::Injection);
         let dtheta = std::f64::consts::TAU / 48.0;
-        let special = [0.0, 1e-15, -1e-15, std::f64::consts::PI, -std::f64::consts::PI, dtheta];
+        let special = [
+            0.0,
+            1e-15,
+            -1e-15,
+            std::f64::consts::PI,
+            -std::f64::consts::PI,
+            dtheta,
+        ];
         (0..n)
             .map(|i| {
                 let x = -0.6 + (length + 1.2) * r.uniform();

@@ -9,9 +9,9 @@
 //! recorded for observables is the one of the Euler step, or for a sub-stepped step the bead's
 //! displacement over the step divided by dt (free propulsion for a bead injected this step).
 
+use crate::force::bend::{self, BendScratch};
 use crate::force::membrane::{MembraneEvaluator, MembraneForces, StepForces};
 use crate::force::pair::{add_cross, add_pairs};
-use crate::force::bend::{self, BendScratch};
 use crate::force::wca::{self, Wca};
 use crate::force::{spring, steric::Steric};
 use crate::mesh::Mesh;

@@ -68,7 +68,14 @@ fn dense_state_third_law_and_lists_equal_brute_force() {
     bead_forces(&sim.model, m, nodes, &brute, &mut fb, None);
     let mut fb_reaction = BeadForces::default();
     let mut node_wca = vec![DVec3::ZERO; nodes.len()];
-    bead_forces(&sim.model, m, nodes, &brute, &mut fb_reaction, Some(&mut node_wca));
+    bead_forces(
+        &sim.model,
+        m,
+        nodes,
+        &brute,
+        &mut fb_reaction,
+        Some(&mut node_wca),
+    );
     let mut fv = BeadForces::default();
     sim.lists
         .update(&m.pos, nodes, None, 2.0 * p.r_m, p.wca_cutoff());
@@ -94,7 +101,10 @@ fn dense_state_third_law_and_lists_equal_brute_force() {
     assert!(net.length() < 1e-12 * fb_reaction.wca.iter().map(|f| f.length()).sum::<f64>());
     // The two WCA sums differ by rounding only.
     for (a, b) in fb.wca.iter().zip(&fb_reaction.wca) {
-        assert!((*a - *b).length() <= 1e-13 * a.length().max(1e-6), "{a} vs {b}");
+        assert!(
+            (*a - *b).length() <= 1e-13 * a.length().max(1e-6),
+            "{a} vs {b}"
+        );
     }
     // And the force check evaluates the same state to the same forces.
     let report = evaluate(&CheckState {

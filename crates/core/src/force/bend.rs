@@ -51,8 +51,20 @@ pub fn atan2_nonneg(s: f64, d: f64) -> f64 {
     let ad = d.abs();
     let big = s > TAN_3PI_8 * ad;
     let small = s <= 0.66 * ad;
-    let num = if big { -ad } else if small { s } else { s - ad };
-    let den = if big { s } else if small { ad } else { s + ad };
+    let num = if big {
+        -ad
+    } else if small {
+        s
+    } else {
+        s - ad
+    };
+    let den = if big {
+        s
+    } else if small {
+        ad
+    } else {
+        s + ad
+    };
     let (base, lo) = if big {
         (FRAC_PI_2, PI_2_LO)
     } else if small {
@@ -137,7 +149,14 @@ fn eval_tangents(kappa: f64, t1: DVec3, t2: DVec3) -> (f64, DVec3, DVec3) {
 
 /// Adds the bending forces of `triples` ([j, i, k]) to `out`; returns the energy.
 pub fn add(p: &ForceParams, pos: &[DVec3], triples: &[[u32; 3]], out: &mut [DVec3]) -> f64 {
-    add_with(p, pos, triples, out, &mut BendScratch::default(), Isa::detect())
+    add_with(
+        p,
+        pos,
+        triples,
+        out,
+        &mut BendScratch::default(),
+        Isa::detect(),
+    )
 }
 
 /// Working arrays of [`add_with`]: per triple t1 and t2 (structure of arrays), then F_j, F_k
@@ -236,15 +255,15 @@ pub fn energy(p: &ForceParams, pos: &[DVec3], triples: &[[u32; 3]]) -> f64 {
 mod tests {
     use super::*;
 
-/// θ/sin θ, with its Taylor series near 0.
-#[inline]
-fn theta_over_sin(theta: f64, sin: f64) -> f64 {
-    if theta < 1e-4 {
-        1.0 + theta * theta / 6.0
-    } else {
-        theta / sin
+    /// θ/sin θ, with its Taylor series near 0.
+    #[inline]
+    fn theta_over_sin(theta: f64, sin: f64) -> f64 {
+        if theta < 1e-4 {
+            1.0 + theta * theta / 6.0
+        } else {
+            theta / sin
+        }
     }
-}
 
     use crate::force::testing::{assert_gradient, random_points};
     use proptest::prelude::*;
@@ -289,7 +308,10 @@ fn theta_over_sin(theta: f64, sin: f64) -> f64 {
             let (mine, libm) = (atan2_nonneg(s, d), s.atan2(d));
             worst = worst.max((mine - libm).abs() / libm);
         }
-        assert!(worst <= 2.0 * f64::EPSILON, "worst relative error {worst:e}");
+        assert!(
+            worst <= 2.0 * f64::EPSILON,
+            "worst relative error {worst:e}"
+        );
         assert_eq!(atan2_nonneg(0.0, 1.0), 0.0);
         assert_eq!(atan2_nonneg(0.0, -1.0), std::f64::consts::PI);
         assert_eq!(atan2_nonneg(1.0, 0.0), std::f64::consts::FRAC_PI_2);
@@ -309,7 +331,9 @@ fn theta_over_sin(theta: f64, sin: f64) -> f64 {
         pos.extend([line(0.0), line(1.0), line(2.0)]);
         pos.extend([line(0.0), line(1.0), line(0.0)]);
         pos.extend([line(0.0), line(0.0), line(1.0)]);
-        let triples: Vec<[u32; 3]> = (0..pos.len() as u32 - 2).map(|i| [i, i + 1, i + 2]).collect();
+        let triples: Vec<[u32; 3]> = (0..pos.len() as u32 - 2)
+            .map(|i| [i, i + 1, i + 2])
+            .collect();
         let mut want = vec![DVec3::ZERO; pos.len()];
         let mut e_want = 0.0;
         for &[j, i, k] in &triples {
@@ -321,8 +345,20 @@ fn theta_over_sin(theta: f64, sin: f64) -> f64 {
         }
         for isa in Isa::available() {
             let mut got = vec![DVec3::ZERO; pos.len()];
-            let e = add_with(&p, &pos, &triples, &mut got, &mut BendScratch::default(), isa);
-            let bits = |v: &[DVec3]| v.iter().flat_map(|f| f.to_array()).map(f64::to_bits).collect::<Vec<_>>();
+            let e = add_with(
+                &p,
+                &pos,
+                &triples,
+                &mut got,
+                &mut BendScratch::default(),
+                isa,
+            );
+            let bits = |v: &[DVec3]| {
+                v.iter()
+                    .flat_map(|f| f.to_array())
+                    .map(f64::to_bits)
+                    .collect::<Vec<_>>()
+            };
             assert_eq!(bits(&got), bits(&want), "{isa:?}");
             assert_eq!(e.to_bits(), e_want.to_bits(), "{isa:?}");
         }

@@ -206,7 +206,11 @@ mod tests {
         let mut r = crate::rng::Stream::new(9, crate::rng::Purpose::Injection);
         let beads: Vec<DVec3> = (0..300)
             .map(|_| {
-                let (x, rho, th) = (7.8 * r.uniform() - 0.1, 0.72 + 0.08 * r.uniform(), 7.0 * r.uniform());
+                let (x, rho, th) = (
+                    7.8 * r.uniform() - 0.1,
+                    0.72 + 0.08 * r.uniform(),
+                    7.0 * r.uniform(),
+                );
                 DVec3::new(x, rho * th.cos(), rho * th.sin())
             })
             .collect();
@@ -225,26 +229,50 @@ mod tests {
                 })
                 .collect();
             let own = own.then_some(&chunks[..]);
-            let e = add_lanes(&pot, &beads, &nodes, list, own, &mut f, &mut Vec::new(), isa);
+            let e = add_lanes(
+                &pot,
+                &beads,
+                &nodes,
+                list,
+                own,
+                &mut f,
+                &mut Vec::new(),
+                isa,
+            );
             (f, e)
         };
         let bits = |(f, e): &(Vec<DVec3>, f64)| {
-            let mut b: Vec<u64> = f.iter().flat_map(|v| v.to_array()).map(f64::to_bits).collect();
+            let mut b: Vec<u64> = f
+                .iter()
+                .flat_map(|v| v.to_array())
+                .map(f64::to_bits)
+                .collect();
             b.push(e.to_bits());
             b
         };
         let want = run(&tight, Isa::Baseline, false);
         for isa in Isa::available() {
             for own in [false, true] {
-                assert_eq!(bits(&run(&tight, isa, own)), bits(&want), "{isa:?}, own {own}");
-                assert_eq!(bits(&run(&loose, isa, own)), bits(&want), "{isa:?}, loose list");
+                assert_eq!(
+                    bits(&run(&tight, isa, own)),
+                    bits(&want),
+                    "{isa:?}, own {own}"
+                );
+                assert_eq!(
+                    bits(&run(&loose, isa, own)),
+                    bits(&want),
+                    "{isa:?}, loose list"
+                );
             }
         }
         let mut pairwise = vec![DVec3::ZERO; beads.len()];
         let e = add_cross(&pot, &beads, &nodes, &loose, &mut pairwise, None);
         assert!((e - want.1).abs() <= 1e-13 * e.abs());
         for (a, b) in pairwise.iter().zip(&want.0) {
-            assert!((*a - *b).length() <= 1e-13 * a.length().max(1e-3), "{a} vs {b}");
+            assert!(
+                (*a - *b).length() <= 1e-13 * a.length().max(1e-3),
+                "{a} vs {b}"
+            );
         }
     }
 
