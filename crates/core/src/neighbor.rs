@@ -311,7 +311,8 @@ impl Lattice {
             for (k, p) in ring.iter().enumerate() {
                 let th = t0 + k as f64 * dtheta;
                 let ideal = DVec3::new(x, radius * th.cos(), radius * th.sin());
-                if !(p.distance(ideal) <= tol) {
+                let off = p.distance(ideal);
+                if off.is_nan() || off > tol {
                     return None;
                 }
             }
@@ -337,7 +338,7 @@ impl Lattice {
         let reach = range + 2.0 * self.tol;
         let rho = (q.y * q.y + q.z * q.z).sqrt();
         let radial = rho - self.radius;
-        if !(radial.abs() <= reach) || !q.x.is_finite() {
+        if radial.is_nan() || radial.abs() > reach || !q.x.is_finite() {
             return;
         }
         let n = self.per_ring as i64;
@@ -369,7 +370,8 @@ impl Lattice {
             };
             // Node k is at θ0 + k·dθ: the ks of the window [θ − half, θ + half], one more at
             // the low end (floor, not ceil). A window as wide as the ring takes it all.
-            if !(2.0 * half < (n - 1) as f64 * dtheta) {
+            // (`half` is never NaN: y < 0.9 fails for a NaN y.)
+            if 2.0 * half >= (n - 1) as f64 * dtheta {
                 (0..n).for_each(|k| push(k, out));
                 continue;
             }

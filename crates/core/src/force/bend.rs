@@ -18,7 +18,9 @@ use crate::model::ForceParams;
 use glam::DVec3;
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
-/// Cephes' atan(x) = x + x·z·P(z)/Q(z), z = x², on |x| ≤ 0.66 (relative error ≈ 1e-16).
+/// Cephes' atan(x) = x + x·z·P(z)/Q(z), z = x², on |x| ≤ 0.66 (relative error ≈ 1e-16); the
+/// coefficients as Cephes prints them (the nearest f64 is what counts).
+#[allow(clippy::excessive_precision)]
 const ATAN_P: [f64; 5] = [
     -8.750_608_600_031_904_122_785e-1,
     -1.615_753_718_733_365_076_637e1,
@@ -27,6 +29,7 @@ const ATAN_P: [f64; 5] = [
     -6.485_021_904_942_025_371_773e1,
 ];
 /// Q(z) = z⁵ + Σ ATAN_Q[i] z^(4−i).
+#[allow(clippy::excessive_precision)]
 const ATAN_Q: [f64; 5] = [
     2.485_846_490_142_306_297_962e1,
     1.650_270_098_316_988_542_046e2,
