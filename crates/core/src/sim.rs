@@ -28,15 +28,11 @@ use serde::{Deserialize, Serialize};
 /// Verlet-list skin (reduced length). Beads move ~1e-3 per step, so lists last ~25+ steps; the
 /// forces do not depend on this value (see [`crate::neighbor`]), only the speed does.
 pub const DEFAULT_SKIN: f64 = 0.1;
-/// Skin of the bead–node lists of a deformable axon: smaller than the bead skin, because
-/// candidates grow with the area of a disc on the membrane while per-bead rebuilds are cheap
-/// (callgrind, dense default, 6 s: 0.04 → 1.70e9, 0.02 → 1.65e9, 0.01 → 1.78e9 instructions);
-/// node motion counts against it too, and half of it used up rebuilds the node grid.
+/// Skin of the bead–node lists: smaller, because candidates grow with the area of a disc on the
+/// membrane while per-bead rebuilds are cheap (callgrind, dense default, 6 s: 0.04 → 1.70e9,
+/// 0.02 → 1.65e9, 0.01 → 1.78e9 instructions; on a fixed axon with the lattice lists and the WCA
+/// lanes 0.02 was also fastest in wall time against 0.01 and 0.005).
 pub const DEFAULT_NODE_SKIN: f64 = 0.02;
-/// Skin of the bead–node lists of a fixed axon, whose lists come from the lattice
-/// ([`crate::neighbor::Lattice`]): a rebuild is a few dozen distance tests, so a thin skin, with
-/// fewer candidates per step, wins.
-pub const FIXED_NODE_SKIN: f64 = 0.005;
 
 /// A step that moves any bead or node farther than this (in units of r_m) is a runaway: the forces
 /// have blown up (dt too large for the configuration, or overlapping injection far beyond the
@@ -421,14 +417,7 @@ impl Simulation {
             forces: BeadForces::default(),
             energies: BeadEnergies::default(),
             membrane,
-            lists: VerletLists::new(
-                DEFAULT_SKIN,
-                if model.axon.deformable {
-                    DEFAULT_NODE_SKIN
-                } else {
-                    FIXED_NODE_SKIN
-                },
-            ),
+            lists: VerletLists::new(DEFAULT_SKIN, DEFAULT_NODE_SKIN),
             injector,
             counters: Counters::default(),
             step: 0,
