@@ -1,9 +1,14 @@
-//! Neighbour search: a uniform cell grid, and Verlet lists built from it.
+//! Neighbour search: a uniform cell grid, the regular lattice of a fixed cylinder, and Verlet
+//! lists built from them.
 //!
 //! Lists hold every pair within `cutoff + skin` and are rebuilt when the largest displacement since
 //! the last build could have brought an unlisted pair inside `cutoff`. Lists are kept sorted
 //! (pairs lexicographically, node lists ascending), so the forces summed over them do not depend on
 //! when the last rebuild happened: the contributing pairs, and their order, are the same.
+//! Membrane nodes that never move and lie on the cylinder's column × angle lattice
+//! ([`Lattice`]) are found by arithmetic instead of through the grid, with the same lists, and
+//! each bead's listed nodes are also kept as coordinate chunks for the WCA's SIMD lanes
+//! ([`NodeChunk`], lane by node, so that those sums too are independent of the list).
 //! [`brute_force_pairs`] and [`brute_force_cross`] are the reference paths used by tests.
 
 use glam::DVec3;
@@ -212,6 +217,193 @@ impl CrossList {
     }
 }
 
+/// SIMD width of the bead–node lanes ([`NodeChunk`]): eight f64, one AVX-512 register, two AVX2
+/// ones; fixed, so that every instruction set sums the same lanes.
+pub const LANES: usize = 8;
+
+/// The lane of node `t` in a bead's [`NodeChunk`]s: a function of the node alone, so that a
+/// lane's sum runs over the same contributing nodes in the same order whatever else the list
+/// holds (a thicker skin, a brute-force list): the forces do not depend on when lists were
+/// rebuilt. The mix spreads a bead's nodes (a few neighbouring angles of a dozen neighbouring
+/// columns) over the lanes: chunks per bead of the jammed dense default 1.27× the densest packing.
+#[inline]
+pub fn lane_of(t: u32) -> usize {
+    ((t + 3 * (t >> 4)) % LANES as u32) as usize
+}
+
+/// The coordinates of up to [`LANES`] listed nodes of one bead, each in its lane
+/// ([`lane_of`]); unused lanes hold [`NodeChunk::PAD`], far from every bead, which no cutoff
+/// reaches.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NodeChunk {
+    pub x: [f64; LANES],
+    pub y: [f64; LANES],
+    pub z: [f64; LANES],
+}
+
+impl NodeChunk {
+    /// Where unused lanes sit (reduced length): 1e6 from anything in an axon.
+    pub const PAD: f64 = 1e6;
+    const EMPTY: NodeChunk = NodeChunk {
+        x: [Self::PAD; LANES],
+        y: [Self::PAD; LANES],
+        z: [Self::PAD; LANES],
+    };
+
+    /// The chunks of the nodes `list` (ascending) of `nodes`: node t goes to lane
+    /// [`lane_of`]`(t)` of the first chunk whose lane is free, so each lane holds its nodes in
+    /// ascending order.
+    pub fn of(list: &[u32], nodes: &[DVec3], out: &mut Vec<NodeChunk>) {
+        out.clear();
+        let mut fill = [0usize; LANES];
+        for &t in list {
+            let l = lane_of(t);
+            if fill[l] == out.len() {
+                out.push(Self::EMPTY);
+            }
+            let c = &mut out[fill[l]];
+            let p = nodes[t as usize];
+            (c.x[l], c.y[l], c.z[l]) = (p.x, p.y, p.z);
+            fill[l] += 1;
+        }
+    }
+}
+
+/// The regular node lattice of a cylinder that does not move: `per_ring` nodes per column, node
+/// `c·per_ring + k` at x = `column_x[c]`, angle `theta0[c] + k·dθ` (dθ = 2π/per_ring) and radius
+/// `radius`, each within `tol` of that ideal place (the membrane of a fixed axon, `Mesh::cylinder`).
+/// A bead's candidate nodes follow from its (x, ρ, θ) by arithmetic: the columns within range
+/// along x, and in each the angles within range on the ring, as one or two runs of indices (two
+/// when the run crosses θ = 0), with no grid query and no sort ([`Lattice::query_into`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Lattice {
+    per_ring: usize,
+    column_x: Vec<f64>,
+    theta0: Vec<f64>,
+    radius: f64,
+    tol: f64,
+}
+
+impl Lattice {
+    /// The lattice the nodes lie on, if they do: columns of equal x (the count of leading nodes
+    /// sharing node 0's x), at least 3 nodes a ring, x increasing from column to column, and
+    /// every node within 1e-9 (relative to the radius) of its ideal place. Anything else (a
+    /// moved membrane, another mesh) gives `None`, and the cell grid serves.
+    pub fn detect(nodes: &[DVec3]) -> Option<Self> {
+        let first = *nodes.first()?;
+        let per_ring = nodes.iter().take_while(|p| p.x == first.x).count();
+        if per_ring < 3 || !nodes.len().is_multiple_of(per_ring) {
+            return None;
+        }
+        let radius = (first.y * first.y + first.z * first.z).sqrt();
+        if !(radius > 0.0 && radius.is_finite()) {
+            return None;
+        }
+        let tol = 1e-9 * radius;
+        let dtheta = std::f64::consts::TAU / per_ring as f64;
+        let mut column_x = Vec::with_capacity(nodes.len() / per_ring);
+        let mut theta0 = Vec::with_capacity(nodes.len() / per_ring);
+        for ring in nodes.chunks_exact(per_ring) {
+            let (x, t0) = (ring[0].x, ring[0].z.atan2(ring[0].y));
+            if column_x.last().is_some_and(|&last| x <= last) || !x.is_finite() {
+                return None;
+            }
+            for (k, p) in ring.iter().enumerate() {
+                let th = t0 + k as f64 * dtheta;
+                let ideal = DVec3::new(x, radius * th.cos(), radius * th.sin());
+                let off = p.distance(ideal);
+                if off.is_nan() || off > tol {
+                    return None;
+                }
+            }
+            column_x.push(x);
+            theta0.push(t0);
+        }
+        Some(Self {
+            per_ring,
+            column_x,
+            theta0,
+            radius,
+            tol,
+        })
+    }
+
+    /// Fills `out` with the sorted indices of `nodes` (the nodes this lattice was detected on)
+    /// within `range` of `q`: the list [`query_into`] gives through a grid.
+    pub fn query_into(&self, q: DVec3, nodes: &[DVec3], range: f64, out: &mut Vec<u32>) {
+        out.clear();
+        let r2 = range * range;
+        // Every node within `range` of q lies within `reach` of q's ideal place, with room for
+        // the rounding of the bounds below.
+        let reach = range + 2.0 * self.tol;
+        let rho = (q.y * q.y + q.z * q.z).sqrt();
+        let radial = rho - self.radius;
+        if radial.is_nan() || radial.abs() > reach || !q.x.is_finite() {
+            return;
+        }
+        let n = self.per_ring as i64;
+        let dtheta = std::f64::consts::TAU / self.per_ring as f64;
+        let theta = q.z.atan2(q.y);
+        let c0 = self.column_x.partition_point(|&x| x < q.x - reach);
+        let c1 = self.column_x.partition_point(|&x| x <= q.x + reach);
+        for c in c0..c1 {
+            let dx = q.x - self.column_x[c];
+            // |q − node|² = dx² + (ρ − R)² + 4ρR sin²(Δθ/2): within reach iff
+            // sin(Δθ/2) ≤ w/(2√(ρR)) with w² = reach² − dx² − (ρ − R)².
+            let w2 = reach * reach - dx * dx - radial * radial;
+            if w2 < 0.0 {
+                continue;
+            }
+            let y = w2.sqrt() / (2.0 * (rho * self.radius).sqrt());
+            let base = (c * self.per_ring) as u32;
+            let push = |k: i64, out: &mut Vec<u32>| {
+                let t = base + k as u32;
+                if nodes[t as usize].distance_squared(q) <= r2 {
+                    out.push(t);
+                }
+            };
+            // asin(y) ≤ y/√(1 − y²) (tan ≥ sin), and a little more for rounding.
+            let half = if y < 0.9 {
+                2.0 * y / (1.0 - y * y).sqrt() + 1e-9
+            } else {
+                f64::INFINITY
+            };
+            // Node k is at θ0 + k·dθ: the ks of the window [θ − half, θ + half], one more at
+            // the low end (floor, not ceil). A window as wide as the ring takes it all.
+            // (`half` is never NaN: y < 0.9 fails for a NaN y.)
+            if 2.0 * half >= (n - 1) as f64 * dtheta {
+                (0..n).for_each(|k| push(k, out));
+                continue;
+            }
+            let lo = floor_i64((theta - half - self.theta0[c]) / dtheta);
+            let hi = floor_i64((theta + half - self.theta0[c]) / dtheta);
+            if hi - lo + 1 >= n {
+                (0..n).for_each(|k| push(k, out));
+                continue;
+            }
+            let (lo, hi) = (lo.rem_euclid(n), hi.rem_euclid(n));
+            if lo <= hi {
+                (lo..=hi).for_each(|k| push(k, out));
+            } else {
+                // The run crosses θ = 0: its low indices first, ascending.
+                (0..=hi).for_each(|k| push(k, out));
+                (lo..n).for_each(|k| push(k, out));
+            }
+        }
+    }
+}
+
+/// ⌊v⌋ for finite v of moderate size (`f64::floor` is a libm call on baseline x86-64).
+#[inline]
+fn floor_i64(v: f64) -> i64 {
+    let t = v as i64;
+    if (t as f64) > v {
+        t - 1
+    } else {
+        t
+    }
+}
+
 /// Fills `out` with the sorted targets within `range` of `q`.
 fn query_into(q: DVec3, grid: &CellGrid, targets: &[DVec3], range: f64, out: &mut Vec<u32>) {
     let r2 = range * range;
@@ -282,6 +474,17 @@ pub struct VerletLists {
     node_motion: f64,
     /// Grid of the nodes, rebuilt when nodes have moved.
     node_grid: Option<CellGrid>,
+    /// The nodes' regular lattice, when they never move and lie on one: it replaces the grid
+    /// queries. Derived from the nodes, so not serialized; `lattice_checked` says whether it was
+    /// looked for since the nodes were last binned.
+    #[serde(skip)]
+    lattice: Option<Lattice>,
+    #[serde(skip)]
+    lattice_checked: bool,
+    /// With a lattice (nodes that never move): each bead's listed nodes as [`NodeChunk`]s, kept
+    /// with its list, for the WCA lanes. Empty otherwise. Derived, so not serialized.
+    #[serde(skip)]
+    node_chunks: Vec<Vec<NodeChunk>>,
     rho_min: f64,
     pub builds: u64,
     pub node_list_builds: u64,
@@ -296,12 +499,21 @@ impl VerletLists {
         }
     }
 
+    /// Each bead's listed nodes as [`NodeChunk`]s, when the lists keep them (nodes on a lattice
+    /// that never move); `None` otherwise.
+    pub fn node_chunks(&self) -> Option<&[Vec<NodeChunk>]> {
+        (self.lattice.is_some() && self.node_chunks.len() == self.bead_nodes.len())
+            .then_some(&self.node_chunks[..])
+    }
+
     /// Marks every list stale.
     pub fn invalidate(&mut self) {
         self.built_beads.clear();
         self.node_built_at.clear();
         // Nodes may have been moved outside the integrator: the grid cannot be trusted.
         self.node_grid = None;
+        self.lattice_checked = false;
+        self.node_chunks.clear();
     }
 
     /// Beads were removed (`leave[i]`): drop their pairs and node lists and renumber the rest.
@@ -341,6 +553,15 @@ impl VerletLists {
                 k += 1;
                 !leave[k - 1]
             });
+            if self.node_chunks.len() == leave.len() {
+                let mut k = 0;
+                self.node_chunks.retain(|_| {
+                    k += 1;
+                    !leave[k - 1]
+                });
+            } else {
+                self.node_chunks.clear();
+            }
         } else {
             self.node_built_at.clear();
         }
@@ -352,6 +573,9 @@ impl VerletLists {
         for _ in 0..n {
             self.node_built_at.push(DVec3::NAN);
             self.bead_nodes.lists.push(Vec::new());
+            if !self.node_chunks.is_empty() {
+                self.node_chunks.push(Vec::new());
+            }
         }
     }
 
@@ -380,6 +604,7 @@ impl VerletLists {
         }
         if self.node_built_at.len() != beads.len() {
             self.node_built_at = vec![DVec3::NAN; beads.len()];
+            self.node_chunks.clear();
             self.bead_nodes = CrossList::empty(beads.len());
         }
         let range = node_cutoff + self.node_skin;
@@ -407,6 +632,29 @@ impl VerletLists {
             self.node_built_at.iter_mut().for_each(|p| *p = DVec3::NAN);
             self.node_motion = 0.0;
             node_moved = 0.0;
+            self.lattice_checked = false;
+        }
+        if !self.lattice_checked {
+            self.lattice = node_motion
+                .is_none()
+                .then(|| Lattice::detect(nodes))
+                .flatten();
+            self.lattice_checked = true;
+            self.node_chunks.clear();
+        }
+        if self.lattice.is_some() && self.node_chunks.len() != beads.len() {
+            // (Re)derive every bead's chunks from its list (after a restore, or a renumbering
+            // that could not keep them).
+            self.node_chunks = self
+                .bead_nodes
+                .lists
+                .iter()
+                .map(|l| {
+                    let mut c = Vec::new();
+                    NodeChunk::of(l, nodes, &mut c);
+                    c
+                })
+                .collect();
         }
         let grid = self.node_grid.as_ref().expect("grid built above");
         let budget2 = (self.node_skin - node_moved).powi(2);
@@ -419,8 +667,13 @@ impl VerletLists {
             let out = &mut self.bead_nodes.lists[q];
             if (p.y * p.y + p.z * p.z).sqrt() < self.rho_min - range {
                 out.clear();
+            } else if let Some(lattice) = &self.lattice {
+                lattice.query_into(p, nodes, range, out);
             } else {
                 query_into(p, grid, nodes, range, out);
+            }
+            if self.lattice.is_some() {
+                NodeChunk::of(out, nodes, &mut self.node_chunks[q]);
             }
             self.node_built_at[q] = p;
             self.node_list_builds += 1;
@@ -430,11 +683,24 @@ impl VerletLists {
     }
 }
 
+/// The largest squared distance between paired points (NaN distances are ignored, as by
+/// `f64::max`). Four running maxima, so that the loop is not one chain of dependent maxima; the
+/// maximum does not depend on the order.
 fn max_displacement2(a: &[DVec3], b: &[DVec3]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(p, q)| p.distance_squared(*q))
-        .fold(0.0, f64::max)
+    let mut m = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (pa, pb) in ca.zip(cb) {
+        for k in 0..4 {
+            let d = pa[k].distance_squared(pb[k]);
+            m[k] = if d > m[k] { d } else { m[k] };
+        }
+    }
+    for (p, q) in ra.iter().zip(rb) {
+        let d = p.distance_squared(*q);
+        m[0] = if d > m[0] { d } else { m[0] };
+    }
+    m.into_iter().fold(0.0, f64::max)
 }
 
 #[cfg(test)]
@@ -463,6 +729,83 @@ mod tests {
             let grid = CellGrid::new(&t, range);
             prop_assert_eq!(cell_cross(&q, &grid, &t, range, |_| false), brute_force_cross(&q, &t, range));
         }
+    }
+
+    /// The paper's cylinder (201 columns of 48, odd columns turned half a step).
+    fn paper_nodes() -> Vec<DVec3> {
+        crate::mesh::Mesh::cylinder(&crate::model::Model::paper().axon).nodes
+    }
+
+    /// Beads at random (x, ρ, θ) around the membrane, beyond both ends, and on the seam θ = 0 /
+    /// ±π and on node angles exactly.
+    fn beads_around(seed: u64, n: usize, length: f64) -> Vec<DVec3> {
+        let mut r = crate::rng::Stream::new(seed, crate::rng::Purpose::Injection);
+        let dtheta = std::f64::consts::TAU / 48.0;
+        let special = [
+            0.0,
+            1e-15,
+            -1e-15,
+            std::f64::consts::PI,
+            -std::f64::consts::PI,
+            dtheta,
+        ];
+        (0..n)
+            .map(|i| {
+                let x = -0.6 + (length + 1.2) * r.uniform();
+                let rho = 0.4 + 0.75 * r.uniform();
+                let theta = match i % 4 {
+                    0 => special[(r.uniform() * special.len() as f64) as usize % special.len()],
+                    1 => (r.uniform() * 96.0).floor() * 0.5 * dtheta,
+                    _ => std::f64::consts::TAU * (r.uniform() - 0.5),
+                };
+                DVec3::new(x, rho * theta.cos(), rho * theta.sin())
+            })
+            .collect()
+    }
+
+    proptest! {
+        /// The lattice finds exactly the nodes within range that a scan of every node finds,
+        /// for beads anywhere around the cylinder, near its ends and on the seam.
+        #[test]
+        fn lattice_query_equals_brute_force(seed in 0u64..1000, range in 0.02f64..1.3) {
+            let nodes = paper_nodes();
+            let lattice = Lattice::detect(&nodes).expect("the paper cylinder is a lattice");
+            let beads = beads_around(seed, 40, 7.6);
+            let mut out = Vec::new();
+            let brute = brute_force_cross(&beads, &nodes, range);
+            for (q, b) in beads.iter().enumerate() {
+                lattice.query_into(*b, &nodes, range, &mut out);
+                prop_assert_eq!(&out, &brute.lists[q], "bead {} at {:?}", q, b);
+            }
+        }
+    }
+
+    /// The lists of a fixed cylinder come from the lattice and equal the grid's.
+    #[test]
+    fn fixed_cylinder_lists_use_the_lattice_and_match_the_grid() {
+        let nodes = paper_nodes();
+        let beads = beads_around(11, 400, 7.6);
+        let mut fixed = VerletLists::new(0.1, 0.02);
+        fixed.update(&beads, &nodes, None, 0.5, 0.28);
+        assert!(fixed.lattice.is_some());
+        // Nodes that may move: the grid.
+        let mut moving = VerletLists::new(0.1, 0.02);
+        moving.update(&beads, &nodes, Some(0.0), 0.5, 0.28);
+        assert!(moving.lattice.is_none());
+        assert_eq!(fixed.bead_nodes, moving.bead_nodes);
+        assert_eq!(fixed.bead_nodes, brute_force_cross(&beads, &nodes, 0.30));
+        assert!(fixed.bead_nodes.pairs() > 1000);
+    }
+
+    /// A node off its lattice place, a cloud, a single ring of two: no lattice.
+    #[test]
+    fn irregular_nodes_have_no_lattice() {
+        let mut nodes = paper_nodes();
+        nodes[5000].y += 1e-6;
+        assert!(Lattice::detect(&nodes).is_none());
+        assert!(Lattice::detect(&cloud(1, 300, 1.0)).is_none());
+        assert!(Lattice::detect(&[DVec3::Y, -DVec3::Y]).is_none());
+        assert!(Lattice::detect(&[]).is_none());
     }
 
     /// Points far outside the grid's box are clamped into border cells and still found.

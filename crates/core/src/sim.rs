@@ -14,9 +14,11 @@ pub mod mts;
 
 pub use mts::MembraneClock;
 
+use crate::force::bend::{self, BendScratch};
 use crate::force::membrane::{MembraneEvaluator, MembraneForces, StepForces};
 use crate::force::pair::{add_cross, add_pairs};
-use crate::force::{bend, spring, steric::Steric, wca::Wca};
+use crate::force::wca::{self, Wca};
+use crate::force::{spring, steric::Steric};
 use crate::mesh::Mesh;
 use crate::model::{InitialState, Model};
 use crate::neighbor::VerletLists;
@@ -33,7 +35,8 @@ use serde::{Deserialize, Serialize};
 pub const DEFAULT_SKIN: f64 = 0.1;
 /// Skin of the bead–node lists: smaller, because candidates grow with the area of a disc on the
 /// membrane while per-bead rebuilds are cheap (callgrind, dense default, 6 s: 0.04 → 1.70e9,
-/// 0.02 → 1.65e9, 0.01 → 1.78e9 instructions).
+/// 0.02 → 1.65e9, 0.01 → 1.78e9 instructions; on a fixed axon with the lattice lists and the WCA
+/// lanes 0.02 was also fastest in wall time against 0.01 and 0.005).
 pub const DEFAULT_NODE_SKIN: f64 = 0.02;
 
 /// A step that moves any bead or node farther than this (in units of r_m) is a runaway: the forces
@@ -57,6 +60,12 @@ pub struct BeadForces {
     pub bend: Vec<DVec3>,
     pub steric: Vec<DVec3>,
     pub wca: Vec<DVec3>,
+    /// Working arrays of the bending lanes (no state: rebuilt at every evaluation).
+    #[serde(skip)]
+    pub bend_scratch: BendScratch,
+    /// Node chunks of the WCA lanes when the lists keep none (no state).
+    #[serde(skip)]
+    pub node_chunks: Vec<crate::neighbor::NodeChunk>,
 }
 
 /// A bead force term, in the order of [`BeadForces::TERMS`].
@@ -142,7 +151,14 @@ pub fn bead_forces(
     let p = &model.force;
     out.reset(m.n_beads());
     let spring = spring::add(p, &m.pos, &m.bonds, &mut out.spring);
-    let bend = bend::add(p, &m.pos, &m.triples, &mut out.bend);
+    let bend = bend::add_with(
+        p,
+        &m.pos,
+        &m.triples,
+        &mut out.bend,
+        &mut out.bend_scratch,
+        bend::Isa::detect(),
+    );
     let steric = add_pairs(
         &Steric::new(p),
         &m.pos,
@@ -150,20 +166,43 @@ pub fn bead_forces(
         |i, j| m.are_bonded(i, j),
         &mut out.steric,
     );
-    let wca = add_cross(
-        &Wca::new(p),
-        &m.pos,
-        nodes,
-        &lists.bead_nodes,
-        &mut out.wca,
-        node_wca,
-    );
+    // Nodes that feel the reaction (a deformable axon): pair by pair. Otherwise in lanes.
+    let wca = match node_wca {
+        Some(node_wca) => add_cross(
+            &Wca::new(p),
+            &m.pos,
+            nodes,
+            &lists.bead_nodes,
+            &mut out.wca,
+            Some(node_wca),
+        ),
+        None => wca::add_lanes(
+            &Wca::new(p),
+            &m.pos,
+            nodes,
+            &lists.bead_nodes,
+            lists.node_chunks(),
+            &mut out.wca,
+            &mut out.node_chunks,
+            wca::Isa::detect(),
+        ),
+    };
     BeadEnergies {
         spring,
         bend,
         steric,
         wca,
     }
+}
+
+/// The self-propulsion v·n̂ of a bead moving in direction `d`.
+#[inline(always)]
+fn free_velocity(d: crate::state::Direction, v_a: f64, v_r: f64) -> DVec3 {
+    let speed = match d {
+        crate::state::Direction::Anterograde => v_a,
+        crate::state::Direction::Retrograde => v_r,
+    };
+    DVec3::X * (speed * d.sign())
 }
 
 /// A squared step that is NaN or beyond the squared limit.
@@ -476,11 +515,7 @@ impl Simulation {
 
     fn free_velocity(&self, i: usize) -> DVec3 {
         let p = &self.model.force;
-        let speed = match self.mito.direction[i] {
-            crate::state::Direction::Anterograde => p.v_a,
-            crate::state::Direction::Retrograde => p.v_r,
-        };
-        DVec3::X * (speed * self.mito.direction[i].sign())
+        free_velocity(self.mito.direction[i], p.v_a, p.v_r)
     }
 
     /// True when every generated bead has left (after generation ended) or t ≥ t_max.
@@ -686,15 +721,24 @@ impl Simulation {
         let limit = RUNAWAY_DISPLACEMENT_IN_R_M * self.model.force.r_m;
         let n_beads = self.mito.n_beads();
         self.next_velocity.clear();
-        for i in 0..n_beads {
-            let f = self.forces.total(i);
-            let v = f / gamma + self.free_velocity(i);
-            let moved = (v * h).length();
-            if moved.is_nan() || moved > limit {
-                return Err(self.runaway(i, v * h, h));
+        let f = &self.forces;
+        let totals = f.spring.iter().zip(&f.bend).zip(&f.steric).zip(&f.wca);
+        let (v_a, v_r) = (self.model.force.v_a, self.model.force.v_r);
+        let limit2 = limit * limit;
+        let mut runaway = None;
+        for (i, ((((s, b), st), w), d)) in totals.zip(&self.mito.direction).enumerate() {
+            // BeadForces::total and free_velocity, without the indexing.
+            let v = (*s + *b + *st + *w) / gamma + free_velocity(*d, v_a, v_r);
+            if runs_away((v * h).length_squared(), limit2) {
+                runaway = Some((i, v));
+                break;
             }
             self.next_velocity.push(v);
         }
+        if let Some((i, v)) = runaway {
+            return Err(self.runaway(i, v * h, h));
+        }
+        assert_eq!(self.next_velocity.len(), n_beads, "a force array is short");
         let mut node_step = 0.0;
         // The nodes' step: the force's multiplier, the reaction, and h/γ_a.
         let node_move = match (self.membrane.as_deref_mut(), self.clock.as_ref()) {

@@ -11,7 +11,7 @@
 use axonjam_core::model::Model;
 use axonjam_core::sim::Simulation;
 
-const EXPECTED: u64 = 0x4b00_108e_cda7_9525;
+const EXPECTED: u64 = 0x8f25_8768_2a4b_d1f8;
 
 /// FNV-1a over 64-bit words (written out so no dependency can change it).
 fn fnv(hash: &mut u64, word: u64) {
@@ -71,7 +71,7 @@ fn different_seed_different_hash() {
     );
 }
 
-const EXPECTED_DEFORMABLE: u64 = 0x18d1_942b_4756_9e76;
+const EXPECTED_DEFORMABLE: u64 = 0x4d0f_01d3_3505_b8cc;
 
 /// A short run of the deformable axon with fission and fusion on: the beads and chains as in
 /// [`trajectory_hash`], every membrane node, and the fission and fusion counts, every 50 steps.
@@ -124,7 +124,7 @@ fn deformable_run_with_fission_and_fusion_has_the_recorded_hash_at_1_and_2_threa
     );
 }
 
-const EXPECTED_DEFORMABLE_CLOCK: u64 = 0xf7f7_5731_f24a_13b5;
+const EXPECTED_DEFORMABLE_CLOCK: u64 = 0xa5ad_dab5_a011_4359;
 
 /// The same with the membrane clock: nodes moving every 5 steps (`mts`), 60 node steps.
 #[test]
