@@ -371,6 +371,7 @@ proptest! {
                 }
                 Op::Fusion { rate, angle, seed } => {
                     let lc = Lifecycle { fusion_rate: rate, fusion_angle: angle, ..Lifecycle::paper() };
+                    prop_assert_eq!(fusion::candidates(&m, &lc, R_M), fusion::candidates_all_pairs(&m, &lc, R_M));
                     let mut rng = Stream::new(seed, Purpose::Fusion);
                     let out = fusion::step(&mut m, &lc, R_M, DT, &mut rng);
                     check(&m)?;
@@ -417,5 +418,30 @@ proptest! {
                 }
             }
         }
+    }
+
+    /// The x sweep finds exactly the candidates of the all-pairs test: many chains of 1–4 beads
+    /// in a long thin box, on a lattice of half the fusion distance (pairs at exactly r_fusion,
+    /// ties in x) or anywhere.
+    #[test]
+    fn fusion_candidates_equal_the_all_pairs_reference(
+        chains in proptest::collection::vec(
+            (1usize..5, 0u32..60, 0u32..5, 0u32..5, 0.0..1.0f64, any::<bool>(), any::<bool>()),
+            0..120,
+        ),
+        angle in 0.0..std::f64::consts::FRAC_PI_2,
+    ) {
+        let lc = Lifecycle { fusion_angle: angle, ..Lifecycle::paper() };
+        let step = 0.5 * lc.fusion_distance_factor * 2.0 * R_M;
+        let mut m = Mitochondria::new();
+        for (n, ix, iy, iz, jitter, on_lattice, anterograde) in chains {
+            let j = if on_lattice { 0.0 } else { jitter * step };
+            let s = DVec3::new(ix as f64 * step + j, iy as f64 * step - 0.5, iz as f64 * step - 0.5);
+            let u = DVec3::new(1.0, jitter - 0.5, 0.3).normalize();
+            let pos: Vec<DVec3> = (0..n).map(|i| s + u * (2.0 * R_M * i as f64)).collect();
+            let d = if anterograde { Direction::Anterograde } else { Direction::Retrograde };
+            m.add_chain(&pos, d);
+        }
+        prop_assert_eq!(fusion::candidates(&m, &lc, R_M), fusion::candidates_all_pairs(&m, &lc, R_M));
     }
 }

@@ -94,11 +94,70 @@ pub fn orientation_difference(u1: DVec3, u2: DVec3) -> f64 {
 
 /// The candidate end-bead pairs (a, b), a < b, sorted, of the current state (see module docs).
 /// `chains` must be consistent with `pos` (any bead index in range).
+///
+/// The ends are swept in order of x, each tested only against the ends within the fusion distance
+/// along x (the axon is long and thin, so that is a few neighbours, not all of them): the same
+/// pairs and the same tests as [`candidates_all_pairs`], which the tests hold it to.
 pub fn candidates(m: &Mitochondria, lc: &Lifecycle, r_m: f64) -> Vec<(u32, u32)> {
     let r_fusion = lc.fusion_distance_factor * 2.0 * r_m;
-    let r2 = r_fusion * r_fusion;
-    // (bead, chain index, axis) of every end bead.
-    let mut ends: Vec<(u32, usize, DVec3)> = Vec::new();
+    let ends = chain_ends(m);
+    let x = |e: &(u32, usize, DVec3)| m.pos[e.0 as usize].x;
+    // Sorted by (x in f64::total_cmp's order, index), as one integer key each.
+    let mut keyed: Vec<(i64, usize)> = ends
+        .iter()
+        .enumerate()
+        .map(|(i, e)| (total_order_key(x(e)), i))
+        .collect();
+    keyed.sort_unstable();
+    let order: Vec<usize> = keyed.into_iter().map(|(_, i)| i).collect();
+    // A pair farther apart than this along x is farther than r_fusion: the margin keeps a pair
+    // at exactly r_fusion (whose rounded x gap may exceed it by an ulp) in the test below.
+    let window = r_fusion * (1.0 + 1e-9);
+    let mut out = Vec::new();
+    for (k, &i) in order.iter().enumerate() {
+        let xa = x(&ends[i]);
+        for &j in &order[k + 1..] {
+            // Not `!(… <= window)`: a NaN gap goes on scanning, as the all-pairs test does.
+            if x(&ends[j]) - xa > window {
+                break;
+            }
+            if let Some((a, b)) = candidate_pair(m, lc, r_fusion, ends[i], ends[j]) {
+                out.push((a as u64) << 32 | b as u64);
+            }
+        }
+    }
+    // (a, b) in lexicographic order is a·2³² + b in integer order.
+    out.sort_unstable();
+    out.into_iter()
+        .map(|k| ((k >> 32) as u32, k as u32))
+        .collect()
+}
+
+/// An integer whose order is `f64::total_cmp`'s.
+fn total_order_key(x: f64) -> i64 {
+    let bits = x.to_bits() as i64;
+    bits ^ (((bits >> 63) as u64) >> 1) as i64
+}
+
+/// [`candidates`] by testing every pair of ends: the reference it is tested against.
+pub fn candidates_all_pairs(m: &Mitochondria, lc: &Lifecycle, r_m: f64) -> Vec<(u32, u32)> {
+    let r_fusion = lc.fusion_distance_factor * 2.0 * r_m;
+    let ends = chain_ends(m);
+    let mut out = Vec::new();
+    for i in 0..ends.len() {
+        for &e in &ends[i + 1..] {
+            if let Some(pair) = candidate_pair(m, lc, r_fusion, ends[i], e) {
+                out.push(pair);
+            }
+        }
+    }
+    out.sort_unstable();
+    out
+}
+
+/// (bead, chain index, axis) of every end bead: both ends of a chain, one for a single bead.
+fn chain_ends(m: &Mitochondria) -> Vec<(u32, usize, DVec3)> {
+    let mut ends = Vec::new();
     for (ci, c) in m.chains.iter().enumerate() {
         if c.beads.is_empty() {
             continue;
@@ -109,24 +168,29 @@ pub fn candidates(m: &Mitochondria, lc: &Lifecycle, r_m: f64) -> Vec<(u32, u32)>
             ends.push((c.beads[c.beads.len() - 1], ci, u));
         }
     }
-    let mut out = Vec::new();
-    for i in 0..ends.len() {
-        let (a, ca, ua) = ends[i];
-        for &(b, cb, ub) in &ends[i + 1..] {
-            if ca == cb {
-                continue;
-            }
-            if m.pos[a as usize].distance_squared(m.pos[b as usize]) > r2 {
-                continue;
-            }
-            if orientation_difference(ua, ub) > lc.fusion_angle {
-                continue;
-            }
-            out.push((a.min(b), a.max(b)));
-        }
+    ends
+}
+
+/// The pair (min, max) of two ends of different chains within `r_fusion` and the fusion angle.
+/// Symmetric in its two ends, bit for bit (the distance and |u1·u2| do not depend on the order).
+#[inline]
+fn candidate_pair(
+    m: &Mitochondria,
+    lc: &Lifecycle,
+    r_fusion: f64,
+    (a, ca, ua): (u32, usize, DVec3),
+    (b, cb, ub): (u32, usize, DVec3),
+) -> Option<(u32, u32)> {
+    if ca == cb {
+        return None;
     }
-    out.sort_unstable();
-    out
+    if m.pos[a as usize].distance_squared(m.pos[b as usize]) > r_fusion * r_fusion {
+        return None;
+    }
+    if orientation_difference(ua, ub) > lc.fusion_angle {
+        return None;
+    }
+    Some((a.min(b), a.max(b)))
 }
 
 /// One fusion pass with probability `p_fuse = lc.fusion_rate · dt` per candidate end pair (see
@@ -150,6 +214,11 @@ pub fn step(
         return outcome;
     }
     rng.shuffle(&mut cand);
+    // Until the first fusion no candidate is passed over (each joins two different chains and no
+    // bead has fused yet), so each is drawn in turn; most steps end here with nothing to change.
+    let Some(first) = cand.iter().position(|_| rng.chance(p_fuse)) else {
+        return outcome;
+    };
 
     let n = m.pos.len();
     // Current chain slot of each bead, and whether the bead has fused this step.
@@ -165,12 +234,10 @@ pub fn step(
         .map(Some)
         .collect();
 
-    for (a, b) in cand {
+    for (k, &(a, b)) in cand[first..].iter().enumerate() {
         let (a, b) = (a as usize, b as usize);
-        if used[a] || used[b] || owner[a] == owner[b] {
-            continue;
-        }
-        if !rng.chance(p_fuse) {
+        // The first was drawn above, and fuses.
+        if k > 0 && (used[a] || used[b] || owner[a] == owner[b] || !rng.chance(p_fuse)) {
             continue;
         }
         let (sa, sb) = (owner[a], owner[b]);
