@@ -35,7 +35,7 @@ pub struct Hinge {
 
 /// The membrane: node positions and all topology. Any triangulated surface can be held here
 /// (the force check feeds other layouts); [`Mesh::cylinder`] builds the paper's.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Mesh {
     pub nodes: Vec<DVec3>,
     /// Triangles with outward normals (counter-clockwise seen from outside).
@@ -101,16 +101,11 @@ impl Mesh {
         let column_x = (0..cols).map(|c| c as f64 * dx).collect();
         Self {
             nodes,
-            triangles: Vec::new(),
-            spectrin: Vec::new(),
-            actin: Vec::new(),
-            hinges: Vec::new(),
-            area0: 0.0,
             clamped,
-            rest_nodes: Vec::new(),
             column_of,
             column_x,
             radius0: spec.radius,
+            ..Self::default()
         }
     }
 

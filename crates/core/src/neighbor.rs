@@ -329,7 +329,7 @@ impl Lattice {
     }
 
     /// Fills `out` with the sorted indices of `nodes` (the nodes this lattice was detected on)
-    /// within `range` of `q`: the list [`query_into`] gives through a grid.
+    /// within `range` of `q`: the list the grid query (`query_into`) gives.
     pub fn query_into(&self, q: DVec3, nodes: &[DVec3], range: f64, out: &mut Vec<u32>) {
         out.clear();
         let r2 = range * range;

@@ -964,16 +964,7 @@ mod mesh_nodes {
         let nodes = Vec::<DVec3>::deserialize(d)?;
         Ok(Mesh {
             nodes,
-            triangles: Vec::new(),
-            spectrin: Vec::new(),
-            actin: Vec::new(),
-            hinges: Vec::new(),
-            area0: 0.0,
-            clamped: Vec::new(),
-            rest_nodes: Vec::new(),
-            column_of: Vec::new(),
-            column_x: Vec::new(),
-            radius0: 0.0,
+            ..Mesh::default()
         })
     }
 }
