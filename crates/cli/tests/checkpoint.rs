@@ -175,33 +175,40 @@ fn run_with_kills(first: &[&str], dir: &Path, rows: &[usize]) -> usize {
     kills
 }
 
+/// Runs `config` (its `--set`s) straight through and again killed when its timeseries has each
+/// of `rows` rows, resumed after every kill; at least `min_kills` kills must land, and both runs
+/// must end with the same files. Returns the uninterrupted run's directory.
+fn killed_run_resumes(
+    tmp: &Path,
+    config: &[&str],
+    rows: &[usize],
+    min_kills: usize,
+) -> std::path::PathBuf {
+    let reference = tmp.join("reference");
+    ok(&args(&["run", "--out", s(&reference)], config), tmp);
+    let killed = tmp.join("killed");
+    let first = args(&["run", "--out", s(&killed)], config);
+    let kills = run_with_kills(&first, &killed, rows);
+    assert!(
+        kills >= min_kills,
+        "only {kills} kills landed: make the run longer"
+    );
+    assert_same_run(&reference, &killed);
+    reference
+}
+
 #[test]
 fn killed_runs_resume_to_the_uninterrupted_bytes() {
     let tmp = tempfile::tempdir().unwrap();
-    let reference = tmp.path().join("reference");
-    ok(&args(&["run", "--out", s(&reference)], &FIXED), tmp.path());
-    let killed = tmp.path().join("killed");
-    let first = args(&["run", "--out", s(&killed)], &FIXED);
     // kills at the start (maybe before the first checkpoint), then at several points
-    let kills = run_with_kills(&first, &killed, &[0, 3, 10, 11, 20, 30, 38]);
-    assert!(kills >= 3, "only {kills} kills landed: make the run longer");
-    assert_same_run(&reference, &killed);
+    killed_run_resumes(tmp.path(), &FIXED, &[0, 3, 10, 11, 20, 30, 38], 3);
 }
 
 #[test]
 fn killed_deformable_run_resumes_with_its_membrane_frames() {
     let tmp = tempfile::tempdir().unwrap();
-    let reference = tmp.path().join("reference");
-    ok(
-        &args(&["run", "--out", s(&reference)], &DEFORMABLE),
-        tmp.path(),
-    );
+    let reference = killed_run_resumes(tmp.path(), &DEFORMABLE, &[2, 6, 12, 20], 2);
     assert!(reference.join("membrane/membrane_00006.vtu").is_file());
-    let killed = tmp.path().join("killed");
-    let first = args(&["run", "--out", s(&killed)], &DEFORMABLE);
-    let kills = run_with_kills(&first, &killed, &[2, 6, 12, 20]);
-    assert!(kills >= 2, "only {kills} kills landed: make the run longer");
-    assert_same_run(&reference, &killed);
 }
 
 /// The same with the membrane clock at k = 7: checkpoints every 20 steps fall inside blocks, so
@@ -209,17 +216,8 @@ fn killed_deformable_run_resumes_with_its_membrane_frames() {
 #[test]
 fn killed_deformable_run_resumes_within_a_membrane_block() {
     let tmp = tempfile::tempdir().unwrap();
-    let clock = ["--set", "run.membrane_interval_steps=7"];
-    let reference = tmp.path().join("reference");
-    let mut direct = args(&["run", "--out", s(&reference)], &DEFORMABLE);
-    direct.extend(clock);
-    ok(&direct, tmp.path());
-    let killed = tmp.path().join("killed");
-    let mut first = args(&["run", "--out", s(&killed)], &DEFORMABLE);
-    first.extend(clock);
-    let kills = run_with_kills(&first, &killed, &[2, 6, 12, 20]);
-    assert!(kills >= 2, "only {kills} kills landed: make the run longer");
-    assert_same_run(&reference, &killed);
+    let clock = args(&DEFORMABLE, &["--set", "run.membrane_interval_steps=7"]);
+    killed_run_resumes(tmp.path(), &clock, &[2, 6, 12, 20], 2);
 }
 
 /// What a kill during a checkpoint write leaves (the previous checkpoint, a torn temporary

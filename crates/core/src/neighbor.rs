@@ -534,31 +534,15 @@ impl VerletLists {
                 (*a, *b) = (na, nb);
                 na != u32::MAX && nb != u32::MAX
             });
-            let mut k = 0;
-            self.built_beads.retain(|_| {
-                k += 1;
-                !leave[k - 1]
-            });
+            retain_kept(&mut self.built_beads, leave);
         } else {
             self.built_beads.clear();
         }
         if self.node_built_at.len() == leave.len() {
-            let mut k = 0;
-            self.node_built_at.retain(|_| {
-                k += 1;
-                !leave[k - 1]
-            });
-            let mut k = 0;
-            self.bead_nodes.lists.retain(|_| {
-                k += 1;
-                !leave[k - 1]
-            });
+            retain_kept(&mut self.node_built_at, leave);
+            retain_kept(&mut self.bead_nodes.lists, leave);
             if self.node_chunks.len() == leave.len() {
-                let mut k = 0;
-                self.node_chunks.retain(|_| {
-                    k += 1;
-                    !leave[k - 1]
-                });
+                retain_kept(&mut self.node_chunks, leave);
             } else {
                 self.node_chunks.clear();
             }
@@ -681,6 +665,13 @@ impl VerletLists {
         }
         rebuilt
     }
+}
+
+/// Drops the entries `i` of `v` with `leave[i]` (`v` and `leave` of one length), keeping the
+/// order of the rest.
+fn retain_kept<T>(v: &mut Vec<T>, leave: &[bool]) {
+    let mut kept = leave.iter();
+    v.retain(|_| !kept.next().copied().unwrap_or(false));
 }
 
 /// The largest squared distance between paired points (NaN distances are ignored, as by
