@@ -254,7 +254,7 @@ pub fn reproduce(args: ReproduceArgs) -> Result<()> {
     let mut run_time = Vec::new();
     for (name, p) in prepared {
         let dir = p.out.clone();
-        if let Err(e) = p.finish() {
+        if let Err(e) = p.finish(false) {
             eprintln!("{name}: {e:#}");
             errors.push(format!("{name}: {e:#}"));
         }

@@ -85,7 +85,7 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
             return Err(interrupted(&prepared.out));
         }
     }
-    prepared.finish()
+    prepared.finish(true)
 }
 
 /// A sweep directory made ready to run: locked, its plan written, the runs still to do found.
@@ -158,7 +158,10 @@ impl Prepared {
     }
 
     /// Aggregates the complete runs, prints the sweep's line, and fails if a run failed.
-    pub fn finish(self) -> Result<()> {
+    /// `timed`: the time since [`prepare`] is this sweep's own wall time (false when its runs
+    /// shared a pool with other sweeps', as under `axonjam reproduce`: then no wall time is
+    /// recorded or printed for it).
+    pub fn finish(self, timed: bool) -> Result<()> {
         let Prepared {
             out,
             plan,
@@ -169,8 +172,8 @@ impl Prepared {
             start,
             _lock,
         } = self;
-        let wall = start.elapsed().as_secs_f64();
-        let report = aggregate(&out, &plan, (!aggregate_only).then_some(wall))
+        let wall = timed.then(|| start.elapsed().as_secs_f64());
+        let report = aggregate(&out, &plan, wall.filter(|_| !aggregate_only))
             .with_context(|| format!("cannot aggregate {}", out.display()))?;
         let mut line = format!(
             "{}: {} runs ({} points × {} replicates): {} complete",
@@ -195,9 +198,12 @@ impl Prepared {
             line.push_str(&format!(", {} not run", report.missing.len()));
         }
         line.push_str(&format!(
-            ", {} failed; conditions.csv, conditions_summary.csv, aggregate/ in {wall:.1} s",
+            ", {} failed; conditions.csv, conditions_summary.csv, aggregate/",
             report.failed.len()
         ));
+        if let Some(wall) = wall {
+            line.push_str(&format!(" in {wall:.1} s"));
+        }
         println!("{line}");
         if let Some((_, dir, msg)) = report.failed.first() {
             bail!(
