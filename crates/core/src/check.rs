@@ -6,7 +6,7 @@
 use crate::force::membrane::{MembraneEvaluator, MembraneForces, Method};
 use crate::mesh::Mesh;
 use crate::model::ForceParams;
-use crate::neighbor::{cell_cross, cell_pairs, CellGrid, CrossList, VerletLists};
+use crate::neighbor::{cell_cross, pairs_within, CellGrid, CrossList, VerletLists};
 use crate::sim::{bead_forces, BeadEnergies, BeadForces};
 use crate::state::Mitochondria;
 use glam::DVec3;
@@ -91,7 +91,7 @@ pub fn evaluate(state: &CheckState) -> CheckReport {
     let p = &state.params;
     let nodes: &[DVec3] = state.membrane.as_ref().map_or(&[], |m| &m.nodes);
     let mut lists = VerletLists::new(0.0, 0.0);
-    lists.bead_pairs = cell_pairs(&state.mito.pos, 2.0 * p.r_m);
+    lists.bead_pairs = pairs_within(&state.mito.pos, 2.0 * p.r_m);
     lists.bead_nodes = if nodes.is_empty() {
         CrossList::empty(state.mito.n_beads())
     } else {

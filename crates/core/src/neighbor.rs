@@ -1,5 +1,5 @@
-//! Neighbour search: a uniform cell grid, the regular lattice of a fixed cylinder, and Verlet
-//! lists built from them.
+//! Neighbour search: a sweep along x for bead pairs, a uniform cell grid and the regular lattice
+//! of a fixed cylinder for bead–node pairs, and Verlet lists built from them.
 //!
 //! Lists hold every pair within `cutoff + skin` and are rebuilt when the largest displacement since
 //! the last build could have brought an unlisted pair inside `cutoff`. Lists are kept sorted
@@ -120,24 +120,6 @@ impl CellGrid {
             }
         }
     }
-
-    /// Calls `f(item)` for every binned point in the 27 cells around `p` (a superset of the points
-    /// within one cell side of `p`), cell by cell.
-    pub fn for_each_near(&self, p: DVec3, mut f: impl FnMut(u32)) {
-        let [cx, cy, cz] = self.coords(p);
-        let range = |c: usize, d: usize| c.saturating_sub(1)..=(c + 1).min(d - 1);
-        for x in range(cx, self.dims[0]) {
-            for y in range(cy, self.dims[1]) {
-                for z in range(cz, self.dims[2]) {
-                    let c = (x * self.dims[1] + y) * self.dims[2] + z;
-                    let (s, e) = (self.cell_start[c], self.cell_start[c + 1]);
-                    for &item in &self.items[s as usize..e as usize] {
-                        f(item);
-                    }
-                }
-            }
-        }
-    }
 }
 
 fn bounds(points: &[DVec3]) -> (DVec3, DVec3) {
@@ -155,21 +137,46 @@ fn bounds(points: &[DVec3]) -> (DVec3, DVec3) {
     (lo, hi)
 }
 
-/// All pairs i < j within `range`, sorted, through a cell grid.
-pub fn cell_pairs(pos: &[DVec3], range: f64) -> Vec<[u32; 2]> {
-    let grid = CellGrid::new(pos, range);
+/// All pairs i < j within `range`, sorted. A sweep along x: the points in x order, each checked
+/// against those after it within `range` in x, then the pairs bucketed by their first index. An
+/// axon is long and thin, so the x window is the whole neighbourhood a cell grid would visit,
+/// and each pair is checked once instead of from both ends. Points with a NaN x find no pair.
+pub fn pairs_within(pos: &[DVec3], range: f64) -> Vec<[u32; 2]> {
+    let n = pos.len();
     let r2 = range * range;
-    let mut pairs = Vec::new();
-    let mut near = Vec::new();
-    for (i, &p) in pos.iter().enumerate() {
-        near.clear();
-        grid.for_each_near(p, |j| {
-            if j as usize > i && pos[j as usize].distance_squared(p) <= r2 {
-                near.push(j);
+    let mut order: Vec<u32> = (0..n as u32).collect();
+    order.sort_unstable_by(|&a, &b| pos[a as usize].x.total_cmp(&pos[b as usize].x));
+    let xs: Vec<f64> = order.iter().map(|&i| pos[i as usize].x).collect();
+    let mut found = Vec::new();
+    let mut start = vec![0u32; n + 1];
+    for (a, (&ia, &xa)) in order.iter().zip(&xs).enumerate() {
+        let pa = pos[ia as usize];
+        for (&ib, &xb) in order[a + 1..].iter().zip(&xs[a + 1..]) {
+            // A NaN gap (a NaN x) also ends the window.
+            let gap = xb - xa;
+            if gap > range || gap.is_nan() {
+                break;
             }
-        });
-        near.sort_unstable();
-        pairs.extend(near.iter().map(|&j| [i as u32, j]));
+            // |a − b|² = |b − a|² bit for bit: the test does not depend on the sweep's order.
+            if pos[ib as usize].distance_squared(pa) <= r2 {
+                let pair = if ia < ib { [ia, ib] } else { [ib, ia] };
+                start[pair[0] as usize + 1] += 1;
+                found.push(pair);
+            }
+        }
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut pairs = vec![[0u32; 2]; found.len()];
+    let mut fill = start.clone();
+    for pair in found {
+        let slot = &mut fill[pair[0] as usize];
+        pairs[*slot as usize] = pair;
+        *slot += 1;
+    }
+    for i in 0..n {
+        pairs[start[i] as usize..start[i + 1] as usize].sort_unstable_by_key(|p| p[1]);
     }
     pairs
 }
@@ -343,7 +350,9 @@ impl Lattice {
         }
         let n = self.per_ring as i64;
         let dtheta = std::f64::consts::TAU / self.per_ring as f64;
+        let per_dtheta = self.per_ring as f64 / std::f64::consts::TAU;
         let theta = q.z.atan2(q.y);
+        let per_chord = 1.0 / (2.0 * (rho * self.radius).sqrt());
         let c0 = self.column_x.partition_point(|&x| x < q.x - reach);
         let c1 = self.column_x.partition_point(|&x| x <= q.x + reach);
         for c in c0..c1 {
@@ -354,7 +363,7 @@ impl Lattice {
             if w2 < 0.0 {
                 continue;
             }
-            let y = w2.sqrt() / (2.0 * (rho * self.radius).sqrt());
+            let y = w2.sqrt() * per_chord;
             let base = (c * self.per_ring) as u32;
             let push = |k: i64, out: &mut Vec<u32>| {
                 let t = base + k as u32;
@@ -362,8 +371,13 @@ impl Lattice {
                     out.push(t);
                 }
             };
-            // asin(y) ≤ y/√(1 − y²) (tan ≥ sin), and a little more for rounding.
-            let half = if y < 0.9 {
+            // An upper bound on the half-width 2·asin(y), and a little more for rounding (which
+            // also covers the rounding of the products by 1/dθ below): for y ≤ 0.5,
+            // asin(y) ≤ y(1 + 0.19 y²) ((asin(y)/y − 1)/y² grows with y, to 0.1888 at 0.5);
+            // below 0.9, asin(y) ≤ y/√(1 − y²) (tan ≥ sin).
+            let half = if y <= 0.5 {
+                2.0 * y * (1.0 + 0.19 * y * y) + 1e-9
+            } else if y < 0.9 {
                 2.0 * y / (1.0 - y * y).sqrt() + 1e-9
             } else {
                 f64::INFINITY
@@ -375,8 +389,8 @@ impl Lattice {
                 (0..n).for_each(|k| push(k, out));
                 continue;
             }
-            let lo = floor_i64((theta - half - self.theta0[c]) / dtheta);
-            let hi = floor_i64((theta + half - self.theta0[c]) / dtheta);
+            let lo = floor_i64((theta - half - self.theta0[c]) * per_dtheta);
+            let hi = floor_i64((theta + half - self.theta0[c]) * per_dtheta);
             if hi - lo + 1 >= n {
                 (0..n).for_each(|k| push(k, out));
                 continue;
@@ -581,7 +595,7 @@ impl VerletLists {
             || beads.is_empty()
             || 2.0 * max_displacement2(&self.built_beads, beads).sqrt() > self.skin
         {
-            self.bead_pairs = cell_pairs(beads, bead_cutoff + self.skin);
+            self.bead_pairs = pairs_within(beads, bead_cutoff + self.skin);
             self.built_beads = beads.to_vec();
             self.builds += 1;
             rebuilt = true;
@@ -708,9 +722,9 @@ mod tests {
 
     proptest! {
         #[test]
-        fn cell_pairs_equal_brute_force(seed in 0u64..1000, n in 0usize..300, range in 0.05f64..1.5) {
+        fn pairs_within_equal_brute_force(seed in 0u64..1000, n in 0usize..300, range in 0.05f64..1.5) {
             let pos = cloud(seed, n, 3.0);
-            prop_assert_eq!(cell_pairs(&pos, range), brute_force_pairs(&pos, range));
+            prop_assert_eq!(pairs_within(&pos, range), brute_force_pairs(&pos, range));
         }
 
         #[test]
@@ -723,6 +737,20 @@ mod tests {
     }
 
     /// The paper's cylinder (201 columns of 48, odd columns turned half a step).
+    #[test]
+    fn pairs_within_skips_points_that_are_not_finite() {
+        let mut pos = cloud(3, 40, 1.0);
+        pos[5].x = f64::NAN;
+        pos[17] = DVec3::new(f64::INFINITY, 0.5, 0.5);
+        pos[30].y = f64::NAN;
+        let pairs = pairs_within(&pos, 0.4);
+        assert!(!pairs.is_empty());
+        assert_eq!(pairs, brute_force_pairs(&pos, 0.4));
+        assert!(pairs
+            .iter()
+            .all(|p| ![5, 17, 30].contains(&p[0]) && ![5, 17, 30].contains(&p[1])));
+    }
+
     fn paper_nodes() -> Vec<DVec3> {
         crate::mesh::Mesh::cylinder(&crate::model::Model::paper().axon).nodes
     }

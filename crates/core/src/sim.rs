@@ -148,6 +148,19 @@ pub fn bead_forces(
     out: &mut BeadForces,
     node_wca: Option<&mut [DVec3]>,
 ) -> BeadEnergies {
+    bead_terms::<true>(model, m, nodes, lists, out, node_wca)
+}
+
+/// [`bead_forces`], with the energies only if `ENERGY` (else the pair terms' are 0: a step needs
+/// the forces alone, and the energies' arithmetic compiles away).
+fn bead_terms<const ENERGY: bool>(
+    model: &Model,
+    m: &Mitochondria,
+    nodes: &[DVec3],
+    lists: &VerletLists,
+    out: &mut BeadForces,
+    node_wca: Option<&mut [DVec3]>,
+) -> BeadEnergies {
     let p = &model.force;
     out.reset(m.n_beads());
     let spring = spring::add(p, &m.pos, &m.bonds, &mut out.spring);
@@ -159,7 +172,7 @@ pub fn bead_forces(
         &mut out.bend_scratch,
         bend::Isa::detect(),
     );
-    let steric = add_pairs(
+    let steric = add_pairs::<ENERGY, _>(
         &Steric::new(p),
         &m.pos,
         &lists.bead_pairs,
@@ -168,7 +181,7 @@ pub fn bead_forces(
     );
     // Nodes that feel the reaction (a deformable axon): pair by pair. Otherwise in lanes.
     let wca = match node_wca {
-        Some(node_wca) => add_cross(
+        Some(node_wca) => add_cross::<ENERGY, _>(
             &Wca::new(p),
             &m.pos,
             nodes,
@@ -176,7 +189,7 @@ pub fn bead_forces(
             &mut out.wca,
             Some(node_wca),
         ),
-        None => wca::add_lanes(
+        None => wca::add_lanes::<ENERGY>(
             &Wca::new(p),
             &m.pos,
             nodes,
@@ -387,7 +400,6 @@ pub struct Simulation {
     /// Velocity of each bead in its last Euler step.
     pub velocity: Vec<DVec3>,
     pub forces: BeadForces,
-    pub energies: BeadEnergies,
     /// Deformable axon: the membrane evaluator, its per-term node forces, and the WCA reaction.
     /// Not serialized: all of it is derived from the mesh's topology or recomputed every step,
     /// and [`Simulation::restore_derived`] rebuilds it.
@@ -434,7 +446,6 @@ impl Simulation {
             mito: Mitochondria::new(),
             velocity: Vec::new(),
             forces: BeadForces::default(),
-            energies: BeadEnergies::default(),
             membrane,
             lists: VerletLists::new(DEFAULT_SKIN, DEFAULT_NODE_SKIN),
             injector,
@@ -532,8 +543,7 @@ impl Simulation {
         let (lists, bead_out) = (&mut self.lists, &mut self.forces);
         let p = &model.force;
         // The lists, then the bead terms, against the nodes' positions (WCA reactions into
-        // `node_wca` when the membrane moves). Returns the energies and whether a list was
-        // rebuilt.
+        // `node_wca` when the membrane moves). Returns whether a list was rebuilt.
         let mut beads = |node_wca: Option<&mut [DVec3]>| {
             let rebuilt = lists.update(
                 &mito.pos,
@@ -542,10 +552,10 @@ impl Simulation {
                 2.0 * p.r_m,
                 p.wca_cutoff(),
             );
-            let energies = bead_forces(model, mito, &mesh.nodes, lists, bead_out, node_wca);
-            (energies, rebuilt)
+            bead_terms::<false>(model, mito, &mesh.nodes, lists, bead_out, node_wca);
+            rebuilt
         };
-        let (energies, rebuilt) = match self.membrane.as_deref_mut() {
+        let rebuilt = match self.membrane.as_deref_mut() {
             None => beads(None),
             Some(membrane) => {
                 // The bead side (lists and bead terms, serial) and the membrane terms (parallel
@@ -597,7 +607,6 @@ impl Simulation {
         if rebuilt {
             self.counters.list_builds += 1;
         }
-        self.energies = energies;
     }
 
     /// Advances by one step. A step that runs away at dt is retried in sub-steps (module docs);
@@ -717,7 +726,9 @@ impl Simulation {
     /// clock the nodes move only in the last (sub-)step (`last`) of a block's last step, by
     /// (k·F + J)·dt/γ_a ([`mts`]).
     fn integrate(&mut self, h: f64, last: bool) -> Result<(), SimError> {
-        let gamma = self.model.force.gamma_m;
+        // F·(1/γ): one division a step rather than three a bead (a power-of-two γ, such as the
+        // paper's 1, gives the quotient's bits).
+        let inv_gamma = 1.0 / self.model.force.gamma_m;
         let limit = RUNAWAY_DISPLACEMENT_IN_R_M * self.model.force.r_m;
         let n_beads = self.mito.n_beads();
         self.next_velocity.clear();
@@ -728,7 +739,7 @@ impl Simulation {
         let mut runaway = None;
         for (i, ((((s, b), st), w), d)) in totals.zip(&self.mito.direction).enumerate() {
             // BeadForces::total and free_velocity, without the indexing.
-            let v = (*s + *b + *st + *w) / gamma + free_velocity(*d, v_a, v_r);
+            let v = (*s + *b + *st + *w) * inv_gamma + free_velocity(*d, v_a, v_r);
             if runs_away((v * h).length_squared(), limit2) {
                 runaway = Some((i, v));
                 break;

@@ -22,8 +22,9 @@ pub trait PairPotential {
 }
 
 /// Adds the forces of `pairs` (each i ≠ j, within or beyond the cutoff) to `out`, skipping pairs
-/// for which `excluded(i, j)` holds; returns the energy.
-pub fn add_pairs<P: PairPotential>(
+/// for which `excluded(i, j)` holds; returns the energy (0 unless `ENERGY`: a step needs the
+/// forces only, and the energy's arithmetic then compiles away).
+pub fn add_pairs<const ENERGY: bool, P: PairPotential>(
     pot: &P,
     pos: &[DVec3],
     pairs: &[[u32; 2]],
@@ -54,7 +55,9 @@ pub fn add_pairs<P: PairPotential>(
         }
         f_run += f;
         out[j] -= f;
-        e += u;
+        if ENERGY {
+            e += u;
+        }
     }
     if run != usize::MAX {
         out[run] = f_run;
@@ -63,8 +66,9 @@ pub fn add_pairs<P: PairPotential>(
 }
 
 /// Adds the forces between each query point q and its listed targets: on the queries into
-/// `out_q`, and the exact opposite into `out_t` when given; returns the energy.
-pub fn add_cross<P: PairPotential>(
+/// `out_q`, and the exact opposite into `out_t` when given; returns the energy (0 unless
+/// `ENERGY`, as for [`add_pairs`]).
+pub fn add_cross<const ENERGY: bool, P: PairPotential>(
     pot: &P,
     queries: &[DVec3],
     targets: &[DVec3],
@@ -91,10 +95,14 @@ pub fn add_cross<P: PairPotential>(
             if let Some(out_t) = out_t.as_deref_mut() {
                 out_t[t as usize] -= f;
             }
-            eq += u;
+            if ENERGY {
+                eq += u;
+            }
         }
         out_q[q] += fq;
-        e += eq;
+        if ENERGY {
+            e += eq;
+        }
     }
     e
 }

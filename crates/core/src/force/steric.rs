@@ -85,7 +85,7 @@ mod tests {
             let pairs = brute_force_pairs(&pos, 10.0);
             assert_gradient(&pos, |x| energy(&pot, x, &excl), |x| {
                 let mut f = vec![DVec3::ZERO; x.len()];
-                add_pairs(&pot, x, &pairs, excl, &mut f);
+                add_pairs::<true, _>(&pot, x, &pairs, excl, &mut f);
                 f
             });
         }
@@ -96,7 +96,7 @@ mod tests {
         let pot = Steric::new(&ForceParams::paper());
         let pos = vec![DVec3::ZERO, DVec3::new(0.4, 0.0, 0.0)];
         let mut f = vec![DVec3::ZERO; 2];
-        let e = add_pairs(&pot, &pos, &[[0, 1]], |_, _| false, &mut f);
+        let e = add_pairs::<true, _>(&pot, &pos, &[[0, 1]], |_, _| false, &mut f);
         assert!((e - 0.5 * 40.0 * 0.01).abs() < 1e-12);
         assert!((f[0].x + 40.0 * 0.1).abs() < 1e-12 && f[0] + f[1] == DVec3::ZERO);
     }

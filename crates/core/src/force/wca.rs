@@ -53,14 +53,14 @@ impl PairPotential for Wca {
 
 /// The WCA force of each bead against its listed nodes into `out`, summed in [`LANES`] lanes
 /// ([`NodeChunk`]: node t in lane `lane_of(t)`), the lanes then added in a fixed tree; returns
-/// the energy. Each pair's force has the bits of [`super::pair::add_cross`]'s; the sum differs
+/// the energy (0 unless `ENERGY`, as for [`super::pair::add_pairs`]). Each pair's force has the bits of [`super::pair::add_cross`]'s; the sum differs
 /// from its ascending-node order by rounding only. Pairs at or beyond the cutoff add zero (a
 /// lane is ±0 until its first contribution), so the result depends only on the nodes within
 /// the cutoff, not on the rest of the list. `chunks`: the lists' own ([`crate::neighbor::VerletLists::node_chunks`]);
 /// `None` derives them from `list` into `scratch`. The lanes run with the widest SIMD of
 /// `isa`, element by element, so every instruction set gives the same bits.
 #[allow(unsafe_code, clippy::too_many_arguments)]
-pub fn add_lanes(
+pub fn add_lanes<const ENERGY: bool>(
     pot: &Wca,
     beads: &[DVec3],
     nodes: &[DVec3],
@@ -86,11 +86,11 @@ pub fn add_lanes(
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `Isa::Avx512` comes from `Isa::detect` on this CPU (or a test that
             // checked `Isa::available`).
-            Isa::Avx512 => unsafe { bead_avx512(pot, p, c) },
+            Isa::Avx512 => unsafe { bead_avx512::<ENERGY>(pot, p, c) },
             #[cfg(target_arch = "x86_64")]
             // SAFETY: as above, for AVX2.
-            Isa::Avx2 => unsafe { bead_avx2(pot, p, c) },
-            _ => bead_lanes(pot, p, c),
+            Isa::Avx2 => unsafe { bead_avx2::<ENERGY>(pot, p, c) },
+            _ => bead_lanes::<ENERGY>(pot, p, c),
         };
         *o += f;
         e += eq;
@@ -100,19 +100,70 @@ pub fn add_lanes(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-fn bead_avx512(pot: &Wca, p: DVec3, chunks: &[NodeChunk]) -> (DVec3, f64) {
-    bead_lanes(pot, p, chunks)
+fn bead_avx512<const ENERGY: bool>(pot: &Wca, p: DVec3, chunks: &[NodeChunk]) -> (DVec3, f64) {
+    let [fx, fy, fz, u] = lanes::<ENERGY>(pot, p, chunks);
+    let e = if ENERGY { sum_avx512(&u) } else { 0.0 };
+    (
+        DVec3::new(sum_avx512(&fx), sum_avx512(&fy), sum_avx512(&fz)),
+        e,
+    )
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn bead_avx2(pot: &Wca, p: DVec3, chunks: &[NodeChunk]) -> (DVec3, f64) {
-    bead_lanes(pot, p, chunks)
+fn bead_avx2<const ENERGY: bool>(pot: &Wca, p: DVec3, chunks: &[NodeChunk]) -> (DVec3, f64) {
+    let [fx, fy, fz, u] = lanes::<ENERGY>(pot, p, chunks);
+    let e = if ENERGY { sum_avx2(&u) } else { 0.0 };
+    (DVec3::new(sum_avx2(&fx), sum_avx2(&fy), sum_avx2(&fz)), e)
+}
+
+/// [`lane_sum`]'s tree in AVX-512 registers: the 256-bit halves, then the 128-bit halves, then
+/// the pair (the compiler's own reduction of the four sums took three times the instructions).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+#[allow(unsafe_code)]
+fn sum_avx512(a: &[f64; LANES]) -> f64 {
+    use std::arch::x86_64::*;
+    // SAFETY: `a` holds 8 f64, the width of the unaligned load.
+    let v = unsafe { _mm512_loadu_pd(a.as_ptr()) };
+    let s = _mm256_add_pd(_mm512_castpd512_pd256(v), _mm512_extractf64x4_pd::<1>(v));
+    let t = _mm_add_pd(_mm256_castpd256_pd128(s), _mm256_extractf128_pd::<1>(s));
+    _mm_cvtsd_f64(_mm_add_sd(t, _mm_unpackhi_pd(t, t)))
+}
+
+/// [`sum_avx512`] in AVX2 registers.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+#[allow(unsafe_code)]
+fn sum_avx2(a: &[f64; LANES]) -> f64 {
+    use std::arch::x86_64::*;
+    // SAFETY: `a` holds 8 f64: two unaligned loads of 4.
+    let (lo, hi) = unsafe {
+        (
+            _mm256_loadu_pd(a.as_ptr()),
+            _mm256_loadu_pd(a.as_ptr().add(4)),
+        )
+    };
+    let s = _mm256_add_pd(lo, hi);
+    let t = _mm_add_pd(_mm256_castpd256_pd128(s), _mm256_extractf128_pd::<1>(s));
+    _mm_cvtsd_f64(_mm_add_sd(t, _mm_unpackhi_pd(t, t)))
 }
 
 /// One bead's force and energy over its chunks.
 #[inline(always)]
-fn bead_lanes(pot: &Wca, p: DVec3, chunks: &[NodeChunk]) -> (DVec3, f64) {
+fn bead_lanes<const ENERGY: bool>(pot: &Wca, p: DVec3, chunks: &[NodeChunk]) -> (DVec3, f64) {
+    let [fx, fy, fz, u] = lanes::<ENERGY>(pot, p, chunks);
+    (
+        DVec3::new(lane_sum(&fx), lane_sum(&fy), lane_sum(&fz)),
+        if ENERGY { lane_sum(&u) } else { 0.0 },
+    )
+}
+
+/// One bead's lanes of F_x, F_y, F_z and U (U only if `ENERGY`) over its chunks.
+#[inline(always)]
+fn lanes<const ENERGY: bool>(pot: &Wca, p: DVec3, chunks: &[NodeChunk]) -> [[f64; LANES]; 4] {
     let rc2 = pot.cutoff * pot.cutoff;
     let (mut fx, mut fy, mut fz, mut u) = ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
     for c in chunks {
@@ -126,13 +177,12 @@ fn bead_lanes(pot: &Wca, p: DVec3, chunks: &[NodeChunk]) -> (DVec3, f64) {
             fx[l] += dx * f;
             fy[l] += dy * f;
             fz[l] += dz * f;
-            u[l] += if inside { e } else { 0.0 };
+            if ENERGY {
+                u[l] += if inside { e } else { 0.0 };
+            }
         }
     }
-    (
-        DVec3::new(lane_sum(&fx), lane_sum(&fy), lane_sum(&fz)),
-        lane_sum(&u),
-    )
+    [fx, fy, fz, u]
 }
 
 /// The lanes added in a fixed tree.
@@ -180,12 +230,12 @@ mod tests {
             let list = brute_force_cross(&beads, &nodes, 1.0);
             assert_gradient(&beads, |x| energy(&pot, x, &nodes), |x| {
                 let mut f = vec![DVec3::ZERO; x.len()];
-                add_cross(&pot, x, &nodes, &list, &mut f, None);
+                add_cross::<true, _>(&pot, x, &nodes, &list, &mut f, None);
                 f
             });
             let mut fb = vec![DVec3::ZERO; beads.len()];
             let mut fn_ = vec![DVec3::ZERO; nodes.len()];
-            add_cross(&pot, &beads, &nodes, &list, &mut fb, Some(&mut fn_));
+            add_cross::<true, _>(&pot, &beads, &nodes, &list, &mut fb, Some(&mut fn_));
             let numeric = numeric_forces(&nodes, 1e-6, |x| energy(&pot, &beads, x));
             let scale = fn_.iter().map(|f| f.abs().max_element()).fold(1e-3, f64::max);
             for (a, n) in fn_.iter().zip(&numeric) {
@@ -229,7 +279,7 @@ mod tests {
                 })
                 .collect();
             let own = own.then_some(&chunks[..]);
-            let e = add_lanes(
+            let e = add_lanes::<true>(
                 &pot,
                 &beads,
                 &nodes,
@@ -266,7 +316,7 @@ mod tests {
             }
         }
         let mut pairwise = vec![DVec3::ZERO; beads.len()];
-        let e = add_cross(&pot, &beads, &nodes, &loose, &mut pairwise, None);
+        let e = add_cross::<true, _>(&pot, &beads, &nodes, &loose, &mut pairwise, None);
         assert!((e - want.1).abs() <= 1e-13 * e.abs());
         for (a, b) in pairwise.iter().zip(&want.0) {
             assert!(
