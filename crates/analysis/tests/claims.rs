@@ -21,17 +21,35 @@ type Row<'a> = (&'a [&'a str], Stats);
 /// (0: a few unbonded beads left), so a verdict that holds proves the loaded column was judged.
 const WHOLE_RUN: f64 = 0.0;
 
+/// Writes `conditions_summary.csv` and its `conditions.csv`: n replicates per point, all
+/// jammed, round(f·n) of them relieved at τ̄, the others unrelieved, every replicate at the
+/// point's S_x, SF and dilation (no replicate spread: every interval is its point value).
 fn write_summary(dir: &Path, keys: &[&str], rows: &[Row]) {
     fs::create_dir_all(dir).unwrap();
     let mut s = format!("point,{},{STATS}\n", keys.join(","));
+    let mut c = format!(
+        "point,{},replicate,seed,relief_time_s,relieved,jammed,min_nematic_order,\
+         shape_factor_at_min_nematic,min_nematic_order_loaded,\
+         shape_factor_at_min_nematic_loaded,max_dilation\n",
+        keys.join(",")
+    );
     for (p, (vals, (n, f, tau, sx, sf, dil))) in rows.iter().enumerate() {
-        let tau = tau.map(|t| t.to_string()).unwrap_or_default();
+        let t = tau.map(|t| t.to_string()).unwrap_or_default();
         s.push_str(&format!(
-            "{p},{},{n},{f},{tau},,{WHOLE_RUN},,{sx},,{WHOLE_RUN},,{sf},,{dil},\n",
+            "{p},{},{n},{f},{t},,{WHOLE_RUN},,{sx},,{WHOLE_RUN},,{sf},,{dil},\n",
             vals.join(",")
         ));
+        let k = (f * *n as f64).round() as usize;
+        for r in 0..*n {
+            let (rt, rel) = if r < k { (t.as_str(), 1) } else { ("", 0) };
+            c.push_str(&format!(
+                "{p},{},{r},{r},{rt},{rel},1,{WHOLE_RUN},{WHOLE_RUN},{sx},{sf},{dil}\n",
+                vals.join(",")
+            ));
+        }
     }
     fs::write(dir.join("conditions_summary.csv"), s).unwrap();
+    fs::write(dir.join("conditions.csv"), c).unwrap();
 }
 
 fn find<'a>(claims: &'a [Claim], fig: &str) -> &'a Claim {
@@ -559,6 +577,7 @@ fn censored_standard_error_known_value() {
         shape_factor_loaded_mean: None,
         max_dilation_mean: None,
         t_max_s: 30.0,
+        runs: Vec::new(),
     };
     assert_eq!(p.censored_relief_s(), Some(20.0));
     let se = p.censored_relief_se_s().unwrap();
@@ -647,6 +666,17 @@ fn fig6_a_condition_that_never_jammed_stayed_jammed_for_no_time() {
                 "point,{N},lifecycle.fission_rate_per_s,n,jammed,relieved_fraction,\
                  relief_time_mean_s,relief_time_std_s\n\
                  0,5,0.0,2,2,1.0,8.0,1.0\n1,1,0.0,2,{n1_jammed},{n1_f},{n1_tau},\n"
+            ),
+        )
+        .unwrap();
+        // The replicates: N = 5 relieved at 7 and 9 s; N = 1 as the summary says.
+        let (j, r) = if n1_jammed > 0 { (1, 1) } else { (0, 0) };
+        fs::write(
+            dir.join("conditions.csv"),
+            format!(
+                "point,{N},lifecycle.fission_rate_per_s,replicate,seed,relief_time_s,relieved,\
+                 jammed\n0,5,0.0,0,1,7.0,1,1\n0,5,0.0,1,2,9.0,1,1\n\
+                 1,1,0.0,0,3,{n1_tau},{r},{j}\n1,1,0.0,1,4,{n1_tau},{r},{j}\n"
             ),
         )
         .unwrap();

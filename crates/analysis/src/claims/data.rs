@@ -3,8 +3,10 @@
 //! `plan.json`), its `aggregate/` time series ([`Ensemble`]) and its runs' `config.toml` and
 //! `summary.json` ([`Summary`]).
 
+use crate::survival::{log_rank, KaplanMeier, Obs};
 use axonjam_io::results::{
-    stat, Ensemble, PointConditions, PointRow, Stat, Summary, CONDITIONS_SUMMARY_FILE,
+    stat, Ensemble, PointConditions, PointRow, RunConditions, Stat, Summary,
+    CONDITIONS_SUMMARY_FILE,
 };
 use axonjam_io::sweep::{aggregate_file_name, run_dir_name, Plan};
 use std::collections::BTreeMap;
@@ -65,6 +67,9 @@ pub struct PointStats {
     pub shape_factor_loaded_mean: Option<f64>,
     pub max_dilation_mean: Option<f64>,
     pub t_max_s: f64,
+    /// The point's complete runs (`conditions.csv`; empty without that file): the replicates
+    /// the intervals are taken over.
+    pub runs: Vec<RunConditions>,
 }
 
 impl PointStats {
@@ -120,6 +125,50 @@ impl PointStats {
         let var = ((ss - n as f64 * mean * mean) / (n - 1) as f64).max(0.0);
         Some((var / n as f64).sqrt())
     }
+    /// The relief times of the jammed replicates as survival data: a relieved one is an event
+    /// at its relief time (at most t_max), an unrelieved one is censored at t_max.
+    pub fn relief_obs(&self) -> Vec<Obs> {
+        self.runs
+            .iter()
+            .filter(|r| r.jammed == 1)
+            .map(
+                |r| match r.relief_time_s.filter(|t| t.is_finite() && *t >= 0.0) {
+                    Some(t) if r.relieved == 1 => Obs::event(t.min(self.t_max_s)),
+                    _ => Obs::censored(self.t_max_s),
+                },
+            )
+            .collect()
+    }
+    /// The Kaplan–Meier curve of [`Self::relief_obs`] (`None` without jammed replicates).
+    pub fn km(&self) -> Option<KaplanMeier> {
+        let obs = self.relief_obs();
+        (!obs.is_empty())
+            .then(|| KaplanMeier::fit(&obs).ok())
+            .flatten()
+    }
+    /// The RMST up to t_max and its standard error.
+    pub fn rmst(&self) -> Option<(f64, f64)> {
+        self.km().map(|k| k.rmst(self.t_max_s))
+    }
+    /// "KM median 12.30 s [8.00, > 30.00], RMST 14.20 ± 2.10 s; τ_c 14.20 s (relieved 8/10, …)":
+    /// the Kaplan–Meier figures (median with its Brookmeyer–Crowley 95 % interval, RMST up to
+    /// t_max ± SE) and then [`Self::relief_text`] as the reference.
+    pub fn km_text(&self) -> String {
+        match self.km() {
+            None if self.runs.is_empty() && self.jammed > 0 => {
+                format!("no per-replicate data; {}", self.relief_text())
+            }
+            None => self.relief_text(),
+            Some(km) => {
+                let (r, se) = km.rmst(self.t_max_s);
+                format!(
+                    "KM median {}, RMST {r:.2} ± {se:.2} s; {}",
+                    km.median_ci().text(self.t_max_s),
+                    self.relief_text()
+                )
+            }
+        }
+    }
     /// "τ_c 12.3 s (relieved 8/10, τ̄ 11.0 ± 2.0 s over relieved)"; "relieved 8/9 jammed of 10"
     /// when a replicate never jammed.
     pub fn relief_text(&self) -> String {
@@ -144,6 +193,14 @@ impl PointStats {
         };
         format!("τ_c {tc:.2} s (relieved {of}{over})")
     }
+}
+
+/// The log-rank test of the relief times of `points` (those with jammed replicates), as text:
+/// "log-rank χ² 3.20 (2 df), p 0.20"; empty with fewer than 2 such points.
+pub(super) fn log_rank_text(points: &[&PointStats]) -> String {
+    let obs: Vec<Vec<Obs>> = points.iter().map(|p| p.relief_obs()).collect();
+    let groups: Vec<&[Obs]> = obs.iter().map(|o| o.as_slice()).collect();
+    log_rank(&groups).map(|l| l.text()).unwrap_or_default()
 }
 
 /// A sweep directory read back.
@@ -199,6 +256,34 @@ impl Preset {
             }
         }
         (k > 0).then(|| (sum / k as f64, max))
+    }
+    /// The late mean of [`Self::late_mean_and_max`] with a conservative standard error:
+    /// (mean over the window of the per-sample std across replicates)/√n, n the fewest
+    /// replicates at a sample of the window. The std of a time average of each replicate is at
+    /// most the time average of the per-sample stds (Minkowski), so the interval is wide, never
+    /// narrow. Returns (late mean, max, SE bound, n).
+    pub fn late_mean_bound(
+        &self,
+        point: usize,
+        column: &str,
+        t0: f64,
+    ) -> Option<(f64, f64, f64, usize)> {
+        let (mean, max) = self.late_mean_and_max(point, column, t0)?;
+        let ens = Ensemble::read(&self.dir.join(aggregate_file_name(point))).ok()?;
+        let (ts, sd) = (ens.t_s()?, ens.std(column)?);
+        let ns = ens.table.column("n")?;
+        let (mut sum, mut k, mut n) = (0.0, 0usize, usize::MAX);
+        for ((t, s), c) in ts.into_iter().zip(sd).zip(ns) {
+            let (Some(t), Some(c)) = (finite(t), finite(c)) else {
+                continue;
+            };
+            if t >= t0 - 1e-9 && c >= 1.0 {
+                sum += finite(s).unwrap_or(0.0);
+                k += 1;
+                n = n.min(c as usize);
+            }
+        }
+        (k > 0).then(|| (mean, max, sum / k as f64 / (n as f64).sqrt(), n))
     }
     /// The bead count N of a point: the `# n_beads = N` line of its first run's config.toml.
     pub fn target_beads(&self, point: usize) -> Option<usize> {
@@ -260,10 +345,12 @@ fn point_stats(axes: &[String], row: PointRow<PointConditions>, t_max_s: f64) ->
         shape_factor_loaded_mean: mean(stat::SHAPE_FACTOR_AT_MIN_NEMATIC_LOADED),
         max_dilation_mean: mean(stat::MAX_DILATION),
         t_max_s,
+        runs: Vec::new(),
     }
 }
 
-/// Reads `dir/conditions_summary.csv` (and t_max per point from `plan.json`, else 30 s).
+/// Reads `dir/conditions_summary.csv`, its runs from `dir/conditions.csv` (none if absent) and
+/// t_max per point from `plan.json` (else 30 s).
 pub fn load_preset(dir: &Path, name: &str) -> io::Result<Preset> {
     let table = PointConditions::read(dir)?;
     let plan = Plan::load(dir).ok();
@@ -274,12 +361,20 @@ pub fn load_preset(dir: &Path, name: &str) -> io::Result<Preset> {
             .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
             .unwrap_or(DEFAULT_T_MAX_S)
     };
+    let runs = RunConditions::read(dir).map(|t| t.rows).unwrap_or_default();
     let points = table
         .rows
         .into_iter()
         .map(|row| {
             let t = t_max_s(row.point);
-            point_stats(&table.axes, row, t)
+            let point = row.point;
+            let mut p = point_stats(&table.axes, row, t);
+            p.runs = runs
+                .iter()
+                .filter(|r| r.point == point)
+                .map(|r| r.row.clone())
+                .collect();
+            p
         })
         .collect();
     Ok(Preset {

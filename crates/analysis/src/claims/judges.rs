@@ -1,33 +1,74 @@
 //! The judges: each reads the presets of its claim (in the order of the row's `presets`, all
-//! present: the table handles a missing one) and gives the measured text and the verdict. Judges
-//! shared by several rows are built from their parameters (`sigmoid_trend(FISSION, 1.0)`).
+//! present: the table handles a missing one) and gives the measured text and the effects with
+//! their 95 % intervals and rules (`effect.rs`), from which the verdict follows. Judges shared by
+//! several rows are built from their parameters (`sigmoid_trend(FISSION, 1.0)`).
 
 use super::data::{
-    close, no_summary, PointStats, Preset, CHAIN, DENS, DENSITY, FISSION, FUSION, STIFFNESS,
+    close, log_rank_text, no_summary, PointStats, Preset, CHAIN, DENS, DENSITY, FISSION, FUSION,
+    STIFFNESS,
+};
+use super::effect::{
+    exact, mean_effect, relief_effect, replicate_range, rmst_difference, rmst_ratio, tau_of,
+    Effect, Method, Rule,
 };
 use super::rules::{
     Verdict, DILATION_N1, DILATION_N5, LATE_T_S, ORDER_KEPT, ORDER_SPREAD, RATIO_RANGE, SF_SPREAD,
     TREND_TAU,
 };
-use super::stats::{kendall_tau, sigmoid_check, spread, strictly_increasing};
+use super::stats::{kendall_tau, sigmoid_check, spread};
+use crate::bootstrap::Interval;
+use crate::fit::fit_sigmoid;
 use axonjam_io::column;
-use axonjam_io::results::TimeseriesRow;
+use axonjam_io::results::{RunConditions, Stat, TimeseriesRow};
 use std::fmt::Write as _;
 
-/// What a judge found: the measured numbers as text and the verdict.
+/// What a judge found: the measured numbers as text, the effects with their intervals, and
+/// the verdict.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Judged {
     pub measured: String,
     pub verdict: Verdict,
+    /// The effects the verdict was taken on (empty: a verdict without intervals).
+    pub effects: Vec<Effect>,
 }
 
 impl Judged {
+    /// A verdict given directly, without intervals.
     pub fn new(measured: String, verdict: Verdict) -> Judged {
-        Judged { measured, verdict }
+        Judged {
+            measured,
+            verdict,
+            effects: Vec::new(),
+        }
     }
     /// No verdict possible; `why` is the measured text.
     pub fn no_data(why: impl Into<String>) -> Judged {
         Judged::new(why.into(), Verdict::NoData)
+    }
+    /// The verdict of the effects ([`Verdict::all`] of theirs): no data if one could not be
+    /// computed (`None`: a condition or its per-replicate data is missing) or there is none.
+    pub fn decided(measured: String, effects: Vec<Option<Effect>>) -> Judged {
+        let missing = effects.is_empty() || effects.iter().any(|e| e.is_none());
+        let effects: Vec<Effect> = effects.into_iter().flatten().collect();
+        let verdict = if missing {
+            Verdict::NoData
+        } else {
+            Verdict::all(effects.iter().map(|e| e.verdict()))
+        };
+        Judged {
+            measured,
+            verdict,
+            effects,
+        }
+    }
+    /// Also requires `other` (a part of the rule without an interval).
+    pub fn and(mut self, other: Verdict) -> Judged {
+        self.verdict = Verdict::all([self.verdict, other]);
+        self
+    }
+    /// The replicate counts (min, max) of the conditions the effects use.
+    pub fn replicates(&self) -> Option<(usize, usize)> {
+        replicate_range(&self.effects)
     }
 }
 
@@ -61,7 +102,8 @@ fn chain_text(vals: &[(String, Option<(f64, f64)>)]) -> String {
         .join("; ")
 }
 
-/// Relief-time trend over a key: (Kendall τ, measured text).
+/// Relief-time trend over a key: (Kendall τ of τ_c, measured text with the Kaplan–Meier
+/// figures).
 fn relief_trend(series: &[&PointStats], key: &str) -> (Option<f64>, String) {
     let xs: Vec<f64> = series.iter().map(|p| p.num(key).unwrap()).collect();
     let ys: Vec<f64> = series
@@ -70,7 +112,7 @@ fn relief_trend(series: &[&PointStats], key: &str) -> (Option<f64>, String) {
         .collect();
     let text = series
         .iter()
-        .map(|p| format!("k={}: {}", p.values[key], p.relief_text()))
+        .map(|p| format!("k={}: {}", p.values[key], p.km_text()))
         .collect::<Vec<_>>()
         .join("; ");
     if ys.len() != xs.len() {
@@ -79,10 +121,11 @@ fn relief_trend(series: &[&PointStats], key: &str) -> (Option<f64>, String) {
     (kendall_tau(&xs, &ys), text)
 }
 
-/// Table 1 / Fig 2: the resolved bead count N of each density is 81, 162, 243.
+/// Table 1 / Fig 2: the resolved bead count N of each density is 81, 162, 243 (exact: a
+/// configuration value, no replicate noise).
 pub fn bead_counts(ps: &[&Preset]) -> Judged {
     let p = ps[0];
-    let got: Vec<(f64, Option<usize>, Option<f64>)> = DENS
+    let got: Vec<(f64, Option<usize>, Option<f64>, usize)> = DENS
         .iter()
         .map(|&d| {
             let pt = p.find(&[(DENSITY, d)]);
@@ -90,12 +133,13 @@ pub fn bead_counts(ps: &[&Preset]) -> Judged {
                 d,
                 pt.and_then(|pt| p.target_beads(pt.point)),
                 pt.and_then(|pt| p.generated_beads_mean(pt.point)),
+                pt.map_or(0, |pt| pt.n),
             )
         })
         .collect();
     let measured = got
         .iter()
-        .map(|(d, n, g)| {
+        .map(|(d, n, g, _)| {
             format!(
                 "φ {d}: N {} (generated {})",
                 n.map(|n| n.to_string()).unwrap_or("—".into()),
@@ -104,12 +148,21 @@ pub fn bead_counts(ps: &[&Preset]) -> Judged {
         })
         .collect::<Vec<_>>()
         .join("; ");
-    let verdict = if got.iter().any(|g| g.1.is_none()) {
-        Verdict::NoData
-    } else {
-        Verdict::of(got.iter().map(|g| g.1.unwrap()).eq([81, 162, 243]))
-    };
-    Judged::new(measured, verdict)
+    let effects = got
+        .iter()
+        .zip([81.0, 162.0, 243.0])
+        .map(|((d, n, _, reps), want)| {
+            n.map(|n| {
+                exact(
+                    format!("N at φ {d}"),
+                    n as f64,
+                    Rule::Inside(want, want),
+                    *reps,
+                )
+            })
+        })
+        .collect();
+    Judged::decided(measured, effects)
 }
 
 /// The points of `p` at each density of [`DENS`] with the keys `fixed`, in density order.
@@ -126,181 +179,227 @@ fn at_each_density<'a>(
         .collect()
 }
 
-/// τ_c strictly rising over the densities [`DENS`] at the keys `fixed`.
+/// RMST(b) − RMST(a) > 0 for each consecutive pair of `pts` (labels from `names`).
+fn rising_rmst(pts: &[Option<&PointStats>], names: &[String]) -> Vec<Option<Effect>> {
+    pts.windows(2)
+        .zip(names.windows(2))
+        .map(|(w, n)| match (w[0], w[1]) {
+            (Some(a), Some(b)) => rmst_difference(
+                format!("RMST({}) − RMST({})", n[1], n[0]),
+                a,
+                b,
+                Rule::Above(0.0),
+            ),
+            _ => None,
+        })
+        .collect()
+}
+
+/// The per-condition Kaplan–Meier texts "φ 0.3: …" and the log-rank test over them.
+fn km_texts(pts: &[Option<&PointStats>], names: &[String]) -> String {
+    let mut m = names
+        .iter()
+        .zip(pts)
+        .map(|(d, x)| format!("{d}: {}", x.map(|x| x.km_text()).unwrap_or("—".into())))
+        .collect::<Vec<_>>()
+        .join("; ");
+    let found: Vec<&PointStats> = pts.iter().flatten().copied().collect();
+    let lr = log_rank_text(&found);
+    if !lr.is_empty() {
+        let _ = write!(m, "; {lr}");
+    }
+    m
+}
+
+/// The relief time rising over the densities [`DENS`] at the keys `fixed`: RMST(0.6) −
+/// RMST(0.3) > 0 and RMST(0.9) − RMST(0.6) > 0 (Kaplan–Meier RMST up to t_max, normal
+/// interval).
 pub fn relief_rises_with_density(fixed: &'static [(&'static str, f64)]) -> Judge {
     Box::new(move |ps| {
         let pts = at_each_density(ps[0], fixed);
-        let measured = DENS
-            .iter()
-            .zip(&pts)
-            .map(|(d, x)| {
-                format!(
-                    "φ {d}: {}",
-                    x.map(|x| x.relief_text()).unwrap_or("—".into())
-                )
-            })
-            .collect::<Vec<_>>()
-            .join("; ");
-        let tc: Vec<Option<f64>> = pts
-            .iter()
-            .map(|x| x.and_then(|x| x.censored_relief_s()))
-            .collect();
-        let verdict = if tc.iter().any(|x| x.is_none()) {
-            Verdict::NoData
-        } else {
-            Verdict::of(strictly_increasing(
-                &tc.iter().map(|x| x.unwrap()).collect::<Vec<_>>(),
-            ))
-        };
-        Judged::new(measured, verdict)
+        let names: Vec<String> = DENS.iter().map(|d| format!("φ {d}")).collect();
+        Judged::decided(km_texts(&pts, &names), rising_rmst(&pts, &names))
     })
 }
 
-/// Loaded min S_x above [`ORDER_KEPT`] at every density [`DENS`], at the keys `fixed`.
+/// Loaded min S_x per replicate.
+fn loaded_order(r: &RunConditions) -> Option<f64> {
+    r.min_nematic_order_loaded
+}
+
+/// SF at the loaded min S_x per replicate.
+fn loaded_sf(r: &RunConditions) -> Option<f64> {
+    r.shape_factor_at_min_nematic_loaded
+}
+
+/// The mean of one condition, bootstrapped, against `rule`.
+fn condition_mean(
+    label: String,
+    p: Option<&PointStats>,
+    stat: fn(&RunConditions) -> Option<f64>,
+    rule: Rule,
+) -> Option<Effect> {
+    mean_effect(label, &[p?], stat, |m| Some(m[0]), rule)
+}
+
+/// Loaded min S_x (mean) above [`ORDER_KEPT`] at every density [`DENS`], at the keys `fixed`.
 pub fn order_kept_at_every_density(fixed: &'static [(&'static str, f64)]) -> Judge {
     Box::new(move |ps| {
         let pts = at_each_density(ps[0], fixed);
-        let v: Vec<Option<f64>> = pts
-            .iter()
-            .map(|x| x.and_then(|x| x.min_nematic_loaded_mean))
-            .collect();
         let measured = DENS
             .iter()
             .zip(&pts)
             .map(|(d, x)| format!("φ {d}: {}", order_text(*x)))
             .collect::<Vec<_>>()
             .join("; ");
-        let verdict = if v.iter().any(|x| x.is_none()) {
-            Verdict::NoData
-        } else {
-            Verdict::of(v.iter().all(|x| x.unwrap() > ORDER_KEPT))
-        };
-        Judged::new(measured, verdict)
+        let effects = DENS
+            .iter()
+            .zip(&pts)
+            .map(|(d, x)| {
+                condition_mean(
+                    format!("S_x(φ {d})"),
+                    *x,
+                    loaded_order,
+                    Rule::Above(ORDER_KEPT),
+                )
+            })
+            .collect();
+        Judged::decided(measured, effects)
     })
 }
 
-/// Fig 3D: loaded min S_x of (k_b 1e-21, 0.9 φmax) below both (1e-21, 0.3) and (1e-19, 0.9).
+/// Fig 3D: loaded min S_x of (k_b 1e-21, 0.9 φmax) below both (1e-21, 0.3) and (1e-19, 0.9):
+/// both differences of means > 0.
 pub fn flexible_lose_order(ps: &[&Preset]) -> Judged {
     let p = ps[0];
     let pt = |kb: f64, d: f64| p.find(&[(STIFFNESS, kb), (DENSITY, d)]);
-    let g = |kb: f64, d: f64| pt(kb, d).and_then(|x| x.min_nematic_loaded_mean);
-    let (a, b, s) = (g(1e-21, 0.9), g(1e-21, 0.3), g(1e-19, 0.9));
     let measured = format!(
         "1e-21 at 0.9: {}; 1e-21 at 0.3: {}; 1e-19 at 0.9: {}",
         order_text(pt(1e-21, 0.9)),
         order_text(pt(1e-21, 0.3)),
         order_text(pt(1e-19, 0.9))
     );
-    let verdict = match (a, b, s) {
-        (Some(a), Some(b), Some(s)) => Verdict::of(a < b && a < s),
-        _ => Verdict::NoData,
+    let diff = |label: &str, hi: Option<&PointStats>| -> Option<Effect> {
+        mean_effect(
+            label,
+            &[hi?, pt(1e-21, 0.9)?],
+            loaded_order,
+            |m| Some(m[0] - m[1]),
+            Rule::Above(0.0),
+        )
     };
-    Judged::new(measured, verdict)
+    Judged::decided(
+        measured,
+        vec![
+            diff("S_x(1e-21, 0.3) − S_x(1e-21, 0.9)", pt(1e-21, 0.3)),
+            diff("S_x(1e-19, 0.9) − S_x(1e-21, 0.9)", pt(1e-19, 0.9)),
+        ],
+    )
 }
 
-/// Fig 4B: at every density, loaded min S_x below [`ORDER_KEPT`] for N = 1, 2, 3 and at least
-/// it for N = 4, 5.
+/// Fig 4B: at every density, loaded min S_x (mean) below [`ORDER_KEPT`] for N = 1, 2, 3 and
+/// above it for N = 4, 5.
 pub fn order_by_chain_length(ps: &[&Preset]) -> Judged {
     let p = ps[0];
     let mut parts = Vec::new();
-    let mut ok = true;
-    let mut any_missing = false;
+    let mut effects = Vec::new();
     for &d in &DENS {
         let pts: Vec<Option<&PointStats>> = (1..=5)
             .map(|n| p.find(&[(CHAIN, n as f64), (DENSITY, d)]))
             .collect();
-        let v: Vec<Option<f64>> = pts
-            .iter()
-            .map(|x| x.and_then(|x| x.min_nematic_loaded_mean))
-            .collect();
-        any_missing |= v.iter().any(|x| x.is_none());
-        for (i, x) in v.iter().enumerate() {
-            if let Some(x) = x {
-                ok &= if i < 3 {
-                    *x < ORDER_KEPT
-                } else {
-                    *x >= ORDER_KEPT
-                };
-            }
+        for (i, x) in pts.iter().enumerate() {
+            let rule = if i < 3 {
+                Rule::Below(ORDER_KEPT)
+            } else {
+                Rule::Above(ORDER_KEPT)
+            };
+            effects.push(condition_mean(
+                format!("S_x(φ {d}, N={})", i + 1),
+                *x,
+                loaded_order,
+                rule,
+            ));
         }
         parts.push(format!(
             "φ {d}: N=1..5 loaded {} (whole run {})",
-            v.iter().map(|x| f2(*x)).collect::<Vec<_>>().join(", "),
+            pts.iter()
+                .map(|x| f2(x.and_then(|x| x.min_nematic_loaded_mean)))
+                .collect::<Vec<_>>()
+                .join(", "),
             pts.iter()
                 .map(|x| f2(x.and_then(|x| x.min_nematic_mean)))
                 .collect::<Vec<_>>()
                 .join(", ")
         ));
     }
-    let verdict = if any_missing {
-        Verdict::NoData
-    } else {
-        Verdict::of(ok)
-    };
-    Judged::new(parts.join("; "), verdict)
+    Judged::decided(parts.join("; "), effects)
 }
 
-/// Fig 4C: SF at the loaded min S_x strictly rising in N = 1..5 at every density, and its spread
-/// over densities at most [`SF_SPREAD`] for every N.
+/// Fig 4C: SF at the loaded min S_x rising in N = 1..5 at every density (each step of the
+/// means > 0) and, for every N, the spread (max − min) of the means over densities below
+/// [`SF_SPREAD`].
 pub fn shape_factor_by_chain_length(ps: &[&Preset]) -> Judged {
     let p = ps[0];
-    let grid: Vec<Vec<Option<f64>>> = DENS
+    let grid: Vec<Vec<Option<&PointStats>>> = DENS
         .iter()
         .map(|&d| {
             (1..=5)
-                .map(|n| {
-                    p.find(&[(CHAIN, n as f64), (DENSITY, d)])
-                        .and_then(|x| x.shape_factor_loaded_mean)
-                })
+                .map(|n| p.find(&[(CHAIN, n as f64), (DENSITY, d)]))
                 .collect()
         })
         .collect();
     if grid.iter().flatten().any(|x| x.is_none()) {
         return Judged::no_data("missing points in fig4");
     }
-    let g: Vec<Vec<f64>> = grid
+    let g: Vec<Vec<&PointStats>> = grid
         .iter()
         .map(|r| r.iter().map(|x| x.unwrap()).collect())
         .collect();
-    let rising = g.iter().all(|r| strictly_increasing(r));
-    let spreads: Vec<f64> = (0..5)
-        .map(|n| spread(&g.iter().map(|r| r[n]).collect::<Vec<f64>>()))
-        .collect();
-    let flat = spreads.iter().all(|s| *s <= SF_SPREAD);
-    let mut m = DENS
+    let mut effects = Vec::new();
+    for (d, row) in DENS.iter().zip(&g) {
+        for n in 1..5 {
+            effects.push(mean_effect(
+                format!("SF(φ {d}, N={}) − SF(N={n})", n + 1),
+                &[row[n - 1], row[n]],
+                loaded_sf,
+                |m| Some(m[1] - m[0]),
+                Rule::Above(0.0),
+            ));
+        }
+    }
+    for n in 0..5 {
+        let col: Vec<&PointStats> = g.iter().map(|r| r[n]).collect();
+        effects.push(mean_effect(
+            format!("SF spread over φ (N={})", n + 1),
+            &col,
+            loaded_sf,
+            |m| Some(spread(m)),
+            Rule::Below(SF_SPREAD),
+        ));
+    }
+    let m = DENS
         .iter()
         .zip(&g)
         .map(|(&d, r)| {
-            let whole = (1..=5)
-                .map(|n| {
-                    f2(p.find(&[(CHAIN, n as f64), (DENSITY, d)])
-                        .and_then(|x| x.shape_factor_mean))
-                })
-                .collect::<Vec<_>>()
-                .join(", ");
             format!(
-                "φ {d}: SF N=1..5 {} (at the whole-run min {whole})",
+                "φ {d}: SF N=1..5 {} (at the whole-run min {})",
                 r.iter()
-                    .map(|x| format!("{x:.3}"))
+                    .map(|x| f2(x.shape_factor_loaded_mean))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                r.iter()
+                    .map(|x| f2(x.shape_factor_mean))
                     .collect::<Vec<_>>()
                     .join(", ")
             )
         })
         .collect::<Vec<_>>()
         .join("; ");
-    let _ = write!(
-        m,
-        "; spread over densities N=1..5 {}",
-        spreads
-            .iter()
-            .map(|x| format!("{x:.3}"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
-    Judged::new(m, Verdict::of(rising && flat))
+    Judged::decided(m, effects)
 }
 
-/// Fig 4D: τ_c(N = 1) / τ_c(N = 5) at 0.9 φmax inside [`RATIO_RANGE`].
+/// Fig 4D: RMST(N = 1) / RMST(N = 5) at 0.9 φmax inside [`RATIO_RANGE`] (Kaplan–Meier RMST
+/// up to t_max; the interval on the log scale). τ_c and its ratio are printed for reference.
 pub fn chain_relief_ratio(ps: &[&Preset]) -> Judged {
     let p = ps[0];
     let (Some(a), Some(b)) = (
@@ -309,145 +408,206 @@ pub fn chain_relief_ratio(ps: &[&Preset]) -> Judged {
     ) else {
         return Judged::no_data("missing N = 1 or N = 5 at 0.9 φmax");
     };
-    let (Some(ta), Some(tb)) = (a.censored_relief_s(), b.censored_relief_s()) else {
-        return Judged::no_data(format!(
-            "N=1: {}; N=5: {}",
-            a.relief_text(),
-            b.relief_text()
-        ));
-    };
-    let ratio = ta / tb;
-    let censored = a.relieved_fraction != Some(1.0) || b.relieved_fraction != Some(1.0);
-    let m = format!(
-        "N=1: {}; N=5: {}; ratio {ratio:.2}{}",
-        a.relief_text(),
-        b.relief_text(),
-        if censored {
-            " (censored: not every replicate relieved)"
-        } else {
-            ""
-        }
-    );
-    Judged::new(
+    let mut m = format!("N=1: {}; N=5: {}", a.km_text(), b.km_text());
+    if let (Some(ta), Some(tb)) = (a.censored_relief_s(), b.censored_relief_s()) {
+        let censored = a.relieved_fraction != Some(1.0) || b.relieved_fraction != Some(1.0);
+        let _ = write!(
+            m,
+            "; τ_c ratio {:.2}{}",
+            ta / tb,
+            if censored {
+                " (censored: not every replicate relieved)"
+            } else {
+                ""
+            }
+        );
+    }
+    let lr = log_rank_text(&[a, b]);
+    if !lr.is_empty() {
+        let _ = write!(m, "; {lr}");
+    }
+    Judged::decided(
         m,
-        Verdict::of((RATIO_RANGE.0..=RATIO_RANGE.1).contains(&ratio)),
+        vec![rmst_ratio(
+            "RMST(N=1)/RMST(N=5)",
+            a,
+            b,
+            Rule::Inside(RATIO_RANGE.0, RATIO_RANGE.1),
+        )],
     )
 }
 
 /// Fig 5A, D: the late mean chain length (mean over t ≥ [`LATE_T_S`] of the ensemble mean) at
-/// `key` = `at` passes `ok`; every rate of `key` is printed.
-pub fn late_chain_length(key: &'static str, at: f64, ok: fn(f64) -> bool) -> Judge {
+/// `key` = `at` against `rule`, with the conservative interval of
+/// [`Preset::late_mean_bound`]; every rate of `key` is printed.
+pub fn late_chain_length(key: &'static str, at: f64, rule: Rule) -> Judge {
     Box::new(move |ps| {
         let p = ps[0];
-        let late = |pt: &PointStats| {
-            p.late_mean_and_max(
-                pt.point,
-                column!(TimeseriesRow, mean_chain_length),
-                LATE_T_S,
-            )
-        };
+        let col = column!(TimeseriesRow, mean_chain_length);
         let s = p.series(key, &[]);
         let vals: Vec<(String, Option<(f64, f64)>)> = s
             .iter()
-            .map(|pt| (pt.values[key].clone(), late(pt)))
+            .map(|pt| {
+                (
+                    pt.values[key].clone(),
+                    p.late_mean_and_max(pt.point, col, LATE_T_S),
+                )
+            })
             .collect();
         let m = chain_text(&vals);
         let top = s
             .iter()
             .find(|pt| pt.num(key).is_some_and(|k| close(k, at)));
-        let verdict = match top.and_then(|pt| late(pt)) {
-            Some((l, _)) => Verdict::of(ok(l)),
-            None => Verdict::NoData,
-        };
-        Judged::new(m, verdict)
+        let effect = top
+            .and_then(|pt| p.late_mean_bound(pt.point, col, LATE_T_S))
+            .map(|(l, _, se, n)| Effect {
+                label: format!("L̄ late at k={at}"),
+                interval: Interval::normal(l, se),
+                rule,
+                method: Method::Bound,
+                n,
+            });
+        Judged::decided(m, vec![effect])
     })
 }
 
-/// Kendall τ of `stat` along `key` at least [`TREND_TAU`] in the direction `sign`; `what` names
-/// the statistic and `whole` its whole-run counterpart, printed next to it.
+/// sign·Kendall τ of the condition means of `stat` along `key` above [`TREND_TAU`],
+/// bootstrapped over the replicates of every condition; `what` names the statistic and `whole`
+/// its whole-run counterpart, printed next to it.
 pub fn stat_trend(
     key: &'static str,
     sign: f64,
     what: &'static str,
-    stat: fn(&PointStats) -> Option<f64>,
-    whole: fn(&PointStats) -> Option<f64>,
+    stat: Stat,
+    whole: Stat,
 ) -> Judge {
     Box::new(move |ps| {
         let series = ps[0].series(key, &[]);
         let xs: Vec<f64> = series.iter().map(|p| p.num(key).unwrap()).collect();
-        let ys: Vec<f64> = series.iter().filter_map(|p| stat(p)).collect();
+        let mean_of = |p: &PointStats, s: Stat| {
+            crate::bootstrap::mean(&super::effect::replicate_values(p, s.of))
+        };
         let text = series
             .iter()
             .map(|p| {
                 format!(
                     "k={}: {what} {} (whole run {})",
                     p.values[key],
-                    f2(stat(p)),
-                    f2(whole(p))
+                    f2(mean_of(p, stat)),
+                    f2(mean_of(p, whole))
                 )
             })
             .collect::<Vec<_>>()
             .join("; ");
-        let tau = if ys.len() == xs.len() {
-            kendall_tau(&xs, &ys)
-        } else {
-            None
-        };
-        match tau {
-            None => Judged::new(text, Verdict::NoData),
-            Some(t) => Judged::new(
-                format!("Kendall τ {t:.2}; {text}"),
-                Verdict::of(sign * t >= TREND_TAU),
-            ),
-        }
+        let effect = (xs.len() >= 3)
+            .then(|| {
+                mean_effect(
+                    if sign > 0.0 {
+                        "Kendall τ"
+                    } else {
+                        "−Kendall τ"
+                    },
+                    &series,
+                    stat.of,
+                    |m| tau_of(&xs, m).map(|t| sign * t),
+                    Rule::Above(TREND_TAU),
+                )
+            })
+            .flatten();
+        Judged::decided(text, vec![effect])
     })
 }
 
-/// Fig 5G, H: the sigmoid check of τ_c along `key` ([`sigmoid_check`], `sign` its direction),
-/// with the k = 0 reference, the Kendall τ and the per-rate numbers.
+/// sign·(τ(x_max) − τ(x_min)) of the sigmoid fitted to `rmst` at `x` (`None`: no fit).
+fn signed_step(x: &[f64], rmst: &[f64], sign: f64) -> Option<f64> {
+    let f = fit_sigmoid(x, rmst)?;
+    let v = sign * (f.eval(x[x.len() - 1]) - f.eval(x[0]));
+    v.is_finite().then_some(v)
+}
+
+/// Fig 5G, H: the sigmoid of the condition RMSTs (= τ_c) along `key` at k > 0: the shape
+/// conditions of [`sigmoid_check`] on the fit (R², midpoint inside, w below its bound) and the
+/// fitted change over the range in the direction `sign`, its interval bootstrapped over
+/// replicates (refitting each resample), > 0. The k = 0 reference, the Kendall τ and the
+/// per-rate numbers are printed.
 pub fn sigmoid_trend(key: &'static str, sign: f64) -> Judge {
     Box::new(move |ps| {
         let series = ps[0].series(key, &[]);
         let rates: Vec<f64> = series.iter().map(|p| p.num(key).unwrap()).collect();
         let means: Vec<f64> = series
             .iter()
-            .map(|p| p.censored_relief_s().unwrap_or(f64::NAN))
+            .map(|p| p.rmst().map(|r| r.0).unwrap_or(f64::NAN))
             .collect();
-        let ses: Vec<Option<f64>> = series.iter().map(|p| p.censored_relief_se_s()).collect();
-        let check = sigmoid_check(&rates, &means, &ses, sign);
+        let check = sigmoid_check(&rates, &means, &vec![None; rates.len()], sign);
         let (tau, per_rate) = relief_trend(&series, key);
-        let mut m = check.text();
+        let mut m = check.text().replace(" (no SE: step not tested)", "");
         if let Some(z) = series.iter().find(|p| p.num(key) == Some(0.0)) {
             if let Some(t) = z.censored_relief_s() {
                 let _ = write!(m, "; k = 0 (not fitted): τ_c {t:.2} s");
             }
         }
         let _ = write!(m, "; Kendall τ(k, τ_c) {}; {per_rate}", f2(tau));
-        Judged::new(m, check.verdict)
+        if check.fit.is_none() {
+            return Judged::new(m, check.verdict);
+        }
+        let shape = Verdict::of(
+            check
+                .failed
+                .iter()
+                .all(|f| f.starts_with("wrong direction")),
+        );
+        let fitted: Vec<&PointStats> = series
+            .iter()
+            .copied()
+            .filter(|p| p.num(key).is_some_and(|k| k > 0.0 && k.is_finite()))
+            .collect();
+        let x: Vec<f64> = fitted.iter().map(|p| p.num(key).unwrap().log10()).collect();
+        let effect = relief_effect(
+            "fitted change (paper's direction)",
+            &fitted,
+            |r| signed_step(&x, r, sign),
+            Rule::Above(0.0),
+        );
+        if effect.is_none() {
+            let _ = write!(m, "; no interval: the bootstrap fits failed");
+            return Judged {
+                measured: m,
+                verdict: Verdict::all([shape, Verdict::Undecided]),
+                effects: Vec::new(),
+            };
+        }
+        Judged::decided(m, vec![effect]).and(shape)
     })
 }
 
-/// Spread (max − min) of the loaded min S_x over the values of `key` at most [`ORDER_SPREAD`].
+/// Spread (max − min) of the condition means of the loaded min S_x over the values of `key`
+/// below [`ORDER_SPREAD`].
 pub fn order_insensitive_to(key: &'static str) -> Judge {
     Box::new(move |ps| {
         let s = ps[0].series(key, &[]);
-        let v: Vec<f64> = s.iter().filter_map(|x| x.min_nematic_loaded_mean).collect();
         let m = s
             .iter()
             .map(|x| format!("k={}: {}", x.values[key], order_text(Some(x))))
             .collect::<Vec<_>>()
             .join("; ");
-        let verdict = if v.len() < 2 || v.len() != s.len() {
-            Verdict::NoData
-        } else {
-            Verdict::of(spread(&v) <= ORDER_SPREAD)
-        };
-        Judged::new(m, verdict)
+        let effect = (s.len() >= 2)
+            .then(|| {
+                mean_effect(
+                    "S_x spread",
+                    &s,
+                    loaded_order,
+                    |m| Some(spread(m)),
+                    Rule::Below(ORDER_SPREAD),
+                )
+            })
+            .flatten();
+        Judged::decided(m, vec![effect])
     })
 }
 
-/// Fig 5I: the mean Kendall τ(k_fission, τ_c) over the fusion rates > 0 and the mean
-/// τ(k_fusion, τ_c) over the fission rates < 0; the τ_c grid is printed.
+/// Fig 5I: the mean Kendall τ(k_fission, RMST) over the fusion rates > 0 and the mean
+/// τ(k_fusion, RMST) over the fission rates < 0, bootstrapped over the replicates of every
+/// cell; the τ_c grid is printed.
 pub fn phase_diagram(ps: &[&Preset]) -> Judged {
     let p = ps[0];
     let mut fis: Vec<f64> = p.points.iter().filter_map(|x| x.num(FISSION)).collect();
@@ -484,11 +644,61 @@ pub fn phase_diagram(ps: &[&Preset]) -> Judged {
             .collect();
         let _ = write!(m, " [{kf}: {}]", row.join(", "));
     }
-    let verdict = match (a, b) {
-        (Some(a), Some(b)) => Verdict::of(a > 0.0 && b < 0.0),
-        _ => Verdict::NoData,
+    // The cells with jammed replicates, as (fission index, fusion index).
+    let mut cells: Vec<&PointStats> = Vec::new();
+    let mut at: Vec<(usize, usize)> = Vec::new();
+    for (i, &kf) in fis.iter().enumerate() {
+        for (j, &ku) in fus.iter().enumerate() {
+            if let Some(x) = p.find(&[(FISSION, kf), (FUSION, ku)]) {
+                if !x.relief_obs().is_empty() {
+                    cells.push(x);
+                    at.push((i, j));
+                }
+            }
+        }
+    }
+    // Mean over the lines of the other key of Kendall τ(key, RMST) along `along` (0: fission).
+    let line_tau = |r: &[f64], along: usize| -> Option<f64> {
+        let (nl, no) = if along == 0 {
+            (fis.len(), fus.len())
+        } else {
+            (fus.len(), fis.len())
+        };
+        let rates = if along == 0 { &fis } else { &fus };
+        let taus: Vec<f64> = (0..no)
+            .filter_map(|o| {
+                let (mut xs, mut ys) = (Vec::new(), Vec::new());
+                for l in 0..nl {
+                    let cell = if along == 0 { (l, o) } else { (o, l) };
+                    if let Some(c) = at.iter().position(|&x| x == cell) {
+                        xs.push(rates[l]);
+                        ys.push(r[c]);
+                    }
+                }
+                kendall_tau(&xs, &ys)
+            })
+            .collect();
+        (!taus.is_empty()).then(|| taus.iter().sum::<f64>() / taus.len() as f64)
     };
-    Judged::new(m, verdict)
+    let effects = if cells.is_empty() {
+        vec![None]
+    } else {
+        vec![
+            relief_effect(
+                "mean τ along fission",
+                &cells,
+                |r| line_tau(r, 0),
+                Rule::Above(0.0),
+            ),
+            relief_effect(
+                "mean τ along fusion",
+                &cells,
+                |r| line_tau(r, 1),
+                Rule::Below(0.0),
+            ),
+        ]
+    };
+    Judged::decided(m, effects)
 }
 
 /// Fig 6: the conditions N = 5 and N = 1 without fission.
@@ -499,47 +709,81 @@ fn fig6_pair(p: &Preset) -> (Option<&PointStats>, Option<&PointStats>) {
     )
 }
 
-/// Fig 6B: max dilation of N = 5 (no fission) in [`DILATION_N5`], of N = 1 in [`DILATION_N1`],
-/// and N = 1 above N = 5; the N = 5 fission rates are printed.
+/// Max dilation per replicate.
+fn dilation_of(r: &RunConditions) -> Option<f64> {
+    r.max_dilation
+}
+
+/// Fig 6B: max dilation (mean) of N = 5 (no fission) in [`DILATION_N5`], of N = 1 in
+/// [`DILATION_N1`], and N = 1 − N = 5 > 0; the N = 5 fission rates are printed.
 pub fn dilation(ps: &[&Preset]) -> Judged {
     let p = ps[0];
     let (n5, n1) = fig6_pair(p);
-    let (a, b) = (
-        n5.and_then(|x| x.max_dilation_mean),
-        n1.and_then(|x| x.max_dilation_mean),
+    let mut m = format!(
+        "max dilation: N=5 {}, N=1 {}",
+        f2(n5.and_then(|x| x.max_dilation_mean)),
+        f2(n1.and_then(|x| x.max_dilation_mean))
     );
-    let mut m = format!("max dilation: N=5 {}, N=1 {}", f2(a), f2(b));
     for k in [0.1, 1.0, 10.0] {
         if let Some(x) = p.find(&[(CHAIN, 5.0), (FISSION, k)]) {
             let _ = write!(m, "; N=5 fission {k}: {}", f2(x.max_dilation_mean));
         }
     }
-    let verdict = match (a, b) {
-        (Some(a), Some(b)) => Verdict::of(
-            (DILATION_N5.0..=DILATION_N5.1).contains(&a)
-                && (DILATION_N1.0..=DILATION_N1.1).contains(&b)
-                && b > a,
+    let diff = match (n5, n1) {
+        (Some(a), Some(b)) => mean_effect(
+            "dilation(N=1) − dilation(N=5)",
+            &[a, b],
+            dilation_of,
+            |m| Some(m[1] - m[0]),
+            Rule::Above(0.0),
         ),
-        _ => Verdict::NoData,
+        _ => None,
     };
-    Judged::new(m, verdict)
+    Judged::decided(
+        m,
+        vec![
+            condition_mean(
+                "dilation(N=5)".into(),
+                n5,
+                dilation_of,
+                Rule::Inside(DILATION_N5.0, DILATION_N5.1),
+            ),
+            condition_mean(
+                "dilation(N=1)".into(),
+                n1,
+                dilation_of,
+                Rule::Inside(DILATION_N1.0, DILATION_N1.1),
+            ),
+            diff,
+        ],
+    )
 }
 
-/// Fig 6D: τ_c(N = 1) above τ_c(N = 5, no fission). A condition whose replicates all ran and
-/// none jammed stayed jammed for no time, shorter than any jammed one. Without either condition
-/// the measured text is the missing-preset one.
+/// Fig 6D: RMST(N = 1) − RMST(N = 5, no fission) > 0. A condition whose replicates all ran and
+/// none jammed stayed jammed for no time, shorter than any jammed one (decided without an
+/// interval). Without either condition the measured text is the missing-preset one.
 pub fn deformable_relief(ps: &[&Preset]) -> Judged {
     let p = ps[0];
     let (Some(a), Some(b)) = fig6_pair(p) else {
         return Judged::no_data(no_summary(&p.name));
     };
-    let m = format!("N=5: {}; N=1: {}", a.relief_text(), b.relief_text());
+    let mut m = format!("N=5: {}; N=1: {}", a.km_text(), b.km_text());
+    let lr = log_rank_text(&[a, b]);
+    if !lr.is_empty() {
+        let _ = write!(m, "; {lr}");
+    }
     let never = |x: &PointStats| x.n > 0 && x.jammed == 0;
-    let verdict = match (a.censored_relief_s(), b.censored_relief_s()) {
-        (Some(x), Some(y)) => Verdict::of(y > x),
-        (Some(_), None) if never(b) => Verdict::Differs,
-        (None, Some(_)) if never(a) => Verdict::Holds,
-        _ => Verdict::NoData,
-    };
-    Judged::new(m, verdict)
+    match (never(a), never(b)) {
+        (false, true) if a.jammed > 0 => Judged::new(m, Verdict::Differs),
+        (true, false) if b.jammed > 0 => Judged::new(m, Verdict::Holds),
+        _ => Judged::decided(
+            m,
+            vec![rmst_difference(
+                "RMST(N=1) − RMST(N=5)",
+                a,
+                b,
+                Rule::Above(0.0),
+            )],
+        ),
+    }
 }

@@ -3,18 +3,24 @@
 //! `plan.json`, the runs' `config.toml` and `summary.json`). Every rule (threshold) is written
 //! into the report so a reader can check the verdict against the numbers.
 //!
-//! Relief times: `conditions_summary.csv` holds the mean over the **relieved** replicates only
-//! and the relieved fraction f. Trends are judged on the censored mean
-//! τ_c = f·τ̄_relieved + (1 − f)·t_max, i.e. an unrelieved replicate counts as t_max (a lower
-//! bound of its relief time), so a condition that rarely relieves is not ranked as fast.
+//! Every verdict is on 95 % intervals over the replicates (`conditions.csv`, one row per
+//! complete run): see `effect.rs` for the rules (holds / differs / undecided) and how a judge
+//! is written. Relief times are time-to-event data censored at t_max: a jammed replicate that
+//! never relieved is censored at its run's t_max; they are judged by the Kaplan–Meier
+//! restricted mean up to t_max (RMST, with its standard error; with every censoring at t_max
+//! it equals the censored mean τ_c = f·τ̄_relieved + (1 − f)·t_max, printed as a reference) and
+//! reported with the Kaplan–Meier median, its interval and the log-rank test
+//! ([`crate::survival`]).
 //!
 //! Layout: `spec.rs` is the table of claims ([`claim_specs`]: figure, claim, rule, presets,
-//! judge) and handles a preset without data; `judges.rs` holds the judges, `stats.rs` the
+//! judge) and handles a preset without data; `judges.rs` holds the judges, `effect.rs` the
+//! effects with intervals and their threshold rules, `stats.rs` the
 //! statistical rules they apply ([`kendall_tau`], [`sigmoid_check`]), `rules.rs` the thresholds
 //! and the [`Verdict`], `data.rs` loads a preset's data ([`load_preset`]) and `report.rs` writes
 //! the Markdown ([`report()`]).
 
 mod data;
+mod effect;
 mod judges;
 mod report;
 mod rules;
@@ -22,6 +28,10 @@ mod spec;
 mod stats;
 
 pub use data::{load_all, load_preset, PointStats, Preset, DEFAULT_T_MAX_S, PRESETS};
+pub use effect::{
+    exact, mean_effect, relief_effect, replicate_values, rmst_difference, rmst_ratio, Effect,
+    Method, Rule,
+};
 pub use judges::{Judge, Judged};
 pub use report::{leaked_runs, protocol_rows, report, write_report, ProtocolRow, REPORT_FILE};
 pub use rules::{

@@ -5,9 +5,10 @@ use super::data::{
     close, load_preset, no_summary, PointStats, Preset, CHAIN, DENSITY, EXIT, INJECTION_SPACING,
     PRESETS, STOP_GENERATION,
 };
+use super::effect::{rmst_difference, Rule};
 use super::rules::Verdict;
 use super::spec::evaluate;
-use super::stats::strictly_increasing;
+use crate::bootstrap::{expanded_level, RESAMPLES, SEED};
 use axonjam_io::results::RunConditions;
 use axonjam_io::sweep::run_dir_name;
 use std::fmt::Write as _;
@@ -23,12 +24,14 @@ pub struct ProtocolRow {
     pub stop_generation: String,
     pub exit: String,
     pub spacing_s_per_bead: f64,
-    /// τ_c text at 0.3, 0.6, 0.9 φmax (N = 5), and N = 1 at 0.9.
+    /// Kaplan–Meier and τ_c text at 0.3, 0.6, 0.9 φmax (N = 5), and N = 1 at 0.9.
     pub cells: Vec<String>,
-    /// Relief time rising with density.
+    /// Relief time rising with density: RMST(0.6) − RMST(0.3) > 0 and RMST(0.9) − RMST(0.6) > 0.
     pub density_trend: Verdict,
-    /// N = 5 faster than N = 1 at 0.9 φmax.
+    /// N = 5 faster than N = 1 at 0.9 φmax: RMST(N = 1) − RMST(N = 5) > 0.
     pub chain_trend: Verdict,
+    /// The three RMST differences with their 95 % intervals, as text.
+    pub effects: Vec<String>,
 }
 
 /// The protocol combination of a point: stop generation, exit rule, injection spacing (the
@@ -71,25 +74,29 @@ pub fn protocol_rows(p: &Preset) -> Vec<ProtocolRow> {
             };
             let conds = [(0.3, 5.0), (0.6, 5.0), (0.9, 5.0), (0.9, 1.0)];
             let found: Vec<Option<&PointStats>> = conds.iter().map(|&(d, n)| find(d, n)).collect();
-            let tc: Vec<Option<f64>> = found
-                .iter()
-                .map(|x| x.and_then(|x| x.censored_relief_s()))
-                .collect();
             let cells = found
                 .iter()
-                .map(|x| x.map(|x| x.relief_text()).unwrap_or("—".into()))
+                .map(|x| x.map(|x| x.km_text()).unwrap_or("—".into()))
                 .collect();
-            let density_trend = if tc[..3].iter().any(|x| x.is_none()) {
-                Verdict::NoData
-            } else {
-                Verdict::of(strictly_increasing(
-                    &tc[..3].iter().map(|x| x.unwrap()).collect::<Vec<_>>(),
-                ))
+            let diff = |a: usize, b: usize, label: &str| match (found[a], found[b]) {
+                (Some(x), Some(y)) => rmst_difference(label, x, y, Rule::Above(0.0)),
+                _ => None,
             };
-            let chain_trend = match (tc[2], tc[3]) {
-                (Some(a), Some(b)) => Verdict::of(a < b),
-                _ => Verdict::NoData,
+            let parts = [
+                diff(0, 1, "RMST(0.6) − RMST(0.3)"),
+                diff(1, 2, "RMST(0.9) − RMST(0.6)"),
+                diff(2, 3, "RMST(N=1) − RMST(N=5)"),
+            ];
+            let verdict = |p: &[Option<super::effect::Effect>]| {
+                if p.iter().any(|e| e.is_none()) {
+                    Verdict::NoData
+                } else {
+                    Verdict::all(p.iter().flatten().map(|e| e.verdict()))
+                }
             };
+            let density_trend = verdict(&parts[..2]);
+            let chain_trend = verdict(&parts[2..]);
+            let effects = parts.iter().flatten().map(|e| e.text()).collect();
             ProtocolRow {
                 stop_generation: sg,
                 exit: ex,
@@ -97,6 +104,7 @@ pub fn protocol_rows(p: &Preset) -> Vec<ProtocolRow> {
                 cells,
                 density_trend,
                 chain_trend,
+                effects,
             }
         })
         .collect()
@@ -159,10 +167,11 @@ pub fn report(root: &Path, header: &str) -> String {
     let count = |v: Verdict| claims.iter().filter(|c| c.verdict == v).count();
     let _ = writeln!(
         s,
-        "{} claims: {} hold, {} differ, {} without data.\n",
+        "{} claims: {} hold, {} differ, {} undecided, {} without data.\n",
         claims.len(),
         count(Verdict::Holds),
         count(Verdict::Differs),
+        count(Verdict::Undecided),
         count(Verdict::NoData)
     );
     s.push_str(
@@ -174,7 +183,14 @@ pub fn report(root: &Path, header: &str) -> String {
          jammed; those have no relief time and are left out of the relief statistics); \"τ̄ … \
          over relieved\" is the mean (± sample std) **over the relieved replicates only**; τ_c = \
          f·τ̄ + (1 − f)·t_max counts every unrelieved replicate as t_max (a lower bound of the \
-         true mean), and trends and ratios use τ_c. S_x is the nematic \
+         true mean). Relief times are judged as censored time-to-event data: a jammed replicate \
+         that never relieved is censored at its run's t_max. \"KM median M [lo, hi]\" is the \
+         Kaplan–Meier median relief time with its Brookmeyer–Crowley 95 % interval (log-log \
+         transform, Greenwood variance; \"> t_max\": the curve stays above ½, the median is not \
+         reached); \"RMST r ± se\" is the Kaplan–Meier restricted mean up to t_max with its \
+         standard error, which with every censoring at t_max equals τ_c; trends and ratios of \
+         relief times use the RMST, and the log-rank test (χ², p) compares the conditions' \
+         curves. S_x is the nematic \
          order (0 by definition without bonds). \"Loaded min S_x\" is the minimum of S_x over \
          the samples with at least half of the run's configured bead count N in the axon \
          (`min_nematic_order_loaded`), which leaves out the filling start and the draining tail \
@@ -185,19 +201,50 @@ pub fn report(root: &Path, header: &str) -> String {
          plots' fig5g/h_sigmoid.json fit the relieved replicates instead, so their numbers \
          differ); R² is on the condition means, the slope is dτ/dlog10 k at the midpoint, SE \
          the pooled standard error of τ_c over the replicates; with 5 rates and 4 parameters \
-         R² alone is a weak test, hence the step and midpoint conditions.\n\n",
+         R² alone is a weak test, hence the shape conditions.\n\n",
+    );
+    let _ = write!(
+        s,
+        "Verdicts. Every rule is applied to 95 % intervals, listed under *effect [95 % interval]* \
+         with how each was made: *bootstrap* = stratified expanded-percentile bootstrap over the \
+         replicates of each condition ({RESAMPLES} resamples, seed {SEED:#x}; quantile levels \
+         {:.2} % and {:.2} % at 10 replicates), *KM* = Kaplan–Meier RMST with its standard \
+         error (normal interval; a ratio on the log scale), *bound* = a conservative normal \
+         interval, *exact* = a configuration value. An effect **holds** when its whole interval \
+         lies on the rule's side of the threshold, **differs** when it lies entirely on the \
+         other side, and is **undecided** when it straddles the threshold; a claim holds when \
+         all its effects hold, differs when one differs, else is undecided. *n* is the number \
+         of replicates of its conditions (jammed ones for relief times; min–max).\n\n",
+        100.0 * expanded_level(10),
+        100.0 * (1.0 - expanded_level(10))
     );
     s.push_str(
-        "| panel | claim of the paper | rule | measured | verdict |\n|---|---|---|---|---|\n",
+        "| panel | claim of the paper | rule | measured | effect [95 % interval] | n | verdict \
+         |\n|---|---|---|---|---|---|---|\n",
     );
     for c in &claims {
+        let effects = if c.effects.is_empty() {
+            "—".to_string()
+        } else {
+            c.effects
+                .iter()
+                .map(|e| e.text())
+                .collect::<Vec<_>>()
+                .join("; ")
+        };
+        let n = match c.replicates {
+            Some((a, b)) if a == b => a.to_string(),
+            Some((a, b)) => format!("{a}–{b}"),
+            None => "—".into(),
+        };
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | **{}** |",
+            "| {} | {} | {} | {} | {} | {n} | **{}** |",
             md_escape(&c.figure),
             md_escape(&c.claim),
             md_escape(&c.rule),
             md_escape(&c.measured),
+            md_escape(&effects),
             c.verdict.as_str()
         );
     }
@@ -216,19 +263,22 @@ pub fn report(root: &Path, header: &str) -> String {
                  injection spacing (`protocol.injection_interval_s_per_bead`: 0.01 s, the \
                  paper's, and 0.5 s, one chain length per chain, run for 90 s). Trends: \
                  **density** = τ_c(0.3) < τ_c(0.6) < τ_c(0.9); **N** = τ_c(N = 5) < τ_c(N = 1) \
-                 at 0.9 φmax. The defaults are not tuned.\n\n\
+                 at 0.9 φmax, each judged on Kaplan–Meier RMST differences with 95 % intervals \
+                 (holds / differs / undecided as in the claims). The defaults are not tuned.\n\n\
                  | stop_generation | exit | spacing (s/bead) | 0.3 φmax, N=5 | 0.6 φmax, N=5 \
-                 | 0.9 φmax, N=5 | 0.9 φmax, N=1 | density trend | N trend |\n\
-                 |---|---|---|---|---|---|---|---|---|\n",
+                 | 0.9 φmax, N=5 | 0.9 φmax, N=1 | RMST differences [95 % interval] | density \
+                 trend | N trend |\n\
+                 |---|---|---|---|---|---|---|---|---|---|\n",
             );
             for r in &rows {
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {} | {} | **{}** | **{}** |",
+                    "| {} | {} | {} | {} | {} | **{}** | **{}** |",
                     r.stop_generation,
                     r.exit,
                     r.spacing_s_per_bead,
                     r.cells.join(" | "),
+                    md_escape(&r.effects.join("; ")),
                     r.density_trend.as_str(),
                     r.chain_trend.as_str()
                 );

@@ -26,14 +26,18 @@ pub const DILATION_N1: (f64, f64) = (0.4, 0.8);
 pub const SIGMOID_R2: f64 = 0.8;
 /// Fig 5G, H: the fitted curve's change over the swept range must be at least this many pooled
 /// standard errors of the condition means (≈ 2 standard errors of a difference of two means),
-/// else the "sigmoid" is fitted noise.
+/// else the "sigmoid" is fitted noise. Used by [`super::sigmoid_check`] on condition means; the
+/// report's rows judge the change by its bootstrap interval instead.
 pub const SIGMOID_STEP_SE: f64 = 3.0;
 
-/// The verdict of one claim.
+/// The verdict of one claim: holds or differs when the 95 % intervals of its effects lie on one
+/// side of the rule's thresholds, undecided when one straddles a threshold (more replicates can
+/// decide it), no data when a condition is missing.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Verdict {
     Holds,
     Differs,
+    Undecided,
     NoData,
 }
 
@@ -42,8 +46,18 @@ impl Verdict {
         match self {
             Verdict::Holds => "holds",
             Verdict::Differs => "differs",
+            Verdict::Undecided => "undecided",
             Verdict::NoData => "no data",
         }
+    }
+    /// The verdict of a conjunction: no data if any part has none, else differs if any part
+    /// differs, else undecided if any is, else holds (holds for no parts).
+    pub fn all(parts: impl IntoIterator<Item = Verdict>) -> Verdict {
+        let v: Vec<Verdict> = parts.into_iter().collect();
+        [Verdict::NoData, Verdict::Differs, Verdict::Undecided]
+            .into_iter()
+            .find(|x| v.contains(x))
+            .unwrap_or(Verdict::Holds)
     }
     /// Holds if `ok`, else differs.
     pub(super) fn of(ok: bool) -> Verdict {

@@ -4,11 +4,13 @@
 //! in `judges.rs` when none of the existing ones fits.
 
 use super::data::{load_all, no_summary, Preset, FISSION, FUSION, STIFFNESS};
+use super::effect::{Effect, Rule};
 use super::judges::{self, Judge, Judged};
 use super::rules::{
     Verdict, DILATION_N1, DILATION_N5, FRAGMENTED, LATE_T_S, ORDER_KEPT, ORDER_SPREAD, RATIO_RANGE,
-    SF_SPREAD, SIGMOID_R2, SIGMOID_STEP_SE, TREND_TAU,
+    SF_SPREAD, SIGMOID_R2, TREND_TAU,
 };
+use axonjam_io::results::stat;
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -23,6 +25,10 @@ pub struct Claim {
     pub rule: String,
     /// The measured numbers.
     pub measured: String,
+    /// The effects with their 95 % intervals the verdict was taken on.
+    pub effects: Vec<Effect>,
+    /// The replicate counts (min, max) of the conditions the effects use.
+    pub replicates: Option<(usize, usize)>,
     pub verdict: Verdict,
 }
 
@@ -55,7 +61,9 @@ impl ClaimSpec {
             figure: self.figure.into(),
             claim: self.claim.into(),
             rule: self.rule.clone(),
+            replicates: judged.replicates(),
             measured: judged.measured,
+            effects: judged.effects,
             verdict: judged.verdict,
         }
     }
@@ -80,11 +88,11 @@ fn row(
 /// The rule text of Fig 5G, H.
 fn sigmoid_rule(direction: &str) -> String {
     format!(
-        "fit τ(x) = τ_lo + (τ_hi − τ_lo)/(1 + exp(−(x − x0)/w)), x = log10 k, to τ_c of the rates \
-         k > 0 (k = 0 is off the log axis: printed, not fitted); holds iff R² ≥ {SIGMOID_R2} on \
-         the condition means, the midpoint 10^x0 inside the swept rates, the fitted change over \
-         them ≥ {SIGMOID_STEP_SE} pooled SE of τ_c, w below its bound (the x range) and \
-         {direction}"
+        "fit τ(x) = τ_lo + (τ_hi − τ_lo)/(1 + exp(−(x − x0)/w)), x = log10 k, to the RMST (= τ_c) \
+         of the rates k > 0 (k = 0 is off the log axis: printed, not fitted); shape: R² ≥ \
+         {SIGMOID_R2} on the condition RMSTs, the midpoint 10^x0 inside the swept rates, w below \
+         its bound (the x range); and the fitted change over the rates in the paper's direction \
+         ({direction}), bootstrapped over replicates (refitted), > 0 (straddling 0: undecided)"
     )
 }
 
@@ -95,14 +103,16 @@ pub fn claim_specs() -> Vec<ClaimSpec> {
         row(
             "Table 1 / Fig 2",
             "N = 81, 162, 243 beads at φ = 0.3, 0.6, 0.9 φmax",
-            "N (the runs' resolved `n_beads`) equals 81, 162, 243 exactly",
+            "N (the runs' resolved `n_beads`) equals 81, 162, 243 exactly (a configuration value: \
+             exact)",
             &["fig2"],
             Box::new(judges::bead_counts),
         ),
         row(
             "Fig 2D",
             "relief time rises with density",
-            "τ_c(0.3) < τ_c(0.6) < τ_c(0.9) φmax (N_chain = 5)",
+            "RMST(0.6) − RMST(0.3) > 0 and RMST(0.9) − RMST(0.6) > 0 (N_chain = 5; Kaplan–Meier \
+             RMST up to t_max, 95 % normal interval of each difference)",
             &["fig2"],
             judges::relief_rises_with_density(&[]),
         ),
@@ -110,14 +120,17 @@ pub fn claim_specs() -> Vec<ClaimSpec> {
         row(
             "Fig 3C",
             "stiff chains (k_b = 1e-19 N·m²) keep S_x ≈ 1",
-            format!("loaded min S_x (mean) > {ORDER_KEPT} at every density"),
+            format!(
+                "loaded min S_x (mean, bootstrap 95 % interval) > {ORDER_KEPT} at every density"
+            ),
             &["fig3"],
             judges::order_kept_at_every_density(&[(STIFFNESS, 1e-19)]),
         ),
         row(
             "Fig 3D / S2",
             "flexible chains (k_b = 1e-21) lose more order at high density",
-            "loaded min S_x: (1e-21, 0.9 φmax) < (1e-21, 0.3 φmax) and < (1e-19, 0.9 φmax)",
+            "loaded min S_x (means): (1e-21, 0.3 φmax) − (1e-21, 0.9 φmax) > 0 and (1e-19, 0.9 \
+             φmax) − (1e-21, 0.9 φmax) > 0 (bootstrap intervals of the differences)",
             &["fig3"],
             Box::new(judges::flexible_lose_order),
         ),
@@ -126,8 +139,8 @@ pub fn claim_specs() -> Vec<ClaimSpec> {
             "Fig 4B / S3",
             "N_chain ≤ 3 loses nematic order, N_chain > 3 retains it",
             format!(
-                "at every density: loaded min S_x < {ORDER_KEPT} for N = 1, 2, 3 (N = 1 has no \
-                 bonds: S_x ≡ 0) and ≥ {ORDER_KEPT} for N = 4, 5"
+                "at every density: loaded min S_x (mean, bootstrap interval) < {ORDER_KEPT} for \
+                 N = 1, 2, 3 (N = 1 has no bonds: S_x ≡ 0) and > {ORDER_KEPT} for N = 4, 5"
             ),
             &["fig4"],
             Box::new(judges::order_by_chain_length),
@@ -136,8 +149,9 @@ pub fn claim_specs() -> Vec<ClaimSpec> {
             "Fig 4C",
             "shape factor at min S_x scales with N_chain and is insensitive to density",
             format!(
-                "SF at the loaded min S_x: at every density strictly increasing in N = 1..5, \
-                 and for every N the spread (max − min) over densities ≤ {SF_SPREAD}"
+                "SF at the loaded min S_x (means): at every density each step N → N + 1 > 0, and \
+                 for every N the spread (max − min) over densities < {SF_SPREAD} (bootstrap \
+                 intervals)"
             ),
             &["fig4"],
             Box::new(judges::shape_factor_by_chain_length),
@@ -146,8 +160,8 @@ pub fn claim_specs() -> Vec<ClaimSpec> {
             "Fig 4D",
             "N_chain = 5 relieves 3–4× faster than N_chain = 1 (0.9 φmax)",
             format!(
-                "τ_c(N = 1) / τ_c(N = 5) in [{}, {}] (τ_c = the mean relief time when every \
-                 replicate relieved)",
+                "RMST(N = 1) / RMST(N = 5) in [{}, {}] (Kaplan–Meier RMST up to t_max = τ_c; the \
+                 95 % interval on the log scale)",
                 RATIO_RANGE.0, RATIO_RANGE.1
             ),
             &["fig4"],
@@ -158,23 +172,27 @@ pub fn claim_specs() -> Vec<ClaimSpec> {
             "Fig 5A",
             "fission fragments chains (mean chain length → 1 at high rate)",
             format!(
-                "late mean chain length (mean over t ≥ {LATE_T_S} s of the ensemble mean) ≤ \
-                 {FRAGMENTED} at k_fission = 100 s⁻¹"
+                "late mean chain length (mean over t ≥ {LATE_T_S} s of the ensemble mean) < \
+                 {FRAGMENTED} at k_fission = 100 s⁻¹ (conservative interval: ± 1.96 × the mean \
+                 per-sample std/√n)"
             ),
             &["fig5_fission"],
-            judges::late_chain_length(FISSION, 100.0, |l| l <= FRAGMENTED),
+            judges::late_chain_length(FISSION, 100.0, Rule::Below(FRAGMENTED)),
         ),
         row(
             "Fig 5C",
             "shape factor falls as fission speeds up",
-            format!("Kendall τ(k_fission, SF at the loaded min S_x) ≤ −{TREND_TAU}"),
+            format!(
+                "−Kendall τ(k_fission, SF at the loaded min S_x, condition means) > {TREND_TAU} \
+                 (bootstrap interval)"
+            ),
             &["fig5_fission"],
             judges::stat_trend(
                 FISSION,
                 -1.0,
                 "SF",
-                |x| x.shape_factor_loaded_mean,
-                |x| x.shape_factor_mean,
+                stat::SHAPE_FACTOR_AT_MIN_NEMATIC_LOADED,
+                stat::SHAPE_FACTOR_AT_MIN_NEMATIC,
             ),
         ),
         row(
@@ -188,16 +206,18 @@ pub fn claim_specs() -> Vec<ClaimSpec> {
             "Fig 5D",
             "fusion elongates chains beyond the initial N_chain = 5",
             format!(
-                "late mean chain length (mean over t ≥ {LATE_T_S} s) > 5 at k_fusion = 100 s⁻¹"
+                "late mean chain length (mean over t ≥ {LATE_T_S} s) > 5 at k_fusion = 100 s⁻¹ \
+                 (conservative interval as in 5A)"
             ),
             &["fig5_fusion"],
-            judges::late_chain_length(FUSION, 100.0, |l| l > 5.0),
+            judges::late_chain_length(FUSION, 100.0, Rule::Above(5.0)),
         ),
         row(
             "Fig 5E",
             "minimum nematic order insensitive to fusion rate",
             format!(
-                "spread (max − min) of the loaded min S_x over the fusion rates ≤ {ORDER_SPREAD}"
+                "spread (max − min) of the loaded min S_x means over the fusion rates < \
+                 {ORDER_SPREAD} (bootstrap interval)"
             ),
             &["fig5_fusion"],
             judges::order_insensitive_to(FUSION),
@@ -205,14 +225,17 @@ pub fn claim_specs() -> Vec<ClaimSpec> {
         row(
             "Fig 5F",
             "shape factor rises with fusion rate",
-            format!("Kendall τ(k_fusion, SF at the loaded min S_x) ≥ {TREND_TAU}"),
+            format!(
+                "Kendall τ(k_fusion, SF at the loaded min S_x, condition means) > {TREND_TAU} \
+                 (bootstrap interval)"
+            ),
             &["fig5_fusion"],
             judges::stat_trend(
                 FUSION,
                 1.0,
                 "SF",
-                |x| x.shape_factor_loaded_mean,
-                |x| x.shape_factor_mean,
+                stat::SHAPE_FACTOR_AT_MIN_NEMATIC_LOADED,
+                stat::SHAPE_FACTOR_AT_MIN_NEMATIC,
             ),
         ),
         row(
@@ -225,8 +248,9 @@ pub fn claim_specs() -> Vec<ClaimSpec> {
         row(
             "Fig 5I",
             "phase diagram: fission prolongs jams, fusion shortens them",
-            "mean over fusion rates of Kendall τ(k_fission, τ_c) > 0 and mean over fission rates \
-             of Kendall τ(k_fusion, τ_c) < 0",
+            "mean over fusion rates of Kendall τ(k_fission, RMST) > 0 and mean over fission rates \
+             of Kendall τ(k_fusion, RMST) < 0 (bootstrap intervals over the replicates of every \
+             cell)",
             &["fig5_grid"],
             Box::new(judges::phase_diagram),
         ),
@@ -236,7 +260,7 @@ pub fn claim_specs() -> Vec<ClaimSpec> {
             "deformable axon: chains dilate it ≈ 30 %, granular mitochondria ≈ 60 %",
             format!(
                 "max dilation (mean) of N = 5 without fission in [{}, {}], of N = 1 in [{}, {}], \
-                 and N = 1 > N = 5",
+                 and N = 1 − N = 5 > 0 (bootstrap intervals)",
                 DILATION_N5.0, DILATION_N5.1, DILATION_N1.0, DILATION_N1.1
             ),
             &["fig6"],
@@ -245,7 +269,8 @@ pub fn claim_specs() -> Vec<ClaimSpec> {
         row(
             "Fig 6D",
             "deformable axon: granular mitochondria stay jammed longest",
-            "τ_c(N = 1) > τ_c(N = 5, no fission)",
+            "RMST(N = 1) − RMST(N = 5, no fission) > 0 (Kaplan–Meier RMST up to t_max, 95 % \
+             normal interval)",
             &["fig6"],
             Box::new(judges::deformable_relief),
         ),

@@ -24,7 +24,8 @@ pub fn kendall_tau(xs: &[f64], ys: &[f64]) -> Option<f64> {
     Some(s / (n * (n - 1) / 2) as f64)
 }
 
-/// Every value above the one before it.
+/// Every value above the one before it (a crisp rule, for rows without intervals).
+#[allow(dead_code)]
 pub(super) fn strictly_increasing(v: &[f64]) -> bool {
     v.windows(2).all(|w| w[1] > w[0])
 }
