@@ -698,3 +698,137 @@ fn fig6_a_condition_that_never_jammed_stayed_jammed_for_no_time() {
         Verdict::Holds
     );
 }
+
+#[test]
+fn rules_on_intervals_hold_differ_or_are_undecided() {
+    use axonjam_analysis::bootstrap::Interval;
+    use axonjam_analysis::claims::Rule;
+    let i = |lo: f64, hi: f64| Interval {
+        estimate: 0.5 * (lo + hi),
+        lo,
+        hi,
+    };
+    assert_eq!(Rule::Above(0.0).decide(&i(0.1, 2.0)), Verdict::Holds);
+    assert_eq!(Rule::Above(0.0).decide(&i(-0.1, 2.0)), Verdict::Undecided);
+    assert_eq!(Rule::Above(0.0).decide(&i(-2.0, -0.1)), Verdict::Differs);
+    // No change at all is decided: "rises" differs.
+    assert_eq!(Rule::Above(0.0).decide(&i(0.0, 0.0)), Verdict::Differs);
+    assert_eq!(Rule::Below(0.05).decide(&i(0.01, 0.04)), Verdict::Holds);
+    assert_eq!(Rule::Below(0.05).decide(&i(0.01, 0.06)), Verdict::Undecided);
+    assert_eq!(Rule::Inside(2.5, 4.5).decide(&i(2.6, 4.4)), Verdict::Holds);
+    assert_eq!(
+        Rule::Inside(2.5, 4.5).decide(&i(2.0, 3.0)),
+        Verdict::Undecided
+    );
+    assert_eq!(
+        Rule::Inside(2.5, 4.5).decide(&i(1.0, 2.4)),
+        Verdict::Differs
+    );
+    use Verdict::*;
+    assert_eq!(Verdict::all([Holds, Holds]), Holds);
+    assert_eq!(Verdict::all([Holds, Undecided]), Undecided);
+    assert_eq!(Verdict::all([Undecided, Differs]), Differs);
+    assert_eq!(Verdict::all([Differs, NoData]), NoData);
+    assert_eq!(Verdict::all([]), Holds);
+}
+
+/// fig2 with per-replicate relief times: `times[d]` per density, `None` = unrelieved.
+fn fig2_replicates(root: &Path, times: [&[Option<f64>]; 3]) {
+    fig2(root, [(1.0, Some(1.0)); 3]);
+    let dir = root.join("fig2");
+    let mut c = format!("point,{D},replicate,seed,relief_time_s,relieved,jammed\n");
+    for (p, (d, ts)) in ["0.3", "0.6", "0.9"].iter().zip(times).enumerate() {
+        for (r, t) in ts.iter().enumerate() {
+            let (t, rel) = t.map_or((String::new(), 0), |t| (t.to_string(), 1));
+            c.push_str(&format!("{p},{d},{r},{r},{t},{rel},1\n"));
+        }
+    }
+    fs::write(dir.join("conditions.csv"), c).unwrap();
+}
+
+#[test]
+fn fig2_relief_trend_is_undecided_within_the_noise_and_decided_beyond_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let s = |v: &[f64]| v.iter().map(|&t| Some(t)).collect::<Vec<_>>();
+    // Overlapping relief times: the RMST differences straddle 0.
+    let (a, b, c) = (
+        s(&[2.0, 9.0, 4.0, 12.0]),
+        s(&[3.0, 10.0, 5.0, 11.0]),
+        s(&[4.0, 8.0, 13.0, 6.0]),
+    );
+    fig2_replicates(tmp.path(), [&a, &b, &c]);
+    let d = find(&evaluate(tmp.path()), "Fig 2D").clone();
+    assert_eq!(d.verdict, Verdict::Undecided, "{}", d.measured);
+    assert_eq!(d.replicates, Some((4, 4)));
+    assert_eq!(d.effects.len(), 2);
+    assert!(
+        d.effects[0].text().contains("(KM) > 0: undecided"),
+        "{}",
+        d.effects[0].text()
+    );
+    assert!(d.measured.contains("log-rank χ²"), "{}", d.measured);
+    // Well separated, with censoring at 0.9 (median not reached): holds; the KM median is
+    // "> t_max" and τ_c is still printed.
+    let (a, b) = (s(&[2.0, 2.5, 3.0, 2.2]), s(&[8.0, 9.0, 8.5, 9.5]));
+    let c = [None, None, Some(20.0), None];
+    fig2_replicates(tmp.path(), [&a, &b, &c]);
+    let d = find(&evaluate(tmp.path()), "Fig 2D").clone();
+    assert_eq!(d.verdict, Verdict::Holds, "{}", d.measured);
+    assert!(
+        d.measured
+            .contains("φ 0.9: KM median > 30.00 s [20.00, > 30.00]"),
+        "{}",
+        d.measured
+    );
+    assert!(d.measured.contains("τ_c"), "{}", d.measured);
+    assert!(!d.measured.to_lowercase().contains("nan"));
+    // Reversed, well separated: differs.
+    fig2_replicates(tmp.path(), [&b, &a, &a]);
+    assert_eq!(
+        find(&evaluate(tmp.path()), "Fig 2D").verdict,
+        Verdict::Differs
+    );
+    // Without conditions.csv there are no replicates to take an interval over: no data.
+    fs::remove_file(tmp.path().join("fig2/conditions.csv")).unwrap();
+    let d = find(&evaluate(tmp.path()), "Fig 2D").clone();
+    assert_eq!(d.verdict, Verdict::NoData);
+    assert!(
+        d.measured.contains("no per-replicate data"),
+        "{}",
+        d.measured
+    );
+}
+
+#[test]
+fn order_rows_are_undecided_when_the_replicates_straddle_the_threshold() {
+    let tmp = tempfile::tempdir().unwrap();
+    let kb = "mitochondria.bending_rigidity_n_m2";
+    let dir = tmp.path().join("fig3");
+    let mut rows: Vec<([&str; 2], f64)> = Vec::new();
+    for k in ["1e-21", "1e-19"] {
+        for d in ["0.3", "0.6", "0.9"] {
+            rows.push(([k, d], 0.9));
+        }
+    }
+    let r: Vec<Row> = rows
+        .iter()
+        .map(|(v, sx)| (v.as_slice(), (4, 1.0, Some(5.0), *sx, 0.3, 0.0)))
+        .collect();
+    write_summary(&dir, &[kb, D], &r);
+    // Replace the replicates of 1e-19: 0.85–0.99 at every density (mean 0.92 > 0.9, but the
+    // interval reaches below 0.9).
+    let mut c = format!("point,{kb},{D},replicate,seed,min_nematic_order_loaded\n");
+    for (p, (v, _)) in rows.iter().enumerate() {
+        for (i, x) in [0.85, 0.99, 0.86, 0.98].iter().enumerate() {
+            c.push_str(&format!("{p},{},{},{i},{i},{x}\n", v[0], v[1]));
+        }
+    }
+    fs::write(dir.join("conditions.csv"), c).unwrap();
+    let x = find(&evaluate(tmp.path()), "Fig 3C").clone();
+    assert_eq!(x.verdict, Verdict::Undecided, "{:?}", x.effects);
+    assert!(x
+        .effects
+        .iter()
+        .all(|e| e.interval.lo < 0.9 && e.interval.hi > 0.9));
+    assert!(x.effects[0].text().contains("(bootstrap) > 0.9: undecided"));
+}

@@ -202,7 +202,7 @@ pub fn rmst_difference(
         interval: Interval::normal(rb - ra, (sa * sa + sb * sb).sqrt()),
         rule,
         method: Method::Rmst,
-        n: a.jammed.min(b.jammed),
+        n: a.relief_obs().len().min(b.relief_obs().len()),
     })
 }
 
@@ -230,7 +230,7 @@ pub fn rmst_ratio(
         },
         rule,
         method: Method::Rmst,
-        n: a.jammed.min(b.jammed),
+        n: a.relief_obs().len().min(b.relief_obs().len()),
     })
 }
 
