@@ -15,7 +15,7 @@ use statrs::distribution::{ContinuousCDF, Normal, StudentsT};
 /// Resamples per interval.
 pub const RESAMPLES: usize = 2000;
 /// The seed of every bootstrap of the report.
-pub const SEED: u64 = 0x0b00_7577_a9;
+pub const SEED: u64 = 0x000b_0075_77a9;
 
 /// An estimate with its 95 % interval.
 #[derive(Clone, Copy, Debug, PartialEq)]

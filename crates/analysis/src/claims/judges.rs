@@ -659,19 +659,15 @@ pub fn phase_diagram(ps: &[&Preset]) -> Judged {
     }
     // Mean over the lines of the other key of Kendall τ(key, RMST) along `along` (0: fission).
     let line_tau = |r: &[f64], along: usize| -> Option<f64> {
-        let (nl, no) = if along == 0 {
-            (fis.len(), fus.len())
-        } else {
-            (fus.len(), fis.len())
-        };
+        let no = if along == 0 { fus.len() } else { fis.len() };
         let rates = if along == 0 { &fis } else { &fus };
         let taus: Vec<f64> = (0..no)
             .filter_map(|o| {
                 let (mut xs, mut ys) = (Vec::new(), Vec::new());
-                for l in 0..nl {
+                for (l, &rate) in rates.iter().enumerate() {
                     let cell = if along == 0 { (l, o) } else { (o, l) };
                     if let Some(c) = at.iter().position(|&x| x == cell) {
-                        xs.push(rates[l]);
+                        xs.push(rate);
                         ys.push(r[c]);
                     }
                 }
