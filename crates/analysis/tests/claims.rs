@@ -724,6 +724,21 @@ fn rules_on_intervals_hold_differ_or_are_undecided() {
         Rule::Inside(2.5, 4.5).decide(&i(1.0, 2.4)),
         Verdict::Differs
     );
+    // One replicate: no spread to take an interval over, undecided (exact values excepted).
+    use axonjam_analysis::claims::{exact, Effect, Method};
+    let one = Effect {
+        label: "x".into(),
+        interval: i(1.0, 1.0),
+        rule: Rule::Above(0.0),
+        method: Method::Rmst,
+        n: 1,
+    };
+    assert_eq!(one.verdict(), Verdict::Undecided);
+    assert_eq!(Effect { n: 2, ..one }.verdict(), Verdict::Holds);
+    assert_eq!(
+        exact("N", 81.0, Rule::Inside(81.0, 81.0), 1).verdict(),
+        Verdict::Holds
+    );
     use Verdict::*;
     assert_eq!(Verdict::all([Holds, Holds]), Holds);
     assert_eq!(Verdict::all([Holds, Undecided]), Undecided);

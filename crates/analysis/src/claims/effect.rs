@@ -21,7 +21,7 @@
 //! |m| Some(m[1] - m[0]), Rule::Above(0.0))`, then `Judged::decided(measured, effects)`.
 
 use super::data::PointStats;
-use super::rules::Verdict;
+use super::rules::{Verdict, MIN_REPLICATES};
 use crate::bootstrap::{self, percentile, Interval, RESAMPLES};
 use crate::survival::{KaplanMeier, Obs};
 use axonjam_io::results::RunConditions;
@@ -97,7 +97,11 @@ pub struct Effect {
 }
 
 impl Effect {
+    /// The rule on the interval; undecided below [`MIN_REPLICATES`] (but for exact effects).
     pub fn verdict(&self) -> Verdict {
+        if self.method != Method::Exact && self.n < MIN_REPLICATES {
+            return Verdict::Undecided;
+        }
         self.rule.decide(&self.interval)
     }
     /// "N=1/N=5 RMST ratio 3.10 [2.40, 4.00] (KM) in [2.5, 4.5]: undecided".

@@ -35,8 +35,8 @@ pub use effect::{
 pub use judges::{Judge, Judged};
 pub use report::{leaked_runs, protocol_rows, report, write_report, ProtocolRow, REPORT_FILE};
 pub use rules::{
-    Verdict, DILATION_N1, DILATION_N5, FRAGMENTED, LATE_T_S, ORDER_KEPT, ORDER_SPREAD, RATIO_RANGE,
-    SF_SPREAD, SIGMOID_R2, SIGMOID_STEP_SE, TREND_TAU,
+    Verdict, DILATION_N1, DILATION_N5, FRAGMENTED, LATE_T_S, MIN_REPLICATES, ORDER_KEPT,
+    ORDER_SPREAD, RATIO_RANGE, SF_SPREAD, SIGMOID_R2, SIGMOID_STEP_SE, TREND_TAU,
 };
 pub use spec::{claim_specs, evaluate, Claim, ClaimSpec};
 pub use stats::{kendall_tau, sigmoid_check, SigmoidCheck};

@@ -6,7 +6,7 @@ use super::data::{
     PRESETS, STOP_GENERATION,
 };
 use super::effect::{rmst_difference, Rule};
-use super::rules::Verdict;
+use super::rules::{Verdict, MIN_REPLICATES};
 use super::spec::evaluate;
 use crate::bootstrap::{expanded_level, RESAMPLES, SEED};
 use axonjam_io::results::RunConditions;
@@ -212,7 +212,8 @@ pub fn report(root: &Path, header: &str) -> String {
          error (normal interval; a ratio on the log scale), *bound* = a conservative normal \
          interval, *exact* = a configuration value. An effect **holds** when its whole interval \
          lies on the rule's side of the threshold, **differs** when it lies entirely on the \
-         other side, and is **undecided** when it straddles the threshold; a claim holds when \
+         other side, and is **undecided** when it straddles the threshold or a condition has \
+         fewer than {MIN_REPLICATES} replicates; a claim holds when \
          all its effects hold, differs when one differs, else is undecided. *n* is the number \
          of replicates of its conditions (jammed ones for relief times; min–max).\n\n",
         100.0 * expanded_level(10),

@@ -30,6 +30,10 @@ pub const SIGMOID_R2: f64 = 0.8;
 /// report's rows judge the change by its bootstrap interval instead.
 pub const SIGMOID_STEP_SE: f64 = 3.0;
 
+/// An effect over a condition with fewer replicates than this is undecided whatever its
+/// interval (one replicate has no spread: its bootstrap and Greenwood intervals have zero width).
+pub const MIN_REPLICATES: usize = 2;
+
 /// The verdict of one claim: holds or differs when the 95 % intervals of its effects lie on one
 /// side of the rule's thresholds, undecided when one straddles a threshold (more replicates can
 /// decide it), no data when a condition is missing.
