@@ -148,6 +148,104 @@ pub fn loaded_order(
     })
 }
 
+/// The end of the loaded window: its samples within this many seconds of its last one
+/// ([`late_window`]).
+pub const END_WINDOW_S: f64 = 2.0;
+
+/// A run's order and shape after its loaded minimum ([`late_window`]); means over samples.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LateWindow {
+    /// Mean S_x over the end of the loaded window: its samples with t ≥ t_last − [`END_WINDOW_S`],
+    /// t_last the time of its last sample (what the run recovered, or kept, before its axon
+    /// drained below the window or the run ended).
+    pub nematic_order_end: Option<f64>,
+    /// Mean SF over the same samples.
+    pub shape_factor_end: Option<f64>,
+    /// Mean SF over the whole loaded window.
+    pub shape_factor_mean: Option<f64>,
+    /// Mean SF over the draining tail: the samples after t_last with at least one bead
+    /// (`None`: the axon never drained below the window within the run).
+    pub shape_factor_tail: Option<f64>,
+}
+
+/// The [`LateWindow`] of a time series (`t_s`, `n_beads`, `nematic_order`, `shape_factor`
+/// columns; `rows` as in [`loaded_order`]) for the loaded window `n_beads ≥ min_beads`
+/// ([`LoadedOrder::min_beads`]). Empty cells (no beads, no value) are left out of every mean.
+/// All `None` without the columns or without a loaded sample.
+pub fn late_window(header: &[String], rows: &[Vec<Option<f64>>], min_beads: f64) -> LateWindow {
+    let col = |name: &str| header.iter().position(|h| h == name);
+    let (Some(ct), Some(cn)) = (
+        col(column!(TimeseriesRow, t_s)),
+        col(column!(TimeseriesRow, n_beads)),
+    ) else {
+        return LateWindow::default();
+    };
+    let (cs, csf) = (
+        col(column!(TimeseriesRow, nematic_order)),
+        col(column!(TimeseriesRow, shape_factor)),
+    );
+    let cell = |r: &Vec<Option<f64>>, c: Option<usize>| {
+        c.and_then(|c| r.get(c).copied().flatten())
+            .filter(|x| x.is_finite())
+    };
+    let loaded = |r: &Vec<Option<f64>>| cell(r, Some(cn)).is_some_and(|n| n + 1e-9 >= min_beads);
+    let Some(t_last) = rows
+        .iter()
+        .filter(|r| loaded(r))
+        .filter_map(|r| cell(r, Some(ct)))
+        .reduce(f64::max)
+    else {
+        return LateWindow::default();
+    };
+    let mean = |keep: &dyn Fn(&Vec<Option<f64>>) -> bool, c: Option<usize>| {
+        let xs: Vec<f64> = rows
+            .iter()
+            .filter(|r| keep(r))
+            .filter_map(|r| cell(r, c))
+            .collect();
+        (!xs.is_empty()).then(|| xs.iter().sum::<f64>() / xs.len() as f64)
+    };
+    let t = |r: &Vec<Option<f64>>| cell(r, Some(ct));
+    let end =
+        |r: &Vec<Option<f64>>| loaded(r) && t(r).is_some_and(|t| t >= t_last - END_WINDOW_S - 1e-9);
+    let tail = |r: &Vec<Option<f64>>| {
+        t(r).is_some_and(|t| t > t_last) && cell(r, Some(cn)).is_some_and(|n| n >= 1.0)
+    };
+    LateWindow {
+        nematic_order_end: mean(&end, cs),
+        shape_factor_end: mean(&end, csf),
+        shape_factor_mean: mean(&loaded, csf),
+        shape_factor_tail: mean(&tail, csf),
+    }
+}
+
+/// The time a run spent stalled: the sum of the sample intervals (t_{k−1}, t_k], t_k > 0, whose
+/// end sample has beads and ⟨|v_x|⟩ below `threshold` (the relief threshold, [`RELIEF_FRACTION`]
+/// of v0, in the units of the `mean_abs_vx` column). At most the run's length, so never
+/// censored, unlike the relief time. `None` without `t_s` and `mean_abs_vx` columns.
+pub fn stalled_time(header: &[String], rows: &[Vec<Option<f64>>], threshold: f64) -> Option<f64> {
+    let col = |name: &str| header.iter().position(|h| h == name);
+    let (ct, cv) = (
+        col(column!(TimeseriesRow, t_s))?,
+        col(column!(TimeseriesRow, mean_abs_vx))?,
+    );
+    let cn = col(column!(TimeseriesRow, n_beads));
+    let cell = |r: &Vec<Option<f64>>, c: usize| r.get(c).copied().flatten();
+    let mut stalled = 0.0;
+    let mut prev: Option<f64> = None;
+    for r in rows {
+        let Some(t) = cell(r, ct) else { continue };
+        let beads = cn.is_none_or(|c| cell(r, c).is_some_and(|n| n >= 1.0));
+        if let (Some(p), Some(v)) = (prev, cell(r, cv)) {
+            if t > 0.0 && beads && v < threshold {
+                stalled += t - p;
+            }
+        }
+        prev = Some(t);
+    }
+    Some(stalled)
+}
+
 fn invalid(message: String) -> io::Error {
     io::Error::new(io::ErrorKind::InvalidData, message)
 }
@@ -295,7 +393,9 @@ fn run_conditions(
     seed: u64,
     s: &Summary,
     window: Option<LoadedOrder>,
+    late: (LateWindow, Option<f64>),
 ) -> RunConditions {
+    let (late, stalled_s) = late;
     // A file of an older version may hold a relief time for a run that never jammed (the time of
     // its minimum): not a relief.
     let jammed = run_jammed(s);
@@ -314,6 +414,11 @@ fn run_conditions(
         min_nematic_order_loaded: window.and_then(|l| l.min_nematic_order),
         t_min_nematic_order_loaded_s: window.and_then(|l| l.t_min_s),
         shape_factor_at_min_nematic_loaded: window.and_then(|l| l.shape_factor_at_min),
+        nematic_order_end_loaded: late.nematic_order_end,
+        shape_factor_end_loaded: late.shape_factor_end,
+        mean_shape_factor_loaded: late.shape_factor_mean,
+        mean_shape_factor_tail: late.shape_factor_tail,
+        stalled_s,
         max_dilation: present(s.max_dilation),
         min_mean_abs_vx: present(s.min_mean_abs_vx),
         exits_back: Some(s.exits_back_antero + s.exits_back_retro),
@@ -381,6 +486,7 @@ pub fn aggregate(
     // need no rerun) and the point's mean time series, aggregate/p{point}.csv.
     fs::create_dir_all(sweep_dir.join(AGGREGATE_DIR))?;
     let mut loaded: HashMap<usize, Option<LoadedOrder>> = HashMap::new();
+    let mut late: HashMap<usize, (LateWindow, Option<f64>)> = HashMap::new();
     for point in &plan.points {
         let mut series = Vec::new();
         for run in plan.runs_of(point.point) {
@@ -391,7 +497,20 @@ pub fn aggregate(
                 let target = model
                     .as_ref()
                     .map(|m| m.protocol.target_beads(&m.force, &m.axon));
-                loaded.insert(run.index, loaded_order(&raw.header, &raw.rows, target));
+                let window = loaded_order(&raw.header, &raw.rows, target);
+                let threshold = model.as_ref().map_or(RELIEF_FRACTION, |m| {
+                    RELIEF_FRACTION * 0.5 * (m.force.v_a + m.force.v_r)
+                });
+                late.insert(
+                    run.index,
+                    (
+                        window.map_or_else(LateWindow::default, |w| {
+                            late_window(&raw.header, &raw.rows, w.min_beads)
+                        }),
+                        stalled_time(&raw.header, &raw.rows, threshold),
+                    ),
+                );
+                loaded.insert(run.index, window);
                 let interval = model.map(|m| m.run.sample_interval);
                 series.push((run.dir.clone(), on_sampling_grid(raw, interval)));
             }
@@ -414,7 +533,13 @@ pub fn aggregate(
             Some(PointRow {
                 point: run.point,
                 axes: plan.axis_cells(run.point),
-                row: run_conditions(run.replicate, run.seed, s, window),
+                row: run_conditions(
+                    run.replicate,
+                    run.seed,
+                    s,
+                    window,
+                    late.get(&run.index).copied().unwrap_or_default(),
+                ),
             })
         })
         .collect();

@@ -1,8 +1,9 @@
 //! The claims report on synthetic sweep directories whose verdicts are known.
 
 use axonjam_analysis::claims::{
-    claim_specs, evaluate, kendall_tau, load_all, load_preset, protocol_rows, report,
-    sigmoid_check, write_report, Claim, ClaimSpec, Judged, Verdict, PRESETS, SIGMOID_R2,
+    claim_specs, evaluate, kendall_tau, load_all, load_preset, order_recovery, protocol_rows,
+    recovery_class, relative_spread, report, sf_decay_ratio, sigmoid_check, write_report, Claim,
+    ClaimSpec, Judged, Recovery, Verdict, PRESETS, SIGMOID_R2,
 };
 use std::fs;
 use std::path::Path;
@@ -558,6 +559,12 @@ fn censored_standard_error_known_value() {
         shape_factor_mean: None,
         shape_factor_loaded_mean: None,
         max_dilation_mean: None,
+        nematic_end_loaded_mean: None,
+        shape_factor_end_loaded_mean: None,
+        shape_factor_over_loaded_mean: None,
+        shape_factor_over_tail_mean: None,
+        stalled_mean_s: None,
+        min_speed_mean: None,
         t_max_s: 30.0,
     };
     assert_eq!(p.censored_relief_s(), Some(20.0));
@@ -666,5 +673,301 @@ fn fig6_a_condition_that_never_jammed_stayed_jammed_for_no_time() {
     assert_eq!(
         find(&evaluate(tmp.path()), "Fig 6D").verdict,
         Verdict::Holds
+    );
+}
+
+/// A `conditions_summary.csv` with the columns `cols` after `point` and the axes `keys`: one
+/// row per (axis values, cells); an empty cell is a missing value.
+fn write_table(dir: &Path, keys: &[&str], cols: &[&str], rows: &[(Vec<String>, Vec<String>)]) {
+    fs::create_dir_all(dir).unwrap();
+    let mut s = format!("point,{},{}\n", keys.join(","), cols.join(","));
+    for (p, (vals, cells)) in rows.iter().enumerate() {
+        s.push_str(&format!("{p},{},{}\n", vals.join(","), cells.join(",")));
+    }
+    fs::write(dir.join("conditions_summary.csv"), s).unwrap();
+}
+
+fn cell(x: Option<f64>) -> String {
+    x.map(|x| x.to_string()).unwrap_or_default()
+}
+
+#[test]
+fn recovery_and_spread_statistics_known_values() {
+    assert!((order_recovery(0.8, 0.5) - 0.3).abs() < 1e-15);
+    // ORDER_KEPT 0.9, ORDER_RECOVERED 0.1.
+    assert_eq!(recovery_class(0.95, 0.2), Recovery::Full);
+    assert_eq!(
+        recovery_class(0.9, 0.9),
+        Recovery::Full,
+        "never lost is kept"
+    );
+    assert_eq!(recovery_class(0.7, 0.5), Recovery::Partial);
+    assert_eq!(recovery_class(0.65, 0.6), Recovery::Low);
+    assert_eq!(relative_spread(&[5.0, 4.0, 4.5]), Some(0.2));
+    assert_eq!(relative_spread(&[3.0]), Some(0.0));
+    assert_eq!(relative_spread(&[]), None);
+    assert_eq!(relative_spread(&[0.0, 0.0]), None);
+    assert_eq!(sf_decay_ratio(0.1, 0.4), Some(0.25));
+    assert_eq!(sf_decay_ratio(0.0, 0.0), None, "N = 1: SF ≡ 0, no ratio");
+}
+
+/// Fig 3 condition means: (k_b, φ) → (τ̄ with every replicate relieved, loaded min S_x, SF at
+/// it, S_x end, SF end).
+type Fig3 = dyn Fn(&str, &str) -> (f64, f64, f64, Option<f64>, Option<f64>);
+
+fn fig3_table(root: &Path, f: &Fig3) {
+    let kb = "mitochondria.bending_rigidity_n_m2";
+    let cols = [
+        "n",
+        "jammed",
+        "relieved_fraction",
+        "relief_time_mean_s",
+        "relief_time_std_s",
+        "min_nematic_order_loaded_mean",
+        "shape_factor_at_min_nematic_loaded_mean",
+        "nematic_order_end_loaded_mean",
+        "shape_factor_end_loaded_mean",
+    ];
+    let mut rows = Vec::new();
+    for k in ["1e-21", "1e-20", "1e-19"] {
+        for d in ["0.3", "0.6", "0.9"] {
+            let (tau, min, sf, end, sf_end) = f(k, d);
+            rows.push((
+                vec![k.to_string(), d.to_string()],
+                vec![
+                    "10".into(),
+                    "10".into(),
+                    "1.0".into(),
+                    tau.to_string(),
+                    "1.0".into(),
+                    min.to_string(),
+                    sf.to_string(),
+                    cell(end),
+                    cell(sf_end),
+                ],
+            ));
+        }
+    }
+    write_table(&root.join("fig3"), &[kb, D], &cols, &rows);
+}
+
+/// The paper's Fig 3 and S2: every new Fig 3 row holds.
+fn paper_fig3(k: &str, d: &str) -> (f64, f64, f64, Option<f64>, Option<f64>) {
+    let tau = match (k, d) {
+        (_, "0.3") => [("1e-21", 5.0), ("1e-20", 5.5), ("1e-19", 5.2)],
+        _ => [("1e-21", 20.0), ("1e-20", 18.0), ("1e-19", 10.0)],
+    }
+    .iter()
+    .find(|x| x.0 == k)
+    .unwrap()
+    .1;
+    let sf = match k {
+        "1e-19" => 0.38,
+        "1e-20" => 0.3,
+        _ => 0.25,
+    };
+    // (loaded min, end S_x, end SF)
+    let (min, end, sf_end) = match (k, d) {
+        ("1e-19", "0.9") => (0.8, 0.95, 0.38),
+        ("1e-20", "0.9") => (0.5, 0.7, 0.3),
+        ("1e-21", "0.9") => (0.4, 0.45, 0.25),
+        ("1e-19", "0.3") => (0.9, 0.97, 0.39),
+        ("1e-20", "0.3") => (0.8, 0.93, 0.37),
+        ("1e-21", "0.3") => (0.5, 0.7, 0.3),
+        _ => (0.6, 0.7, 0.3),
+    };
+    (tau, min, sf, Some(end), Some(sf_end))
+}
+
+#[test]
+fn fig3_recovery_shape_relief_and_s2_rows() {
+    let tmp = tempfile::tempdir().unwrap();
+    fig3_table(tmp.path(), &paper_fig3);
+    let c = evaluate(tmp.path());
+    for fig in ["Fig 3B", "Fig 3E", "Fig 3F", "Fig S2"] {
+        let x = find(&c, fig);
+        assert_eq!(x.verdict, Verdict::Holds, "{fig}: {}", x.measured);
+    }
+    let b = &find(&c, "Fig 3B").measured;
+    assert!(
+        b.contains("1e-20: S_x end 0.700 (loaded min 0.500, +0.200: partly)"),
+        "{b}"
+    );
+    assert!(b.contains("1e-21: S_x end 0.450 (loaded min 0.400, +0.050: stays low)"));
+    let f = &find(&c, "Fig 3F").measured;
+    assert!(f.contains("φ 0.3: relative spread 0.091"), "{f}");
+    assert!(
+        f.contains("φ 0.9: τ_c(1e-19)/min(τ_c(1e-20), τ_c(1e-21)) 0.556"),
+        "{f}"
+    );
+    assert!(find(&c, "Fig S2").measured.contains("SF end 0.390"));
+
+    // What the 10-replicate run measured: rigid chains partly recover at 0.9 φmax (3B differs);
+    // their SF at min S_x is 0.30, outside 0.4 ± 0.05 (3E differs).
+    fig3_table(tmp.path(), &|k, d| {
+        let (tau, min, sf, end, sf_end) = paper_fig3(k, d);
+        match (k, d) {
+            ("1e-19", "0.9") => (tau, 0.58, 0.3, Some(0.7), sf_end),
+            ("1e-19", _) => (tau, min, 0.3, end, sf_end),
+            _ => (tau, min, sf, end, sf_end),
+        }
+    });
+    let c = evaluate(tmp.path());
+    assert_eq!(find(&c, "Fig 3B").verdict, Verdict::Differs);
+    assert_eq!(find(&c, "Fig 3E").verdict, Verdict::Differs);
+    assert_eq!(find(&c, "Fig 3F").verdict, Verdict::Holds);
+    assert_eq!(
+        find(&c, "Fig S2").verdict,
+        Verdict::Holds,
+        "0.3 φmax unchanged"
+    );
+
+    // Flexible chains as fast as rigid ones at 0.9 φmax, but not at 0.3: 3F differs; at 0.3
+    // 1e-20 recovers only partly and 1e-21 stays low: S2 differs.
+    fig3_table(tmp.path(), &|k, d| {
+        let (tau, min, sf, end, sf_end) = paper_fig3(k, d);
+        match (k, d) {
+            ("1e-19", "0.9") => (16.0, min, sf, end, sf_end),
+            ("1e-20", "0.3") => (tau, min, sf, Some(0.85), sf_end),
+            ("1e-21", "0.3") => (tau, 0.5, sf, Some(0.55), sf_end),
+            _ => (tau, min, sf, end, sf_end),
+        }
+    });
+    let c = evaluate(tmp.path());
+    assert_eq!(find(&c, "Fig 3F").verdict, Verdict::Differs);
+    assert_eq!(find(&c, "Fig S2").verdict, Verdict::Differs);
+    assert_eq!(find(&c, "Fig 3B").verdict, Verdict::Holds);
+
+    // Similar relief at 0.3 φmax is judged on the spread: 5 vs 10 s differs.
+    fig3_table(tmp.path(), &|k, d| {
+        let (tau, min, sf, end, sf_end) = paper_fig3(k, d);
+        let tau = if (k, d) == ("1e-20", "0.3") {
+            10.0
+        } else {
+            tau
+        };
+        (tau, min, sf, end, sf_end)
+    });
+    let f = find(&evaluate(tmp.path()), "Fig 3F").clone();
+    assert_eq!(f.verdict, Verdict::Differs);
+    assert!(
+        f.measured.contains("relative spread 0.500"),
+        "{}",
+        f.measured
+    );
+
+    // A summary without the end-of-window columns (an older version): 3B and S2 have no data,
+    // 3E and 3F are judged as before.
+    fig3_table(tmp.path(), &|k, d| {
+        let (tau, min, sf, _, _) = paper_fig3(k, d);
+        (tau, min, sf, None, None)
+    });
+    let c = evaluate(tmp.path());
+    assert_eq!(find(&c, "Fig 3B").verdict, Verdict::NoData);
+    assert_eq!(find(&c, "Fig S2").verdict, Verdict::NoData);
+    assert_eq!(find(&c, "Fig 3E").verdict, Verdict::Holds);
+    assert_eq!(find(&c, "Fig 3F").verdict, Verdict::Holds);
+}
+
+fn s3_table(root: &Path, loaded: [f64; 5], tail: &dyn Fn(usize, &str) -> Option<f64>) {
+    let cols = [
+        "n",
+        "mean_shape_factor_loaded_mean",
+        "mean_shape_factor_tail_mean",
+    ];
+    let mut rows = Vec::new();
+    for n in 1..=5 {
+        for d in ["0.3", "0.6", "0.9"] {
+            rows.push((
+                vec![n.to_string(), d.to_string()],
+                vec!["10".into(), loaded[n - 1].to_string(), cell(tail(n, d))],
+            ));
+        }
+    }
+    write_table(&root.join("fig4"), &[N, D], &cols, &rows);
+}
+
+#[test]
+fn s3_shape_factor_grows_with_chain_length_and_decays_as_beads_exit() {
+    let tmp = tempfile::tempdir().unwrap();
+    let loaded = [0.0, 0.03, 0.14, 0.22, 0.32];
+    // Only the sparse axon drains within the run; its tail SF is a fraction of the loaded one.
+    let drains = |n: usize, d: &str| (d == "0.3").then(|| [0.0, 0.01, 0.05, 0.1, 0.1][n - 1]);
+    s3_table(tmp.path(), loaded, &drains);
+    let x = find(&evaluate(tmp.path()), "Fig S3").clone();
+    assert_eq!(x.verdict, Verdict::Holds, "{}", x.measured);
+    assert!(
+        x.measured
+            .contains("φ 0.3: loaded SF N=1..5 0.000, 0.030, 0.140, 0.220, 0.320; tail/loaded N=2..5 0.33, 0.36, 0.45, 0.31"),
+        "{}",
+        x.measured
+    );
+    assert!(x
+        .measured
+        .contains("φ 0.9: loaded SF N=1..5 0.000, 0.030, 0.140, 0.220, 0.320; tail/loaded N=2..5 no tail, no tail, no tail, no tail"));
+    // N = 5 keeps its shape as it drains (0.30/0.32 > 0.8): differs.
+    s3_table(tmp.path(), loaded, &|n, d| {
+        if (n, d) == (5, "0.3") {
+            Some(0.3)
+        } else {
+            drains(n, d)
+        }
+    });
+    assert_eq!(
+        find(&evaluate(tmp.path()), "Fig S3").verdict,
+        Verdict::Differs
+    );
+    // Not rising in N (N = 4 above N = 5): differs.
+    s3_table(tmp.path(), [0.0, 0.03, 0.14, 0.33, 0.32], &drains);
+    assert_eq!(
+        find(&evaluate(tmp.path()), "Fig S3").verdict,
+        Verdict::Differs
+    );
+    // No axon drained: the decay cannot be seen, no data.
+    s3_table(tmp.path(), loaded, &|_, _| None);
+    assert_eq!(
+        find(&evaluate(tmp.path()), "Fig S3").verdict,
+        Verdict::NoData
+    );
+}
+
+#[test]
+fn fig6c_elongated_chains_stall_for_a_shorter_time() {
+    let tmp = tempfile::tempdir().unwrap();
+    let keys = [N, "lifecycle.fission_rate_per_s"];
+    let cols = ["n", "stalled_s_mean", "min_mean_abs_vx_mean"];
+    let write = |s5: Option<f64>, s1: f64| {
+        let rows = vec![
+            (
+                vec!["5".into(), "0.0".into()],
+                vec!["10".into(), cell(s5), "0.4".into()],
+            ),
+            (
+                vec!["5".into(), "1.0".into()],
+                vec!["10".into(), "20".into(), "0.2".into()],
+            ),
+            (
+                vec!["1".into(), "0.0".into()],
+                vec!["10".into(), s1.to_string(), "0.1".into()],
+            ),
+        ];
+        write_table(&tmp.path().join("fig6"), &keys, &cols, &rows);
+    };
+    write(Some(4.0), 9.0);
+    let x = find(&evaluate(tmp.path()), "Fig 6C").clone();
+    assert_eq!(x.verdict, Verdict::Holds, "{}", x.measured);
+    assert_eq!(
+        x.measured,
+        "N=5: stalled 4.000 s (min ⟨|v_x|⟩ 0.400 v0); N=1: stalled 9.000 s (min ⟨|v_x|⟩ 0.100 v0)"
+    );
+    write(Some(12.0), 9.0);
+    assert_eq!(
+        find(&evaluate(tmp.path()), "Fig 6C").verdict,
+        Verdict::Differs
+    );
+    write(None, 9.0);
+    assert_eq!(
+        find(&evaluate(tmp.path()), "Fig 6C").verdict,
+        Verdict::NoData
     );
 }

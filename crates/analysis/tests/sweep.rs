@@ -1,7 +1,9 @@
 //! Aggregation of sweep directories: conditions.csv, conditions_summary.csv, aggregate/ and
 //! sweep_summary.json from synthetic run directories, and the loaded-window minimum.
 
-use axonjam_analysis::sweep::{aggregate, loaded_order, run_target_beads};
+use axonjam_analysis::sweep::{
+    aggregate, late_window, loaded_order, run_target_beads, stalled_time, LateWindow, END_WINDOW_S,
+};
 use axonjam_io::results::summary_stat_columns;
 use axonjam_io::sweep::{record_failure, Plan, SweepSpec};
 use std::fs;
@@ -121,6 +123,11 @@ fn aggregation_of_known_series() {
         "min_nematic_order_loaded",
         "t_min_nematic_order_loaded_s",
         "shape_factor_at_min_nematic_loaded",
+        "nematic_order_end_loaded",
+        "shape_factor_end_loaded",
+        "mean_shape_factor_loaded",
+        "mean_shape_factor_tail",
+        "stalled_s",
         "max_dilation",
         "min_mean_abs_vx",
         "exits_back",
@@ -341,6 +348,14 @@ fn loaded_minimum_is_aggregated_from_existing_run_directories() {
     );
     // Scaled by 0.5, the loaded samples are 0.475, 0.46, 0.44, 0.44: minimum 0.44 at t = 0.2.
     assert_eq!(rows[1][col(&h, "min_nematic_order_loaded")], "0.44");
+    // The whole loaded window (0.1 … 0.25 s) lies within END_WINDOW_S of its end: the end S_x
+    // is the mean of 0.95, 0.92, 0.88, 0.88; the tail (0.3, 0.35 s) has SF 0.1, 0.05. No
+    // mean_abs_vx column: no stalled time.
+    let num = |r: usize, name: &str| rows[r][col(&h, name)].parse::<f64>().unwrap();
+    assert!((num(0, "nematic_order_end_loaded") - 0.9075).abs() < 1e-12);
+    assert!((num(0, "shape_factor_end_loaded") - 0.31).abs() < 1e-12);
+    assert!((num(0, "mean_shape_factor_tail") - 0.075).abs() < 1e-12);
+    assert_eq!(rows[0][col(&h, "stalled_s")], "");
 
     let (h, rows) = read_csv(&d.join("conditions_summary.csv"));
     for c in summary_stat_columns() {
@@ -449,4 +464,87 @@ fn the_relieved_fraction_counts_only_runs_that_jammed() {
     // 1 of the 2 jammed runs relieved (not 1 of 4).
     assert_eq!(cell("relieved_fraction"), "0.5");
     assert_eq!(cell("relief_time_mean_s"), "2.0");
+}
+
+// ---------------------------------------------------------------------------------------------
+// The end of the loaded window, the draining tail and the time stalled
+// ---------------------------------------------------------------------------------------------
+
+/// N = 80 (window n_beads ≥ 40), samples every 0.5 s: filling to t = 1, loaded t = 1 … 7, the
+/// order lost at t = 3 (0.5) and back to 0.8 from t = 5, draining from t = 7.5, empty at t = 9
+/// (empty cells, and the 0.0 speed an older version wrote there). ⟨|v_x|⟩ (in v0) is below
+/// 0.95 at t = 2 … 4.5: 6 intervals of 0.5 s.
+const LATE: [(f64, f64, &str, &str, &str); 19] = [
+    (0.0, 10.0, "1", "0.4", "1"),
+    (0.5, 30.0, "1", "0.4", "1"),
+    (1.0, 60.0, "1", "0.4", "1"),
+    (1.5, 80.0, "1", "0.4", "0.96"),
+    (2.0, 80.0, "0.9", "0.35", "0.9"),
+    (2.5, 80.0, "0.7", "0.3", "0.5"),
+    (3.0, 80.0, "0.5", "0.3", "0.3"),
+    (3.5, 80.0, "0.5", "0.3", "0.3"),
+    (4.0, 80.0, "0.6", "0.3", "0.5"),
+    (4.5, 80.0, "0.7", "0.3", "0.94"),
+    (5.0, 80.0, "0.8", "0.32", "0.96"),
+    (5.5, 80.0, "0.8", "0.32", "1"),
+    (6.0, 80.0, "0.8", "0.32", "1"),
+    (6.5, 80.0, "0.8", "0.32", "1"),
+    (7.0, 60.0, "0.8", "0.32", "1"),
+    (7.5, 30.0, "0.2", "0.2", "1"),
+    (8.0, 20.0, "0.1", "0.1", "1"),
+    (8.5, 5.0, "0.0", "0.0", "1"),
+    (9.0, 0.0, "", "", "0.0"),
+];
+
+fn late_series() -> (Vec<String>, Vec<Vec<Option<f64>>>) {
+    let mut text = String::from("t_s,n_beads,nematic_order,shape_factor,mean_abs_vx\n");
+    for (t, n, s, sf, v) in LATE {
+        text.push_str(&format!("{t},{n},{s},{sf},{v}\n"));
+    }
+    rows_of(&text)
+}
+
+#[test]
+fn end_of_the_loaded_window_and_draining_tail_of_a_known_series() {
+    assert_eq!(END_WINDOW_S, 2.0);
+    let (h, rows) = late_series();
+    let l = loaded_order(&h, &rows, Some(80)).unwrap();
+    assert_eq!((l.min_beads, l.min_nematic_order), (40.0, Some(0.5)));
+    let w = late_window(&h, &rows, l.min_beads);
+    // End: t = 5 … 7 (the last loaded sample, 7, minus 2 s), S_x 0.8, SF 0.32 throughout.
+    assert!((w.nematic_order_end.unwrap() - 0.8).abs() < 1e-12, "{w:?}");
+    assert!((w.shape_factor_end.unwrap() - 0.32).abs() < 1e-12, "{w:?}");
+    // Loaded window t = 1 … 7: 13 samples, SF sum 0.4·2 + 0.35 + 0.3·5 + 0.32·5 = 4.25.
+    assert!(
+        (w.shape_factor_mean.unwrap() - 4.25 / 13.0).abs() < 1e-12,
+        "{w:?}"
+    );
+    // Tail t = 7.5 … 8.5 (t = 9 has no beads): SF 0.2, 0.1, 0.0.
+    assert!((w.shape_factor_tail.unwrap() - 0.1).abs() < 1e-12, "{w:?}");
+    // Never drained: the run ends loaded, no tail.
+    let loaded_to_the_end: Vec<_> = rows[..15].to_vec();
+    assert_eq!(
+        late_window(&h, &loaded_to_the_end, 40.0).shape_factor_tail,
+        None
+    );
+    // No loaded sample, or no n_beads column: nothing, not 0.
+    assert_eq!(late_window(&h, &rows, 100.0), LateWindow::default());
+    let (h2, r2) = rows_of("t_s,nematic_order\n0.0,1\n");
+    assert_eq!(late_window(&h2, &r2, 1.0), LateWindow::default());
+}
+
+#[test]
+fn time_stalled_of_a_known_series() {
+    let (h, rows) = late_series();
+    // Below 0.95 at t = 2, 2.5, 3, 3.5, 4, 4.5; the empty axon at t = 9 (speed 0.0) is not a
+    // stall, nor is the t = 0 sample.
+    assert!((stalled_time(&h, &rows, 0.95).unwrap() - 3.0).abs() < 1e-12);
+    // A lower threshold: only t = 3 and 3.5.
+    assert!((stalled_time(&h, &rows, 0.4).unwrap() - 1.0).abs() < 1e-12);
+    assert_eq!(stalled_time(&h, &rows, 0.0), Some(0.0));
+    // Uneven intervals count by their length: (0, 0.3] stalled, (0.3, 1.0] stalled.
+    let (h3, r3) = rows_of("t_s,n_beads,mean_abs_vx\n0,5,0.1\n0.3,5,0.5\n1.0,5,0.2\n1.1,5,1\n");
+    assert!((stalled_time(&h3, &r3, 0.95).unwrap() - 1.0).abs() < 1e-12);
+    let (h2, r2) = rows_of("t_s,n_beads\n0.0,1\n");
+    assert_eq!(stalled_time(&h2, &r2, 0.95), None);
 }

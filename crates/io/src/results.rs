@@ -517,6 +517,24 @@ pub struct RunConditions {
     pub t_min_nematic_order_loaded_s: Option<f64>,
     #[serde(with = "cell::opt_f64")]
     pub shape_factor_at_min_nematic_loaded: Option<f64>,
+    /// Mean S_x over the end of the loaded window (its samples within 2 s,
+    /// `axonjam_analysis::sweep::END_WINDOW_S`, of its last one): the order the run recovered, or kept, before its axon drained or it ended.
+    #[serde(with = "cell::opt_f64")]
+    pub nematic_order_end_loaded: Option<f64>,
+    /// Mean SF over the same samples.
+    #[serde(with = "cell::opt_f64")]
+    pub shape_factor_end_loaded: Option<f64>,
+    /// Mean SF over the whole loaded window.
+    #[serde(with = "cell::opt_f64")]
+    pub mean_shape_factor_loaded: Option<f64>,
+    /// Mean SF over the draining tail: the samples with beads after the last loaded one
+    /// (empty: the axon never drained below the window within the run).
+    #[serde(with = "cell::opt_f64")]
+    pub mean_shape_factor_tail: Option<f64>,
+    /// Time after t = 0 with ⟨|v_x|⟩ below the relief threshold (0.95 v0), summed over the
+    /// sample intervals: the period of stalling, at most t_max (never censored).
+    #[serde(with = "cell::opt_f64")]
+    pub stalled_s: Option<f64>,
     #[serde(with = "cell::opt_f64")]
     pub max_dilation: Option<f64>,
     #[serde(with = "cell::opt_f64")]
@@ -601,15 +619,30 @@ pub mod stat {
     pub const SHAPE_FACTOR_AT_MIN_NEMATIC: Stat = stat!(shape_factor_at_min_nematic);
     pub const SHAPE_FACTOR_AT_MIN_NEMATIC_LOADED: Stat = stat!(shape_factor_at_min_nematic_loaded);
     pub const MAX_DILATION: Stat = stat!(max_dilation);
+    /// Over the end of the loaded window (the order and shape recovered or kept).
+    pub const NEMATIC_ORDER_END_LOADED: Stat = stat!(nematic_order_end_loaded);
+    pub const SHAPE_FACTOR_END_LOADED: Stat = stat!(shape_factor_end_loaded);
+    /// Time means of SF over the loaded window and over the draining tail.
+    pub const MEAN_SHAPE_FACTOR_LOADED: Stat = stat!(mean_shape_factor_loaded);
+    pub const MEAN_SHAPE_FACTOR_TAIL: Stat = stat!(mean_shape_factor_tail);
+    /// The period of stalling and its depth (the minimum of ⟨|v_x|⟩, in v0).
+    pub const STALLED_S: Stat = stat!(stalled_s);
+    pub const MIN_MEAN_ABS_VX: Stat = stat!(min_mean_abs_vx);
 }
 
 /// The statistics of `conditions_summary.csv`, in file order.
-pub const SUMMARY_STATS: [Stat; 5] = [
+pub const SUMMARY_STATS: [Stat; 11] = [
     stat::MIN_NEMATIC_ORDER,
     stat::MIN_NEMATIC_ORDER_LOADED,
     stat::SHAPE_FACTOR_AT_MIN_NEMATIC,
     stat::SHAPE_FACTOR_AT_MIN_NEMATIC_LOADED,
     stat::MAX_DILATION,
+    stat::NEMATIC_ORDER_END_LOADED,
+    stat::SHAPE_FACTOR_END_LOADED,
+    stat::MEAN_SHAPE_FACTOR_LOADED,
+    stat::MEAN_SHAPE_FACTOR_TAIL,
+    stat::STALLED_S,
+    stat::MIN_MEAN_ABS_VX,
 ];
 
 /// The relief columns of `conditions_summary.csv`, after `point` and the axes.

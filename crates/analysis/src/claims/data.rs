@@ -64,6 +64,20 @@ pub struct PointStats {
     /// SF at the loaded-window minimum of S_x, mean over replicates.
     pub shape_factor_loaded_mean: Option<f64>,
     pub max_dilation_mean: Option<f64>,
+    /// Mean S_x over the end of the loaded window (`nematic_order_end_loaded`), mean over
+    /// replicates.
+    pub nematic_end_loaded_mean: Option<f64>,
+    /// Mean SF over the end of the loaded window (`shape_factor_end_loaded`).
+    pub shape_factor_end_loaded_mean: Option<f64>,
+    /// Time mean of SF over the loaded window (`mean_shape_factor_loaded`).
+    pub shape_factor_over_loaded_mean: Option<f64>,
+    /// Time mean of SF over the draining tail (`mean_shape_factor_tail`), over the replicates
+    /// that drained.
+    pub shape_factor_over_tail_mean: Option<f64>,
+    /// Time stalled below 0.95 v0 (`stalled_s`).
+    pub stalled_mean_s: Option<f64>,
+    /// Minimum of ⟨|v_x|⟩ in v0 (`min_mean_abs_vx`).
+    pub min_speed_mean: Option<f64>,
     pub t_max_s: f64,
 }
 
@@ -259,6 +273,12 @@ fn point_stats(axes: &[String], row: PointRow<PointConditions>, t_max_s: f64) ->
         shape_factor_mean: mean(stat::SHAPE_FACTOR_AT_MIN_NEMATIC),
         shape_factor_loaded_mean: mean(stat::SHAPE_FACTOR_AT_MIN_NEMATIC_LOADED),
         max_dilation_mean: mean(stat::MAX_DILATION),
+        nematic_end_loaded_mean: mean(stat::NEMATIC_ORDER_END_LOADED),
+        shape_factor_end_loaded_mean: mean(stat::SHAPE_FACTOR_END_LOADED),
+        shape_factor_over_loaded_mean: mean(stat::MEAN_SHAPE_FACTOR_LOADED),
+        shape_factor_over_tail_mean: mean(stat::MEAN_SHAPE_FACTOR_TAIL),
+        stalled_mean_s: mean(stat::STALLED_S),
+        min_speed_mean: mean(stat::MIN_MEAN_ABS_VX),
         t_max_s,
     }
 }

@@ -6,8 +6,8 @@ use super::data::{
     close, no_summary, PointStats, Preset, CHAIN, DENS, DENSITY, FISSION, FUSION, STIFFNESS,
 };
 use super::rules::{
-    Verdict, DILATION_N1, DILATION_N5, LATE_T_S, ORDER_KEPT, ORDER_SPREAD, RATIO_RANGE, SF_SPREAD,
-    TREND_TAU,
+    Verdict, DILATION_N1, DILATION_N5, LATE_T_S, ORDER_KEPT, ORDER_RECOVERED, ORDER_SPREAD,
+    RATIO_RANGE, SF_DECAY, SF_NEAR, SF_SPREAD, SF_STRAIGHT_N5, TAU_SIMILAR, TREND_TAU,
 };
 use super::stats::{kendall_tau, sigmoid_check, spread, strictly_increasing};
 use axonjam_io::column;
@@ -539,6 +539,293 @@ pub fn deformable_relief(ps: &[&Preset]) -> Judged {
         (Some(x), Some(y)) => Verdict::of(y > x),
         (Some(_), None) if never(b) => Verdict::Differs,
         (None, Some(_)) if never(a) => Verdict::Holds,
+        _ => Verdict::NoData,
+    };
+    Judged::new(m, verdict)
+}
+
+// --- Fig 3B, 3E, 3F, 6C, S2, S3: a statistic of the condition means, then its threshold ---
+
+/// The k_b,mito values of Fig 3, rigid last.
+const KB: [f64; 3] = [1e-21, 1e-20, 1e-19];
+
+/// Fig 3B, S2: how much order came back after the loaded minimum: end S_x − loaded min S_x.
+pub fn order_recovery(end: f64, min: f64) -> f64 {
+    end - min
+}
+
+/// How far a condition's nematic order came back by the end of its loaded window.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Recovery {
+    /// End S_x ≥ [`ORDER_KEPT`]: back to ≈ 1 (or never lost).
+    Full,
+    /// Below that, but at least [`ORDER_RECOVERED`] above the loaded minimum.
+    Partial,
+    /// Less than [`ORDER_RECOVERED`] above the minimum: stays low.
+    Low,
+}
+
+impl Recovery {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Recovery::Full => "recovers",
+            Recovery::Partial => "partly",
+            Recovery::Low => "stays low",
+        }
+    }
+}
+
+/// The [`Recovery`] of a condition from its mean end S_x and mean loaded min S_x.
+pub fn recovery_class(end: f64, min: f64) -> Recovery {
+    if end >= ORDER_KEPT {
+        Recovery::Full
+    } else if order_recovery(end, min) >= ORDER_RECOVERED {
+        Recovery::Partial
+    } else {
+        Recovery::Low
+    }
+}
+
+/// Fig 3F: (max − min)/max of positive values (0 for one value; `None` for none or max ≤ 0).
+pub fn relative_spread(xs: &[f64]) -> Option<f64> {
+    let max = xs.iter().copied().reduce(f64::max)?;
+    let min = xs.iter().copied().reduce(f64::min)?;
+    (max > 0.0).then(|| (max - min) / max)
+}
+
+/// Fig S3: the draining tail's SF over the loaded window's (`None` unless the loaded SF > 0).
+pub fn sf_decay_ratio(tail: f64, loaded: f64) -> Option<f64> {
+    (loaded > 0.0).then(|| tail / loaded)
+}
+
+/// "S_x end 0.950 (loaded min 0.700, +0.250: recovers)".
+fn recovery_text(p: &PointStats) -> (String, Option<Recovery>) {
+    match (p.nematic_end_loaded_mean, p.min_nematic_loaded_mean) {
+        (Some(e), Some(m)) => {
+            let c = recovery_class(e, m);
+            (
+                format!(
+                    "S_x end {e:.3} (loaded min {m:.3}, {:+.3}: {})",
+                    order_recovery(e, m),
+                    c.as_str()
+                ),
+                Some(c),
+            )
+        }
+        (e, m) => (format!("S_x end {} (loaded min {})", f2(e), f2(m)), None),
+    }
+}
+
+/// Fig 3B: at 0.9 φmax, k_b = 1e-19 recovers S_x ≈ 1 ([`Recovery::Full`]), 1e-20 partly,
+/// 1e-21 stays low.
+pub fn order_recovery_by_stiffness(ps: &[&Preset]) -> Judged {
+    let p = ps[0];
+    let want = [Recovery::Low, Recovery::Partial, Recovery::Full];
+    let mut parts = Vec::new();
+    let mut got = Vec::new();
+    for kb in KB {
+        let Some(pt) = p.find(&[(STIFFNESS, kb), (DENSITY, 0.9)]) else {
+            parts.push(format!("{kb:e}: —"));
+            got.push(None);
+            continue;
+        };
+        let (text, class) = recovery_text(pt);
+        parts.push(format!("{kb:e}: {text}"));
+        got.push(class);
+    }
+    let verdict = if got.iter().any(|c| c.is_none()) {
+        Verdict::NoData
+    } else {
+        Verdict::of(got.iter().zip(want).all(|(c, w)| *c == Some(w)))
+    };
+    Judged::new(parts.join("; "), verdict)
+}
+
+/// Fig 3E: at every density, SF at the loaded min S_x of k_b = 1e-19 within [`SF_NEAR`] of
+/// [`SF_STRAIGHT_N5`], and that of 1e-21 below both the band and the rigid chains'.
+pub fn shape_factor_by_stiffness(ps: &[&Preset]) -> Judged {
+    let p = ps[0];
+    let mut parts = Vec::new();
+    let mut ok = true;
+    let mut missing = false;
+    for d in DENS {
+        let sf = |kb: f64| {
+            p.find(&[(STIFFNESS, kb), (DENSITY, d)])
+                .and_then(|x| x.shape_factor_loaded_mean)
+        };
+        let v: Vec<Option<f64>> = KB.iter().map(|&kb| sf(kb)).collect();
+        parts.push(format!(
+            "φ {d}: SF k_b 1e-21, 1e-20, 1e-19 {}",
+            v.iter().map(|x| f2(*x)).collect::<Vec<_>>().join(", ")
+        ));
+        match (v[0], v[2]) {
+            (Some(flex), Some(rigid)) => {
+                ok &= (rigid - SF_STRAIGHT_N5).abs() <= SF_NEAR
+                    && flex < SF_STRAIGHT_N5 - SF_NEAR
+                    && flex < rigid;
+            }
+            _ => missing = true,
+        }
+    }
+    let verdict = if missing {
+        Verdict::NoData
+    } else {
+        Verdict::of(ok)
+    };
+    Judged::new(parts.join("; "), verdict)
+}
+
+/// Fig 3F: the relative spread of τ_c over k_b at 0.3 φmax at most [`TAU_SIMILAR`]; at 0.6 and
+/// 0.9 φmax τ_c(1e-19) below (1 − [`TAU_SIMILAR`]) × the smaller τ_c of 1e-20 and 1e-21.
+pub fn relief_by_stiffness(ps: &[&Preset]) -> Judged {
+    let p = ps[0];
+    let mut parts = Vec::new();
+    let mut ok = true;
+    let mut missing = false;
+    for d in DENS {
+        let pts: Vec<Option<&PointStats>> = KB
+            .iter()
+            .map(|&kb| p.find(&[(STIFFNESS, kb), (DENSITY, d)]))
+            .collect();
+        let tc: Vec<Option<f64>> = pts
+            .iter()
+            .map(|x| x.and_then(|x| x.censored_relief_s()))
+            .collect();
+        let per = KB
+            .iter()
+            .zip(&pts)
+            .map(|(kb, x)| {
+                format!(
+                    "{kb:e} {}",
+                    x.map(|x| x.relief_text()).unwrap_or("—".into())
+                )
+            })
+            .collect::<Vec<_>>()
+            .join(", ");
+        if tc.iter().any(|x| x.is_none()) {
+            missing = true;
+            parts.push(format!("φ {d}: {per}"));
+            continue;
+        }
+        let tc: Vec<f64> = tc.into_iter().flatten().collect();
+        if d == DENS[0] {
+            let sp = relative_spread(&tc);
+            ok &= sp.is_some_and(|s| s <= TAU_SIMILAR);
+            parts.push(format!("φ {d}: relative spread {}; {per}", f2(sp)));
+        } else {
+            let flex = tc[0].min(tc[1]);
+            ok &= tc[2] < (1.0 - TAU_SIMILAR) * flex;
+            parts.push(format!(
+                "φ {d}: τ_c(1e-19)/min(τ_c(1e-20), τ_c(1e-21)) {}; {per}",
+                f2((flex > 0.0).then(|| tc[2] / flex))
+            ));
+        }
+    }
+    let verdict = if missing {
+        Verdict::NoData
+    } else {
+        Verdict::of(ok)
+    };
+    Judged::new(parts.join("; "), verdict)
+}
+
+/// Fig S2: at 0.3 φmax, k_b = 1e-19 and 1e-20 recover their initial morphology (end S_x ≥
+/// [`ORDER_KEPT`] and end SF within [`SF_NEAR`] of [`SF_STRAIGHT_N5`]); 1e-21 only partly (not
+/// that, but its order recovery [`Recovery::Partial`] or better).
+pub fn morphology_recovery_sparse(ps: &[&Preset]) -> Judged {
+    let p = ps[0];
+    let mut parts = Vec::new();
+    let mut full = Vec::new();
+    for kb in KB {
+        let Some(pt) = p.find(&[(STIFFNESS, kb), (DENSITY, 0.3)]) else {
+            parts.push(format!("{kb:e}: —"));
+            full.push(None);
+            continue;
+        };
+        let (text, class) = recovery_text(pt);
+        let sf = pt.shape_factor_end_loaded_mean;
+        parts.push(format!("{kb:e}: {text}, SF end {}", f2(sf)));
+        full.push(class.zip(sf).map(|(c, sf)| {
+            (
+                c == Recovery::Full && (sf - SF_STRAIGHT_N5).abs() <= SF_NEAR,
+                c,
+            )
+        }));
+    }
+    let verdict = match full[..] {
+        [Some((flex, c)), Some((mid, _)), Some((rigid, _))] => {
+            Verdict::of(rigid && mid && !flex && c != Recovery::Low)
+        }
+        _ => Verdict::NoData,
+    };
+    Judged::new(parts.join("; "), verdict)
+}
+
+/// Fig S3: at every density the loaded window's time-mean SF strictly rising in N = 1..5; and
+/// for N ≥ 2, wherever the axon drained (a tail SF exists), the tail SF at most
+/// (1 − [`SF_DECAY`]) × the loaded one ([`sf_decay_ratio`]); no tail anywhere is no data.
+pub fn shape_factor_course_by_chain_length(ps: &[&Preset]) -> Judged {
+    let p = ps[0];
+    let mut parts = Vec::new();
+    let (mut rising, mut decays, mut missing, mut tails) = (true, true, false, 0);
+    for d in DENS {
+        let pts: Vec<Option<&PointStats>> = (1..=5)
+            .map(|n| p.find(&[(CHAIN, n as f64), (DENSITY, d)]))
+            .collect();
+        let sf: Vec<Option<f64>> = pts
+            .iter()
+            .map(|x| x.and_then(|x| x.shape_factor_over_loaded_mean))
+            .collect();
+        if sf.iter().any(|x| x.is_none()) {
+            missing = true;
+        } else {
+            rising &= strictly_increasing(&sf.iter().flatten().copied().collect::<Vec<_>>());
+        }
+        let mut ratios = Vec::new();
+        for x in pts.iter().skip(1) {
+            let r = x.and_then(|x| {
+                sf_decay_ratio(
+                    x.shape_factor_over_tail_mean?,
+                    x.shape_factor_over_loaded_mean?,
+                )
+            });
+            if let Some(r) = r {
+                tails += 1;
+                decays &= r <= 1.0 - SF_DECAY;
+            }
+            ratios.push(r.map_or("no tail".into(), |r| format!("{r:.2}")));
+        }
+        parts.push(format!(
+            "φ {d}: loaded SF N=1..5 {}; tail/loaded N=2..5 {}",
+            sf.iter().map(|x| f2(*x)).collect::<Vec<_>>().join(", "),
+            ratios.join(", ")
+        ));
+    }
+    let verdict = if missing || tails == 0 {
+        Verdict::NoData
+    } else {
+        Verdict::of(rising && decays)
+    };
+    Judged::new(parts.join("; "), verdict)
+}
+
+/// Fig 6C: N = 5 (no fission) stalls for a shorter time below 0.95 v0 than N = 1; the depth of
+/// the stall (min ⟨|v_x|⟩) is printed.
+pub fn deformable_speed_recovery(ps: &[&Preset]) -> Judged {
+    let p = ps[0];
+    let (Some(a), Some(b)) = fig6_pair(p) else {
+        return Judged::no_data(no_summary(&p.name));
+    };
+    let text = |x: &PointStats| {
+        format!(
+            "stalled {} s (min ⟨|v_x|⟩ {} v0)",
+            f2(x.stalled_mean_s),
+            f2(x.min_speed_mean)
+        )
+    };
+    let m = format!("N=5: {}; N=1: {}", text(a), text(b));
+    let verdict = match (a.stalled_mean_s, b.stalled_mean_s) {
+        (Some(x), Some(y)) => Verdict::of(x < y),
         _ => Verdict::NoData,
     };
     Judged::new(m, verdict)

@@ -22,11 +22,14 @@ mod spec;
 mod stats;
 
 pub use data::{load_all, load_preset, PointStats, Preset, DEFAULT_T_MAX_S, PRESETS};
-pub use judges::{Judge, Judged};
+pub use judges::{
+    order_recovery, recovery_class, relative_spread, sf_decay_ratio, Judge, Judged, Recovery,
+};
 pub use report::{leaked_runs, protocol_rows, report, write_report, ProtocolRow, REPORT_FILE};
 pub use rules::{
-    Verdict, DILATION_N1, DILATION_N5, FRAGMENTED, LATE_T_S, ORDER_KEPT, ORDER_SPREAD, RATIO_RANGE,
-    SF_SPREAD, SIGMOID_R2, SIGMOID_STEP_SE, TREND_TAU,
+    Verdict, DILATION_N1, DILATION_N5, FRAGMENTED, LATE_T_S, ORDER_KEPT, ORDER_RECOVERED,
+    ORDER_SPREAD, RATIO_RANGE, SF_DECAY, SF_NEAR, SF_SPREAD, SF_STRAIGHT_N5, SIGMOID_R2,
+    SIGMOID_STEP_SE, TAU_SIMILAR, TREND_TAU,
 };
 pub use spec::{claim_specs, evaluate, Claim, ClaimSpec};
 pub use stats::{kendall_tau, sigmoid_check, SigmoidCheck};

@@ -28,6 +28,21 @@ pub const SIGMOID_R2: f64 = 0.8;
 /// standard errors of the condition means (≈ 2 standard errors of a difference of two means),
 /// else the "sigmoid" is fitted noise.
 pub const SIGMOID_STEP_SE: f64 = 3.0;
+/// Fig 3B, S2: the end-of-window S_x at least this above the loaded minimum is a (partial)
+/// recovery of order; less is "stays low". The end S_x is the mean over the last 2 s of the
+/// loaded window (`nematic_order_end_loaded`); at least [`ORDER_KEPT`] is "recovers ≈ 1".
+pub const ORDER_RECOVERED: f64 = 0.1;
+/// Fig 3E, S2: the shape factor of an unperturbed 5-bead chain (the paper: "The initial shape
+/// factor of an unperturbed chain of length 5 is 0.4").
+pub const SF_STRAIGHT_N5: f64 = 0.4;
+/// Fig 3E, S2: "SF ≈ 0.4" is within this of [`SF_STRAIGHT_N5`].
+pub const SF_NEAR: f64 = 0.05;
+/// Fig 3F: relief times "similar" = relative spread (max − min)/max of τ_c at most this;
+/// "shorter" = τ_c below (1 − this) times the other's.
+pub const TAU_SIMILAR: f64 = 0.2;
+/// Fig S3: SF "decays as beads exit" = the draining tail's mean SF at most (1 − this) times
+/// the loaded window's.
+pub const SF_DECAY: f64 = 0.2;
 
 /// The verdict of one claim.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

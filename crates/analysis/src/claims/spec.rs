@@ -6,8 +6,9 @@
 use super::data::{load_all, no_summary, Preset, FISSION, FUSION, STIFFNESS};
 use super::judges::{self, Judge, Judged};
 use super::rules::{
-    Verdict, DILATION_N1, DILATION_N5, FRAGMENTED, LATE_T_S, ORDER_KEPT, ORDER_SPREAD, RATIO_RANGE,
-    SF_SPREAD, SIGMOID_R2, SIGMOID_STEP_SE, TREND_TAU,
+    Verdict, DILATION_N1, DILATION_N5, FRAGMENTED, LATE_T_S, ORDER_KEPT, ORDER_RECOVERED,
+    ORDER_SPREAD, RATIO_RANGE, SF_DECAY, SF_NEAR, SF_SPREAD, SF_STRAIGHT_N5, SIGMOID_R2,
+    SIGMOID_STEP_SE, TAU_SIMILAR, TREND_TAU,
 };
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -108,6 +109,19 @@ pub fn claim_specs() -> Vec<ClaimSpec> {
         ),
         // --- Fig 3 ---
         row(
+            "Fig 3B",
+            "at 0.9 φmax S_x recovers ≈ 1 for k_b = 1e-19 N·m², partly for 1e-20, stays low for \
+             1e-21",
+            format!(
+                "S_x end = mean S_x over the last 2 s of the loaded window, recovery = S_x end − \
+                 loaded min S_x (condition means): 1e-19 S_x end ≥ {ORDER_KEPT}; 1e-20 S_x end < \
+                 {ORDER_KEPT} and recovery ≥ {ORDER_RECOVERED}; 1e-21 S_x end < {ORDER_KEPT} \
+                 and recovery < {ORDER_RECOVERED}"
+            ),
+            &["fig3"],
+            Box::new(judges::order_recovery_by_stiffness),
+        ),
+        row(
             "Fig 3C",
             "stiff chains (k_b = 1e-19 N·m²) keep S_x ≈ 1",
             format!("loaded min S_x (mean) > {ORDER_KEPT} at every density"),
@@ -120,6 +134,40 @@ pub fn claim_specs() -> Vec<ClaimSpec> {
             "loaded min S_x: (1e-21, 0.9 φmax) < (1e-21, 0.3 φmax) and < (1e-19, 0.9 φmax)",
             &["fig3"],
             Box::new(judges::flexible_lose_order),
+        ),
+        row(
+            "Fig 3E",
+            "SF at min S_x stays ≈ 0.4 for rigid chains, drops for flexible ones",
+            format!(
+                "SF at the loaded min S_x at every density: k_b = 1e-19 within {SF_NEAR} of \
+                 {SF_STRAIGHT_N5} (the unperturbed 5-bead chain), 1e-21 below {:.2} and below \
+                 1e-19's",
+                SF_STRAIGHT_N5 - SF_NEAR
+            ),
+            &["fig3"],
+            Box::new(judges::shape_factor_by_stiffness),
+        ),
+        row(
+            "Fig 3F",
+            "relief time similar across k_b at 0.3 φmax, shorter for rigid chains at 0.6 and 0.9",
+            format!(
+                "0.3 φmax: (max − min)/max of τ_c over k_b ≤ {TAU_SIMILAR}; 0.6 and 0.9 φmax: \
+                 τ_c(1e-19) < {:.2} × min(τ_c(1e-20), τ_c(1e-21))",
+                1.0 - TAU_SIMILAR
+            ),
+            &["fig3"],
+            Box::new(judges::relief_by_stiffness),
+        ),
+        row(
+            "Fig S2",
+            "at 0.3 φmax k_b = 1e-19 and 1e-20 recover their initial morphology, 1e-21 partly",
+            format!(
+                "at 0.3 φmax, end = the last 2 s of the loaded window: 1e-19 and 1e-20 S_x end ≥ \
+                 {ORDER_KEPT} and SF end within {SF_NEAR} of {SF_STRAIGHT_N5}; 1e-21 not both, \
+                 but S_x end − loaded min S_x ≥ {ORDER_RECOVERED} or S_x end ≥ {ORDER_KEPT}"
+            ),
+            &["fig3"],
+            Box::new(judges::morphology_recovery_sparse),
         ),
         // --- Fig 4 ---
         row(
@@ -152,6 +200,18 @@ pub fn claim_specs() -> Vec<ClaimSpec> {
             ),
             &["fig4"],
             Box::new(judges::chain_relief_ratio),
+        ),
+        row(
+            "Fig S3",
+            "SF grows with N_chain and decays as beads exit",
+            format!(
+                "time-mean SF over the loaded window strictly increasing in N = 1..5 at every \
+                 density, and for N ≥ 2 wherever the axon drained within the run: mean SF over \
+                 the draining tail (after the loaded window) ≤ {:.2} × the loaded one",
+                1.0 - SF_DECAY
+            ),
+            &["fig4"],
+            Box::new(judges::shape_factor_course_by_chain_length),
         ),
         // --- Fig 5 ---
         row(
@@ -241,6 +301,14 @@ pub fn claim_specs() -> Vec<ClaimSpec> {
             ),
             &["fig6"],
             Box::new(judges::dilation),
+        ),
+        row(
+            "Fig 6C",
+            "deformable axon: elongated mitochondria recover their speed faster than granular ones",
+            "time stalled (⟨|v_x|⟩ < 0.95 v0 after t = 0, summed; never censored) of N = 5 without \
+             fission < that of N = 1 (condition means; the stall depth min ⟨|v_x|⟩ is printed)",
+            &["fig6"],
+            Box::new(judges::deformable_speed_recovery),
         ),
         row(
             "Fig 6D",
