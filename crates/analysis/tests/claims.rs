@@ -958,7 +958,8 @@ fn fig6c_elongated_chains_stall_for_a_shorter_time() {
     assert_eq!(x.verdict, Verdict::Holds, "{}", x.measured);
     assert_eq!(
         x.measured,
-        "N=5: stalled 4.000 s (min ⟨|v_x|⟩ 0.400 v0); N=1: stalled 9.000 s (min ⟨|v_x|⟩ 0.100 v0)"
+        "N=5: stalled 4.000 s (min ⟨|v_x|⟩ 0.400 v0); N=1: stalled 9.000 s (min ⟨|v_x|⟩ 0.100 \
+         v0); N=5 fission 1: stalled 20.000 s (min ⟨|v_x|⟩ 0.200 v0)"
     );
     write(Some(12.0), 9.0);
     assert_eq!(

@@ -810,7 +810,7 @@ pub fn shape_factor_course_by_chain_length(ps: &[&Preset]) -> Judged {
 }
 
 /// Fig 6C: N = 5 (no fission) stalls for a shorter time below 0.95 v0 than N = 1; the depth of
-/// the stall (min ⟨|v_x|⟩) is printed.
+/// the stall (min ⟨|v_x|⟩) and the N = 5 fission rates are printed.
 pub fn deformable_speed_recovery(ps: &[&Preset]) -> Judged {
     let p = ps[0];
     let (Some(a), Some(b)) = fig6_pair(p) else {
@@ -823,7 +823,12 @@ pub fn deformable_speed_recovery(ps: &[&Preset]) -> Judged {
             f2(x.min_speed_mean)
         )
     };
-    let m = format!("N=5: {}; N=1: {}", text(a), text(b));
+    let mut m = format!("N=5: {}; N=1: {}", text(a), text(b));
+    for k in [0.1, 1.0, 10.0] {
+        if let Some(x) = p.find(&[(CHAIN, 5.0), (FISSION, k)]) {
+            let _ = write!(m, "; N=5 fission {k}: {}", text(x));
+        }
+    }
     let verdict = match (a.stalled_mean_s, b.stalled_mean_s) {
         (Some(x), Some(y)) => Verdict::of(x < y),
         _ => Verdict::NoData,

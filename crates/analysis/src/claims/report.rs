@@ -188,6 +188,16 @@ pub fn report(root: &Path, header: &str) -> String {
          R² alone is a weak test, hence the step and midpoint conditions.\n\n",
     );
     s.push_str(
+        "After the minimum (Fig 3B, S2, S3): \"S_x end\" and \"SF end\" are the means over the \
+         last 2 s of the loaded window (`nematic_order_end_loaded`, `shape_factor_end_loaded`: \
+         the order and shape a run recovered, or kept, before its axon drained below the window \
+         or the run ended); \"recovery\" is S_x end − loaded min S_x; \"loaded SF\" and \
+         \"tail\" are the mean SF over the loaded window and over the draining tail after it \
+         (only runs whose axon drained within t_max have a tail). \"Stalled\" (Fig 6C) is the \
+         time after t = 0 with ⟨|v_x|⟩ < 0.95 v0 (`stalled_s`), at most t_max and so never \
+         censored.\n\n",
+    );
+    s.push_str(
         "| panel | claim of the paper | rule | measured | verdict |\n|---|---|---|---|---|\n",
     );
     for c in &claims {

@@ -163,8 +163,9 @@ pub fn claim_specs() -> Vec<ClaimSpec> {
             "at 0.3 φmax k_b = 1e-19 and 1e-20 recover their initial morphology, 1e-21 partly",
             format!(
                 "at 0.3 φmax, end = the last 2 s of the loaded window: 1e-19 and 1e-20 S_x end ≥ \
-                 {ORDER_KEPT} and SF end within {SF_NEAR} of {SF_STRAIGHT_N5}; 1e-21 not both, \
-                 but S_x end − loaded min S_x ≥ {ORDER_RECOVERED} or S_x end ≥ {ORDER_KEPT}"
+                 {ORDER_KEPT} and SF end within {SF_NEAR} of {SF_STRAIGHT_N5}; 1e-21 not so, but \
+                 recovering at least partly (S_x end ≥ {ORDER_KEPT} or S_x end − loaded min S_x \
+                 ≥ {ORDER_RECOVERED})"
             ),
             &["fig3"],
             Box::new(judges::morphology_recovery_sparse),
