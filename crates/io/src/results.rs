@@ -920,7 +920,7 @@ mod tests {
         .unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
         let line = text.lines().nth(1).unwrap();
-        assert_eq!(line, "1,0.3,far,2,7,30.0,1,0,nan,,,81,1e-19,,,,,,4,,,,,");
+        assert_eq!(line, "1,0.3,far,2,7,30.0,1,0,nan,,,81,1e-19,,,,,,,,,,,4,,,,,");
         let back = RunConditions::read_from(&path);
         assert_eq!(back.axes, axes);
         assert_eq!(back.rows[0].point, 1);
@@ -987,7 +987,9 @@ mod tests {
             ]
         );
         assert_eq!(cols[6], "min_nematic_order_mean");
-        assert_eq!(cols.last().unwrap(), "max_dilation_std");
-        assert_eq!(cols.len(), 16);
+        assert_eq!(cols[15], "max_dilation_std");
+        assert_eq!(cols[16], "nematic_order_end_loaded_mean");
+        assert_eq!(cols.last().unwrap(), "min_mean_abs_vx_std");
+        assert_eq!(cols.len(), 28);
     }
 }
