@@ -148,31 +148,44 @@ pub fn loaded_order(
     })
 }
 
-/// The end of the loaded window: its samples within this many seconds of its last one
+/// The end of the loaded window: its samples within this many seconds before the plateau ends
 /// ([`late_window`]).
 pub const END_WINDOW_S: f64 = 2.0;
+
+/// The plateau after the loaded minimum ends at the last sample holding at least this fraction
+/// of the most beads present at or after the minimum ([`late_window`]): from there on chains
+/// leave the axon bead by bead, and a chain cut short by the exit has a smaller SF whatever its
+/// morphology.
+pub const PLATEAU_FRACTION: f64 = 0.9;
 
 /// A run's order and shape after its loaded minimum ([`late_window`]); means over samples.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct LateWindow {
-    /// Mean S_x over the end of the loaded window: its samples with t ≥ t_last − [`END_WINDOW_S`],
-    /// t_last the time of its last sample (what the run recovered, or kept, before its axon
-    /// drained below the window or the run ended).
+    /// Mean S_x over the end of the plateau: the loaded samples with
+    /// t_end − [`END_WINDOW_S`] ≤ t ≤ t_end, t_end the last loaded sample at or after the
+    /// loaded minimum with n_beads ≥ [`PLATEAU_FRACTION`] × the most beads present at or after
+    /// it (what the run recovered, or kept, before its axon began to drain or the run ended).
     pub nematic_order_end: Option<f64>,
     /// Mean SF over the same samples.
     pub shape_factor_end: Option<f64>,
     /// Mean SF over the whole loaded window.
     pub shape_factor_mean: Option<f64>,
-    /// Mean SF over the draining tail: the samples after t_last with at least one bead
-    /// (`None`: the axon never drained below the window within the run).
+    /// Mean SF over the draining tail: the samples after the last loaded one with at least one
+    /// bead (`None`: the axon never drained below the window within the run).
     pub shape_factor_tail: Option<f64>,
 }
 
 /// The [`LateWindow`] of a time series (`t_s`, `n_beads`, `nematic_order`, `shape_factor`
-/// columns; `rows` as in [`loaded_order`]) for the loaded window `n_beads ≥ min_beads`
-/// ([`LoadedOrder::min_beads`]). Empty cells (no beads, no value) are left out of every mean.
-/// All `None` without the columns or without a loaded sample.
-pub fn late_window(header: &[String], rows: &[Vec<Option<f64>>], min_beads: f64) -> LateWindow {
+/// columns; `rows` as in [`loaded_order`]) for the loaded window `n_beads ≥ min_beads` and its
+/// minimum of S_x at `t_min_s` ([`LoadedOrder::min_beads`], [`LoadedOrder::t_min_s`]; `None`:
+/// the plateau is sought over the whole window). Empty cells (no beads, no value) are left out
+/// of every mean. All `None` without the columns or without a loaded sample.
+pub fn late_window(
+    header: &[String],
+    rows: &[Vec<Option<f64>>],
+    min_beads: f64,
+    t_min_s: Option<f64>,
+) -> LateWindow {
     let col = |name: &str| header.iter().position(|h| h == name);
     let (Some(ct), Some(cn)) = (
         col(column!(TimeseriesRow, t_s)),
@@ -188,15 +201,33 @@ pub fn late_window(header: &[String], rows: &[Vec<Option<f64>>], min_beads: f64)
         c.and_then(|c| r.get(c).copied().flatten())
             .filter(|x| x.is_finite())
     };
-    let loaded = |r: &Vec<Option<f64>>| cell(r, Some(cn)).is_some_and(|n| n + 1e-9 >= min_beads);
+    let t = |r: &Vec<Option<f64>>| cell(r, Some(ct));
+    let n = |r: &Vec<Option<f64>>| cell(r, Some(cn));
+    let loaded =
+        |r: &Vec<Option<f64>>| t(r).is_some() && n(r).is_some_and(|n| n + 1e-9 >= min_beads);
+    let after_min = |r: &Vec<Option<f64>>| {
+        loaded(r) && t_min_s.is_none_or(|m| t(r).is_some_and(|t| t >= m - 1e-9))
+    };
     let Some(t_last) = rows
         .iter()
         .filter(|r| loaded(r))
-        .filter_map(|r| cell(r, Some(ct)))
+        .filter_map(t)
         .reduce(f64::max)
     else {
         return LateWindow::default();
     };
+    let n_max = rows
+        .iter()
+        .filter(|r| after_min(r))
+        .filter_map(n)
+        .reduce(f64::max)
+        .unwrap_or(min_beads);
+    let t_end = rows
+        .iter()
+        .filter(|r| after_min(r) && n(r).is_some_and(|n| n + 1e-9 >= PLATEAU_FRACTION * n_max))
+        .filter_map(t)
+        .reduce(f64::max)
+        .unwrap_or(t_last);
     let mean = |keep: &dyn Fn(&Vec<Option<f64>>) -> bool, c: Option<usize>| {
         let xs: Vec<f64> = rows
             .iter()
@@ -205,12 +236,11 @@ pub fn late_window(header: &[String], rows: &[Vec<Option<f64>>], min_beads: f64)
             .collect();
         (!xs.is_empty()).then(|| xs.iter().sum::<f64>() / xs.len() as f64)
     };
-    let t = |r: &Vec<Option<f64>>| cell(r, Some(ct));
-    let end =
-        |r: &Vec<Option<f64>>| loaded(r) && t(r).is_some_and(|t| t >= t_last - END_WINDOW_S - 1e-9);
-    let tail = |r: &Vec<Option<f64>>| {
-        t(r).is_some_and(|t| t > t_last) && cell(r, Some(cn)).is_some_and(|n| n >= 1.0)
+    let end = |r: &Vec<Option<f64>>| {
+        loaded(r) && t(r).is_some_and(|t| t >= t_end - END_WINDOW_S - 1e-9 && t <= t_end + 1e-9)
     };
+    let tail =
+        |r: &Vec<Option<f64>>| t(r).is_some_and(|t| t > t_last) && n(r).is_some_and(|n| n >= 1.0);
     LateWindow {
         nematic_order_end: mean(&end, cs),
         shape_factor_end: mean(&end, csf),
@@ -505,7 +535,7 @@ pub fn aggregate(
                     run.index,
                     (
                         window.map_or_else(LateWindow::default, |w| {
-                            late_window(&raw.header, &raw.rows, w.min_beads)
+                            late_window(&raw.header, &raw.rows, w.min_beads, w.t_min_s)
                         }),
                         stalled_time(&raw.header, &raw.rows, threshold),
                     ),

@@ -3,6 +3,7 @@
 
 use axonjam_analysis::sweep::{
     aggregate, late_window, loaded_order, run_target_beads, stalled_time, LateWindow, END_WINDOW_S,
+    PLATEAU_FRACTION,
 };
 use axonjam_io::results::summary_stat_columns;
 use axonjam_io::sweep::{record_failure, Plan, SweepSpec};
@@ -471,7 +472,8 @@ fn the_relieved_fraction_counts_only_runs_that_jammed() {
 // ---------------------------------------------------------------------------------------------
 
 /// N = 80 (window n_beads ≥ 40), samples every 0.5 s: filling to t = 1, loaded t = 1 … 7, the
-/// order lost at t = 3 (0.5) and back to 0.8 from t = 5, draining from t = 7.5, empty at t = 9
+/// order lost at t = 3 (0.5) and back to 0.8 from t = 5, the plateau (n_beads ≥ 0.9 × 80 = 72
+/// after the minimum) to t = 7, draining from t = 7.5, empty at t = 9
 /// (empty cells, and the 0.0 speed an older version wrote there). ⟨|v_x|⟩ (in v0) is below
 /// 0.95 at t = 2 … 4.5: 6 intervals of 0.5 s.
 const LATE: [(f64, f64, &str, &str, &str); 19] = [
@@ -489,7 +491,7 @@ const LATE: [(f64, f64, &str, &str, &str); 19] = [
     (5.5, 80.0, "0.8", "0.32", "1"),
     (6.0, 80.0, "0.8", "0.32", "1"),
     (6.5, 80.0, "0.8", "0.32", "1"),
-    (7.0, 60.0, "0.8", "0.32", "1"),
+    (7.0, 75.0, "0.8", "0.32", "1"),
     (7.5, 30.0, "0.2", "0.2", "1"),
     (8.0, 20.0, "0.1", "0.1", "1"),
     (8.5, 5.0, "0.0", "0.0", "1"),
@@ -510,8 +512,9 @@ fn end_of_the_loaded_window_and_draining_tail_of_a_known_series() {
     let (h, rows) = late_series();
     let l = loaded_order(&h, &rows, Some(80)).unwrap();
     assert_eq!((l.min_beads, l.min_nematic_order), (40.0, Some(0.5)));
-    let w = late_window(&h, &rows, l.min_beads);
-    // End: t = 5 … 7 (the last loaded sample, 7, minus 2 s), S_x 0.8, SF 0.32 throughout.
+    assert_eq!(PLATEAU_FRACTION, 0.9);
+    let w = late_window(&h, &rows, l.min_beads, l.t_min_s);
+    // End: t = 5 … 7 (the plateau's last sample, 7, minus 2 s), S_x 0.8, SF 0.32 throughout.
     assert!((w.nematic_order_end.unwrap() - 0.8).abs() < 1e-12, "{w:?}");
     assert!((w.shape_factor_end.unwrap() - 0.32).abs() < 1e-12, "{w:?}");
     // Loaded window t = 1 … 7: 13 samples, SF sum 0.4·2 + 0.35 + 0.3·5 + 0.32·5 = 4.25.
@@ -521,16 +524,28 @@ fn end_of_the_loaded_window_and_draining_tail_of_a_known_series() {
     );
     // Tail t = 7.5 … 8.5 (t = 9 has no beads): SF 0.2, 0.1, 0.0.
     assert!((w.shape_factor_tail.unwrap() - 0.1).abs() < 1e-12, "{w:?}");
+    // Chains begin to leave at t = 6.5 (60 < 72 beads, still loaded): the plateau ends at 6,
+    // the end is t = 4 … 6 (S_x 0.6, 0.7, 0.8, 0.8, 0.8; SF 0.3, 0.3, 0.32, 0.32, 0.32), not
+    // the cut-short chains of 6.5 and 7; the tail is unchanged.
+    let mut early = rows.clone();
+    early[13][1] = Some(60.0);
+    early[14][1] = Some(50.0);
+    let e = late_window(&h, &early, 40.0, Some(3.0));
+    assert!((e.nematic_order_end.unwrap() - 0.74).abs() < 1e-12, "{e:?}");
+    assert!((e.shape_factor_end.unwrap() - 0.312).abs() < 1e-12, "{e:?}");
+    assert_eq!(e.shape_factor_tail, w.shape_factor_tail);
+    // Without the time of the minimum the plateau is sought over the whole window: the same.
+    assert_eq!(late_window(&h, &early, 40.0, None), e);
     // Never drained: the run ends loaded, no tail.
     let loaded_to_the_end: Vec<_> = rows[..15].to_vec();
     assert_eq!(
-        late_window(&h, &loaded_to_the_end, 40.0).shape_factor_tail,
+        late_window(&h, &loaded_to_the_end, 40.0, Some(3.0)).shape_factor_tail,
         None
     );
     // No loaded sample, or no n_beads column: nothing, not 0.
-    assert_eq!(late_window(&h, &rows, 100.0), LateWindow::default());
+    assert_eq!(late_window(&h, &rows, 100.0, None), LateWindow::default());
     let (h2, r2) = rows_of("t_s,nematic_order\n0.0,1\n");
-    assert_eq!(late_window(&h2, &r2, 1.0), LateWindow::default());
+    assert_eq!(late_window(&h2, &r2, 1.0, None), LateWindow::default());
 }
 
 #[test]

@@ -517,8 +517,10 @@ pub struct RunConditions {
     pub t_min_nematic_order_loaded_s: Option<f64>,
     #[serde(with = "cell::opt_f64")]
     pub shape_factor_at_min_nematic_loaded: Option<f64>,
-    /// Mean S_x over the end of the loaded window (its samples within 2 s,
-    /// `axonjam_analysis::sweep::END_WINDOW_S`, of its last one): the order the run recovered, or kept, before its axon drained or it ended.
+    /// Mean S_x over the end of the plateau after the loaded minimum (the loaded samples within
+    /// 2 s before the last one holding 90 % of the most beads present since the minimum;
+    /// `axonjam_analysis::sweep::late_window`): the order the run recovered, or kept, before
+    /// chains began to leave the axon or the run ended.
     #[serde(with = "cell::opt_f64")]
     pub nematic_order_end_loaded: Option<f64>,
     /// Mean SF over the same samples.
@@ -619,7 +621,8 @@ pub mod stat {
     pub const SHAPE_FACTOR_AT_MIN_NEMATIC: Stat = stat!(shape_factor_at_min_nematic);
     pub const SHAPE_FACTOR_AT_MIN_NEMATIC_LOADED: Stat = stat!(shape_factor_at_min_nematic_loaded);
     pub const MAX_DILATION: Stat = stat!(max_dilation);
-    /// Over the end of the loaded window (the order and shape recovered or kept).
+    /// Over the end of the plateau after the loaded minimum (the order and shape recovered or
+    /// kept).
     pub const NEMATIC_ORDER_END_LOADED: Stat = stat!(nematic_order_end_loaded);
     pub const SHAPE_FACTOR_END_LOADED: Stat = stat!(shape_factor_end_loaded);
     /// Time means of SF over the loaded window and over the draining tail.
@@ -920,7 +923,10 @@ mod tests {
         .unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
         let line = text.lines().nth(1).unwrap();
-        assert_eq!(line, "1,0.3,far,2,7,30.0,1,0,nan,,,81,1e-19,,,,,,,,,,,4,,,,,");
+        assert_eq!(
+            line,
+            "1,0.3,far,2,7,30.0,1,0,nan,,,81,1e-19,,,,,,,,,,,4,,,,,"
+        );
         let back = RunConditions::read_from(&path);
         assert_eq!(back.axes, axes);
         assert_eq!(back.rows[0].point, 1);

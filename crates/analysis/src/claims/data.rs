@@ -64,10 +64,10 @@ pub struct PointStats {
     /// SF at the loaded-window minimum of S_x, mean over replicates.
     pub shape_factor_loaded_mean: Option<f64>,
     pub max_dilation_mean: Option<f64>,
-    /// Mean S_x over the end of the loaded window (`nematic_order_end_loaded`), mean over
+    /// Mean S_x over the end of the plateau (`nematic_order_end_loaded`), mean over
     /// replicates.
     pub nematic_end_loaded_mean: Option<f64>,
-    /// Mean SF over the end of the loaded window (`shape_factor_end_loaded`).
+    /// Mean SF over the end of the plateau (`shape_factor_end_loaded`).
     pub shape_factor_end_loaded_mean: Option<f64>,
     /// Time mean of SF over the loaded window (`mean_shape_factor_loaded`).
     pub shape_factor_over_loaded_mean: Option<f64>,

@@ -189,9 +189,10 @@ pub fn report(root: &Path, header: &str) -> String {
     );
     s.push_str(
         "After the minimum (Fig 3B, S2, S3): \"S_x end\" and \"SF end\" are the means over the \
-         last 2 s of the loaded window (`nematic_order_end_loaded`, `shape_factor_end_loaded`: \
-         the order and shape a run recovered, or kept, before its axon drained below the window \
-         or the run ended); \"recovery\" is S_x end − loaded min S_x; \"loaded SF\" and \
+         last 2 s of the plateau after the loaded minimum, which ends at the last sample holding \
+         90 % of the most beads present since the minimum (`nematic_order_end_loaded`, \
+         `shape_factor_end_loaded`: the order and shape a run recovered, or kept, before chains \
+         began to leave the axon, which shortens them and their SF, or the run ended); \"recovery\" is S_x end − loaded min S_x; \"loaded SF\" and \
          \"tail\" are the mean SF over the loaded window and over the draining tail after it \
          (only runs whose axon drained within t_max have a tail). \"Stalled\" (Fig 6C) is the \
          time after t = 0 with ⟨|v_x|⟩ < 0.95 v0 (`stalled_s`), at most t_max and so never \

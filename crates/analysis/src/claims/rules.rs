@@ -30,7 +30,8 @@ pub const SIGMOID_R2: f64 = 0.8;
 pub const SIGMOID_STEP_SE: f64 = 3.0;
 /// Fig 3B, S2: the end-of-window S_x at least this above the loaded minimum is a (partial)
 /// recovery of order; less is "stays low". The end S_x is the mean over the last 2 s of the
-/// loaded window (`nematic_order_end_loaded`); at least [`ORDER_KEPT`] is "recovers ≈ 1".
+/// plateau after the loaded minimum (`nematic_order_end_loaded`); at least [`ORDER_KEPT`] is
+/// "recovers ≈ 1".
 pub const ORDER_RECOVERED: f64 = 0.1;
 /// Fig 3E, S2: the shape factor of an unperturbed 5-bead chain (the paper: "The initial shape
 /// factor of an unperturbed chain of length 5 is 0.4").

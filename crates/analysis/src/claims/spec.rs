@@ -113,7 +113,8 @@ pub fn claim_specs() -> Vec<ClaimSpec> {
             "at 0.9 φmax S_x recovers ≈ 1 for k_b = 1e-19 N·m², partly for 1e-20, stays low for \
              1e-21",
             format!(
-                "S_x end = mean S_x over the last 2 s of the loaded window, recovery = S_x end − \
+                "S_x end = mean S_x over the last 2 s of the plateau after the loaded minimum \
+                 (before the axon drains or the run ends), recovery = S_x end − \
                  loaded min S_x (condition means): 1e-19 S_x end ≥ {ORDER_KEPT}; 1e-20 S_x end < \
                  {ORDER_KEPT} and recovery ≥ {ORDER_RECOVERED}; 1e-21 S_x end < {ORDER_KEPT} \
                  and recovery < {ORDER_RECOVERED}"
@@ -162,7 +163,7 @@ pub fn claim_specs() -> Vec<ClaimSpec> {
             "Fig S2",
             "at 0.3 φmax k_b = 1e-19 and 1e-20 recover their initial morphology, 1e-21 partly",
             format!(
-                "at 0.3 φmax, end = the last 2 s of the loaded window: 1e-19 and 1e-20 S_x end ≥ \
+                "at 0.3 φmax, end = the last 2 s of the plateau after the loaded minimum: 1e-19 and 1e-20 S_x end ≥ \
                  {ORDER_KEPT} and SF end within {SF_NEAR} of {SF_STRAIGHT_N5}; 1e-21 not so, but \
                  recovering at least partly (S_x end ≥ {ORDER_KEPT} or S_x end − loaded min S_x \
                  ≥ {ORDER_RECOVERED})"
