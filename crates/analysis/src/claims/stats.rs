@@ -25,7 +25,6 @@ pub fn kendall_tau(xs: &[f64], ys: &[f64]) -> Option<f64> {
 }
 
 /// Every value above the one before it (a crisp rule, for rows without intervals).
-#[allow(dead_code)]
 pub(super) fn strictly_increasing(v: &[f64]) -> bool {
     v.windows(2).all(|w| w[1] > w[0])
 }
