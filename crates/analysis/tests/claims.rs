@@ -856,7 +856,10 @@ fn order_rows_are_undecided_when_the_replicates_straddle_the_threshold() {
 }
 
 /// A `conditions_summary.csv` with the columns `cols` after `point` and the axes `keys`: one
-/// row per (axis values, cells); an empty cell is a missing value.
+/// row per (axis values, cells); an empty cell is a missing value. And its `conditions.csv`:
+/// `n` replicates per point, each at the point's means (a column `X_mean` gives the runs' `X`;
+/// `relief_time_mean_s` and `relieved_fraction` give round(f·n) replicates relieved at the
+/// mean, the others unrelieved), so every interval is its point value.
 fn write_table(dir: &Path, keys: &[&str], cols: &[&str], rows: &[(Vec<String>, Vec<String>)]) {
     fs::create_dir_all(dir).unwrap();
     let mut s = format!("point,{},{}\n", keys.join(","), cols.join(","));
@@ -864,6 +867,35 @@ fn write_table(dir: &Path, keys: &[&str], cols: &[&str], rows: &[(Vec<String>, V
         s.push_str(&format!("{p},{},{}\n", vals.join(","), cells.join(",")));
     }
     fs::write(dir.join("conditions_summary.csv"), s).unwrap();
+    let at = |name: &str| cols.iter().position(|c| *c == name);
+    let means: Vec<(usize, &str)> = cols
+        .iter()
+        .enumerate()
+        .filter_map(|(i, c)| c.strip_suffix("_mean").map(|run| (i, run)))
+        .collect();
+    let mut c = format!(
+        "point,{},replicate,seed,relief_time_s,relieved,jammed{}\n",
+        keys.join(","),
+        means
+            .iter()
+            .map(|(_, m)| format!(",{m}"))
+            .collect::<String>()
+    );
+    for (p, (vals, cells)) in rows.iter().enumerate() {
+        let n: usize = at("n").map_or(10, |i| cells[i].parse().unwrap());
+        let f: f64 = at("relieved_fraction").map_or(0.0, |i| cells[i].parse().unwrap());
+        let tau = at("relief_time_mean_s").map_or("", |i| cells[i].as_str());
+        let relieved = (f * n as f64).round() as usize;
+        for r in 0..n {
+            let (t, rel) = if r < relieved { (tau, 1) } else { ("", 0) };
+            let m: String = means
+                .iter()
+                .map(|(i, _)| format!(",{}", cells[*i]))
+                .collect();
+            c.push_str(&format!("{p},{},{r},{r},{t},{rel},1{m}\n", vals.join(",")));
+        }
+    }
+    fs::write(dir.join("conditions.csv"), c).unwrap();
 }
 
 fn cell(x: Option<f64>) -> String {

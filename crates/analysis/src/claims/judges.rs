@@ -15,7 +15,7 @@ use super::rules::{
     Verdict, DILATION_N1, DILATION_N5, LATE_T_S, ORDER_KEPT, ORDER_RECOVERED, ORDER_SPREAD,
     RATIO_RANGE, SF_DECAY, SF_NEAR, SF_SPREAD, SF_STRAIGHT_N5, TAU_SIMILAR, TREND_TAU,
 };
-use super::stats::{kendall_tau, sigmoid_check, spread, strictly_increasing};
+use super::stats::{kendall_tau, sigmoid_check, spread};
 use crate::bootstrap::Interval;
 use crate::fit::fit_sigmoid;
 use axonjam_io::column;
@@ -860,25 +860,51 @@ fn recovery_text(p: &PointStats) -> (String, Option<Recovery>) {
 /// 1e-21 stays low.
 pub fn order_recovery_by_stiffness(ps: &[&Preset]) -> Judged {
     let p = ps[0];
-    let want = [Recovery::Low, Recovery::Partial, Recovery::Full];
     let mut parts = Vec::new();
-    let mut got = Vec::new();
+    let mut effects = Vec::new();
     for kb in KB {
         let Some(pt) = p.find(&[(STIFFNESS, kb), (DENSITY, 0.9)]) else {
             parts.push(format!("{kb:e}: —"));
-            got.push(None);
+            effects.push(None);
             continue;
         };
-        let (text, class) = recovery_text(pt);
-        parts.push(format!("{kb:e}: {text}"));
-        got.push(class);
+        parts.push(format!("{kb:e}: {}", recovery_text(pt).0));
+        let end = |rule| mean_effect(format!("S_x end ({kb:e})"), &[pt], end_order, one, rule);
+        let back = |rule| mean_effect(format!("recovery ({kb:e})"), &[pt], recovery, one, rule);
+        if kb == 1e-19 {
+            effects.push(end(Rule::Above(ORDER_KEPT)));
+        } else if kb == 1e-20 {
+            effects.push(end(Rule::Below(ORDER_KEPT)));
+            effects.push(back(Rule::Above(ORDER_RECOVERED)));
+        } else {
+            effects.push(end(Rule::Below(ORDER_KEPT)));
+            effects.push(back(Rule::Below(ORDER_RECOVERED)));
+        }
     }
-    let verdict = if got.iter().any(|c| c.is_none()) {
-        Verdict::NoData
-    } else {
-        Verdict::of(got.iter().zip(want).all(|(c, w)| *c == Some(w)))
-    };
-    Judged::new(parts.join("; "), verdict)
+    Judged::decided(parts.join("; "), effects)
+}
+
+/// Per replicate: the mean S_x over the end of its loaded plateau.
+fn end_order(r: &RunConditions) -> Option<f64> {
+    r.nematic_order_end_loaded
+}
+
+/// Per replicate: [`order_recovery`] of its end S_x over its loaded minimum.
+fn recovery(r: &RunConditions) -> Option<f64> {
+    Some(order_recovery(
+        r.nematic_order_end_loaded?,
+        r.min_nematic_order_loaded?,
+    ))
+}
+
+/// The one condition mean of an effect over one point.
+fn one(m: &[f64]) -> Option<f64> {
+    m.first().copied()
+}
+
+/// The first condition mean minus the second.
+fn first_minus_second(m: &[f64]) -> Option<f64> {
+    Some(m[0] - m[1])
 }
 
 /// Fig 3E: at every density, SF at the loaded min S_x of k_b = 1e-19 within [`SF_NEAR`] of
@@ -886,33 +912,45 @@ pub fn order_recovery_by_stiffness(ps: &[&Preset]) -> Judged {
 pub fn shape_factor_by_stiffness(ps: &[&Preset]) -> Judged {
     let p = ps[0];
     let mut parts = Vec::new();
-    let mut ok = true;
-    let mut missing = false;
+    let mut effects = Vec::new();
+    let sf_at_min = |r: &RunConditions| r.shape_factor_at_min_nematic_loaded;
     for d in DENS {
-        let sf = |kb: f64| {
-            p.find(&[(STIFFNESS, kb), (DENSITY, d)])
-                .and_then(|x| x.shape_factor_loaded_mean)
-        };
-        let v: Vec<Option<f64>> = KB.iter().map(|&kb| sf(kb)).collect();
+        let pt = |kb: f64| p.find(&[(STIFFNESS, kb), (DENSITY, d)]);
+        let v: Vec<Option<f64>> = KB
+            .iter()
+            .map(|&kb| pt(kb).and_then(|x| x.shape_factor_loaded_mean))
+            .collect();
         parts.push(format!(
             "φ {d}: SF k_b 1e-21, 1e-20, 1e-19 {}",
             v.iter().map(|x| f2(*x)).collect::<Vec<_>>().join(", ")
         ));
-        match (v[0], v[2]) {
-            (Some(flex), Some(rigid)) => {
-                ok &= (rigid - SF_STRAIGHT_N5).abs() <= SF_NEAR
-                    && flex < SF_STRAIGHT_N5 - SF_NEAR
-                    && flex < rigid;
-            }
-            _ => missing = true,
-        }
+        let (Some(flex), Some(rigid)) = (pt(1e-21), pt(1e-19)) else {
+            effects.push(None);
+            continue;
+        };
+        effects.push(mean_effect(
+            format!("SF(1e-19, φ {d})"),
+            &[rigid],
+            sf_at_min,
+            one,
+            Rule::Inside(SF_STRAIGHT_N5 - SF_NEAR, SF_STRAIGHT_N5 + SF_NEAR),
+        ));
+        effects.push(mean_effect(
+            format!("SF(1e-21, φ {d})"),
+            &[flex],
+            sf_at_min,
+            one,
+            Rule::Below(SF_STRAIGHT_N5 - SF_NEAR),
+        ));
+        effects.push(mean_effect(
+            format!("SF(1e-21) − SF(1e-19), φ {d}"),
+            &[flex, rigid],
+            sf_at_min,
+            first_minus_second,
+            Rule::Below(0.0),
+        ));
     }
-    let verdict = if missing {
-        Verdict::NoData
-    } else {
-        Verdict::of(ok)
-    };
-    Judged::new(parts.join("; "), verdict)
+    Judged::decided(parts.join("; "), effects)
 }
 
 /// Fig 3F: the relative spread of τ_c over k_b at 0.3 φmax at most [`TAU_SIMILAR`]; at 0.6 and
@@ -920,8 +958,7 @@ pub fn shape_factor_by_stiffness(ps: &[&Preset]) -> Judged {
 pub fn relief_by_stiffness(ps: &[&Preset]) -> Judged {
     let p = ps[0];
     let mut parts = Vec::new();
-    let mut ok = true;
-    let mut missing = false;
+    let mut effects = Vec::new();
     for d in DENS {
         let pts: Vec<Option<&PointStats>> = KB
             .iter()
@@ -942,31 +979,42 @@ pub fn relief_by_stiffness(ps: &[&Preset]) -> Judged {
             })
             .collect::<Vec<_>>()
             .join(", ");
-        if tc.iter().any(|x| x.is_none()) {
-            missing = true;
+        let (true, Some(pts)) = (
+            tc.iter().all(|x| x.is_some()),
+            pts.into_iter().collect::<Option<Vec<&PointStats>>>(),
+        ) else {
+            effects.push(None);
             parts.push(format!("φ {d}: {per}"));
             continue;
-        }
+        };
         let tc: Vec<f64> = tc.into_iter().flatten().collect();
         if d == DENS[0] {
             let sp = relative_spread(&tc);
-            ok &= sp.is_some_and(|s| s <= TAU_SIMILAR);
             parts.push(format!("φ {d}: relative spread {}; {per}", f2(sp)));
+            effects.push(relief_effect(
+                format!("(max − min)/max of RMST over k_b, φ {d}"),
+                &pts,
+                relative_spread,
+                Rule::Below(TAU_SIMILAR),
+            ));
         } else {
             let flex = tc[0].min(tc[1]);
-            ok &= tc[2] < (1.0 - TAU_SIMILAR) * flex;
             parts.push(format!(
                 "φ {d}: τ_c(1e-19)/min(τ_c(1e-20), τ_c(1e-21)) {}; {per}",
                 f2((flex > 0.0).then(|| tc[2] / flex))
             ));
+            effects.push(relief_effect(
+                format!("RMST(1e-19)/min(RMST(1e-20), RMST(1e-21)), φ {d}"),
+                &pts,
+                |m| {
+                    let flex = m[0].min(m[1]);
+                    (flex > 0.0).then(|| m[2] / flex)
+                },
+                Rule::Below(1.0 - TAU_SIMILAR),
+            ));
         }
     }
-    let verdict = if missing {
-        Verdict::NoData
-    } else {
-        Verdict::of(ok)
-    };
-    Judged::new(parts.join("; "), verdict)
+    Judged::decided(parts.join("; "), effects)
 }
 
 /// Fig S2: at 0.3 φmax, k_b = 1e-19 and 1e-20 recover their initial morphology (end S_x ≥
@@ -975,30 +1023,39 @@ pub fn relief_by_stiffness(ps: &[&Preset]) -> Judged {
 pub fn morphology_recovery_sparse(ps: &[&Preset]) -> Judged {
     let p = ps[0];
     let mut parts = Vec::new();
-    let mut full = Vec::new();
+    let mut effects = Vec::new();
+    let sf_end = |r: &RunConditions| r.shape_factor_end_loaded;
     for kb in KB {
         let Some(pt) = p.find(&[(STIFFNESS, kb), (DENSITY, 0.3)]) else {
             parts.push(format!("{kb:e}: —"));
-            full.push(None);
+            effects.push(None);
             continue;
         };
-        let (text, class) = recovery_text(pt);
+        let (text, _) = recovery_text(pt);
         let sf = pt.shape_factor_end_loaded_mean;
         parts.push(format!("{kb:e}: {text}, SF end {}", f2(sf)));
-        full.push(class.zip(sf).map(|(c, sf)| {
-            (
-                c == Recovery::Full && (sf - SF_STRAIGHT_N5).abs() <= SF_NEAR,
-                c,
-            )
-        }));
-    }
-    let verdict = match full[..] {
-        [Some((flex, c)), Some((mid, _)), Some((rigid, _))] => {
-            Verdict::of(rigid && mid && !flex && c != Recovery::Low)
+        let end = |rule| mean_effect(format!("S_x end ({kb:e})"), &[pt], end_order, one, rule);
+        if kb == 1e-21 {
+            effects.push(end(Rule::Below(ORDER_KEPT)));
+            effects.push(mean_effect(
+                format!("recovery ({kb:e})"),
+                &[pt],
+                recovery,
+                one,
+                Rule::Above(ORDER_RECOVERED),
+            ));
+        } else {
+            effects.push(end(Rule::Above(ORDER_KEPT)));
+            effects.push(mean_effect(
+                format!("SF end ({kb:e})"),
+                &[pt],
+                sf_end,
+                one,
+                Rule::Inside(SF_STRAIGHT_N5 - SF_NEAR, SF_STRAIGHT_N5 + SF_NEAR),
+            ));
         }
-        _ => Verdict::NoData,
-    };
-    Judged::new(parts.join("; "), verdict)
+    }
+    Judged::decided(parts.join("; "), effects)
 }
 
 /// Fig S3: at every density the loaded window's time-mean SF strictly rising in N = 1..5; and
@@ -1007,7 +1064,11 @@ pub fn morphology_recovery_sparse(ps: &[&Preset]) -> Judged {
 pub fn shape_factor_course_by_chain_length(ps: &[&Preset]) -> Judged {
     let p = ps[0];
     let mut parts = Vec::new();
-    let (mut rising, mut decays, mut missing, mut tails) = (true, true, false, 0);
+    let mut effects = Vec::new();
+    let mut tails = 0;
+    let loaded = |r: &RunConditions| r.mean_shape_factor_loaded;
+    let decay =
+        |r: &RunConditions| sf_decay_ratio(r.mean_shape_factor_tail?, r.mean_shape_factor_loaded?);
     for d in DENS {
         let pts: Vec<Option<&PointStats>> = (1..=5)
             .map(|n| p.find(&[(CHAIN, n as f64), (DENSITY, d)]))
@@ -1016,22 +1077,35 @@ pub fn shape_factor_course_by_chain_length(ps: &[&Preset]) -> Judged {
             .iter()
             .map(|x| x.and_then(|x| x.shape_factor_over_loaded_mean))
             .collect();
-        if sf.iter().any(|x| x.is_none()) {
-            missing = true;
-        } else {
-            rising &= strictly_increasing(&sf.iter().flatten().copied().collect::<Vec<_>>());
+        for (n, w) in pts.windows(2).enumerate() {
+            effects.push(match (w[0], w[1]) {
+                (Some(a), Some(b)) => mean_effect(
+                    format!("SF(N={}) − SF(N={}), φ {d}", n + 2, n + 1),
+                    &[b, a],
+                    loaded,
+                    first_minus_second,
+                    Rule::Above(0.0),
+                ),
+                _ => None,
+            });
         }
         let mut ratios = Vec::new();
-        for x in pts.iter().skip(1) {
+        for (n, x) in pts.iter().enumerate().skip(1) {
             let r = x.and_then(|x| {
                 sf_decay_ratio(
                     x.shape_factor_over_tail_mean?,
                     x.shape_factor_over_loaded_mean?,
                 )
             });
-            if let Some(r) = r {
+            if let (Some(_), Some(x)) = (r, x) {
                 tails += 1;
-                decays &= r <= 1.0 - SF_DECAY;
+                effects.push(mean_effect(
+                    format!("tail/loaded SF (N={}), φ {d}", n + 1),
+                    &[x],
+                    decay,
+                    one,
+                    Rule::Below(1.0 - SF_DECAY),
+                ));
             }
             ratios.push(r.map_or("no tail".into(), |r| format!("{r:.2}")));
         }
@@ -1041,12 +1115,10 @@ pub fn shape_factor_course_by_chain_length(ps: &[&Preset]) -> Judged {
             ratios.join(", ")
         ));
     }
-    let verdict = if missing || tails == 0 {
-        Verdict::NoData
-    } else {
-        Verdict::of(rising && decays)
-    };
-    Judged::new(parts.join("; "), verdict)
+    if tails == 0 {
+        effects.push(None);
+    }
+    Judged::decided(parts.join("; "), effects)
 }
 
 /// Fig 6C: N = 5 (no fission) stalls for a shorter time below 0.95 v0 than N = 1; the depth of
@@ -1069,9 +1141,12 @@ pub fn deformable_speed_recovery(ps: &[&Preset]) -> Judged {
             let _ = write!(m, "; N=5 fission {k}: {}", text(x));
         }
     }
-    let verdict = match (a.stalled_mean_s, b.stalled_mean_s) {
-        (Some(x), Some(y)) => Verdict::of(x < y),
-        _ => Verdict::NoData,
-    };
-    Judged::new(m, verdict)
+    let effect = mean_effect(
+        "stalled(N=5) − stalled(N=1) [s]",
+        &[a, b],
+        |r| r.stalled_s,
+        first_minus_second,
+        Rule::Below(0.0),
+    );
+    Judged::decided(m, vec![effect])
 }

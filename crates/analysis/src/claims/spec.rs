@@ -125,9 +125,10 @@ pub fn claim_specs() -> Vec<ClaimSpec> {
             format!(
                 "S_x end = mean S_x over the last 2 s of the plateau after the loaded minimum \
                  (before the axon drains or the run ends), recovery = S_x end − \
-                 loaded min S_x (condition means): 1e-19 S_x end ≥ {ORDER_KEPT}; 1e-20 S_x end < \
-                 {ORDER_KEPT} and recovery ≥ {ORDER_RECOVERED}; 1e-21 S_x end < {ORDER_KEPT} \
-                 and recovery < {ORDER_RECOVERED}"
+                 loaded min S_x (per replicate; condition means, 95 % bootstrap intervals): \
+                 1e-19 S_x end > {ORDER_KEPT}; 1e-20 S_x end < {ORDER_KEPT} and recovery > \
+                 {ORDER_RECOVERED}; 1e-21 S_x end < {ORDER_KEPT} and recovery < \
+                 {ORDER_RECOVERED}"
             ),
             &["fig3"],
             Box::new(judges::order_recovery_by_stiffness),
@@ -153,9 +154,9 @@ pub fn claim_specs() -> Vec<ClaimSpec> {
             "Fig 3E",
             "SF at min S_x stays ≈ 0.4 for rigid chains, drops for flexible ones",
             format!(
-                "SF at the loaded min S_x at every density: k_b = 1e-19 within {SF_NEAR} of \
-                 {SF_STRAIGHT_N5} (the unperturbed 5-bead chain), 1e-21 below {:.2} and below \
-                 1e-19's",
+                "SF at the loaded min S_x (condition means, 95 % bootstrap intervals) at every \
+                 density: k_b = 1e-19 within {SF_NEAR} of {SF_STRAIGHT_N5} (the unperturbed \
+                 5-bead chain), 1e-21 below {:.2} and SF(1e-21) − SF(1e-19) < 0",
                 SF_STRAIGHT_N5 - SF_NEAR
             ),
             &["fig3"],
@@ -165,8 +166,9 @@ pub fn claim_specs() -> Vec<ClaimSpec> {
             "Fig 3F",
             "relief time similar across k_b at 0.3 φmax, shorter for rigid chains at 0.6 and 0.9",
             format!(
-                "0.3 φmax: (max − min)/max of τ_c over k_b ≤ {TAU_SIMILAR}; 0.6 and 0.9 φmax: \
-                 τ_c(1e-19) < {:.2} × min(τ_c(1e-20), τ_c(1e-21))",
+                "on the Kaplan–Meier RMST up to t_max (bootstrap over replicates, 95 % \
+                 intervals; τ_c printed): 0.3 φmax: (max − min)/max over k_b < {TAU_SIMILAR}; \
+                 0.6 and 0.9 φmax: RMST(1e-19) / min(RMST(1e-20), RMST(1e-21)) < {:.2}",
                 1.0 - TAU_SIMILAR
             ),
             &["fig3"],
@@ -176,10 +178,10 @@ pub fn claim_specs() -> Vec<ClaimSpec> {
             "Fig S2",
             "at 0.3 φmax k_b = 1e-19 and 1e-20 recover their initial morphology, 1e-21 partly",
             format!(
-                "at 0.3 φmax, end = the last 2 s of the plateau after the loaded minimum: 1e-19 and 1e-20 S_x end ≥ \
-                 {ORDER_KEPT} and SF end within {SF_NEAR} of {SF_STRAIGHT_N5}; 1e-21 not so, but \
-                 recovering at least partly (S_x end ≥ {ORDER_KEPT} or S_x end − loaded min S_x \
-                 ≥ {ORDER_RECOVERED})"
+                "at 0.3 φmax, end = the last 2 s of the plateau after the loaded minimum \
+                 (condition means, 95 % bootstrap intervals): 1e-19 and 1e-20 S_x end > \
+                 {ORDER_KEPT} and SF end within {SF_NEAR} of {SF_STRAIGHT_N5}; 1e-21 partly: S_x \
+                 end < {ORDER_KEPT} and S_x end − loaded min S_x > {ORDER_RECOVERED}"
             ),
             &["fig3"],
             Box::new(judges::morphology_recovery_sparse),
@@ -221,9 +223,10 @@ pub fn claim_specs() -> Vec<ClaimSpec> {
             "Fig S3",
             "SF grows with N_chain and decays as beads exit",
             format!(
-                "time-mean SF over the loaded window strictly increasing in N = 1..5 at every \
-                 density, and for N ≥ 2 wherever the axon drained within the run: mean SF over \
-                 the draining tail (after the loaded window) ≤ {:.2} × the loaded one",
+                "condition means, 95 % bootstrap intervals: time-mean SF over the loaded window \
+                 rising in N = 1..5 at every density (each SF(N+1) − SF(N) > 0), and for N ≥ 2 \
+                 wherever the axon drained within the run: mean SF over the draining tail (after \
+                 the loaded window) / the loaded one (per replicate) < {:.2}",
                 1.0 - SF_DECAY
             ),
             &["fig4"],
@@ -331,8 +334,9 @@ pub fn claim_specs() -> Vec<ClaimSpec> {
         row(
             "Fig 6C",
             "deformable axon: elongated mitochondria recover their speed faster than granular ones",
-            "time stalled (⟨|v_x|⟩ < 0.95 v0 after t = 0, summed; never censored) of N = 5 without \
-             fission < that of N = 1 (condition means; the stall depth min ⟨|v_x|⟩ is printed)",
+            "time stalled (⟨|v_x|⟩ < 0.95 v0 after t = 0, summed; never censored): stalled(N = 5, \
+             no fission) − stalled(N = 1) < 0 (condition means, 95 % bootstrap interval; the \
+             stall depth min ⟨|v_x|⟩ is printed)",
             &["fig6"],
             Box::new(judges::deformable_speed_recovery),
         ),

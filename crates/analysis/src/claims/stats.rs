@@ -24,11 +24,6 @@ pub fn kendall_tau(xs: &[f64], ys: &[f64]) -> Option<f64> {
     Some(s / (n * (n - 1) / 2) as f64)
 }
 
-/// Every value above the one before it (a crisp rule, for rows without intervals).
-pub(super) fn strictly_increasing(v: &[f64]) -> bool {
-    v.windows(2).all(|w| w[1] > w[0])
-}
-
 /// max − min of the values (−∞ for none).
 pub(super) fn spread(v: &[f64]) -> f64 {
     v.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
