@@ -71,5 +71,7 @@ pub fn summarize(samples: &[Sample], sim: &Simulation, wall_s: f64, frames: u64)
         retried_steps: sim.counters.retried_steps,
         substeps: sim.counters.substeps,
         max_substep_halvings: sim.counters.max_substep_halvings,
+        injection_waits: sim.injector.waited_chains,
+        injection_wait_s: units::time_to_s(sim.injector.wait_steps as f64 * sim.model.run.dt),
     }
 }

@@ -70,6 +70,10 @@ impl ForceParams {
     }
 }
 
+/// The paper's injection interval per bead of a chain, 0.01 (time unit 1 s): one pair every
+/// 10·N_chain steps at dt = 1e-3.
+pub const PAPER_INJECTION_INTERVAL: f64 = 0.01;
+
 /// The paper's spacing of the mesh columns along the axon, Δx = 19 nm (axial spectrin edges of
 /// 2Δx = 38 nm), reduced.
 pub const PAPER_COLUMN_SPACING: f64 = 19.0 / 500.0;
@@ -191,8 +195,11 @@ pub struct Protocol {
     /// the interval between injection events is this times N_chain.
     pub injection_interval_per_bead: f64,
     /// Radius of the disc the chains' (y, z) are drawn from
-    /// ([`Protocol::default_injection_disc_radius`] by default).
+    /// ([`Protocol::default_injection_disc_radius`] by default); 0 puts every chain on the axis.
     pub injection_disc_radius: f64,
+    /// The cleared-entrance rule: a chain whose place is occupied (a bead within 2 r_m of one of
+    /// its beads) waits until it is clear ([`crate::protocol::Injector`]). Off by default.
+    pub cleared_entrance: bool,
 }
 
 impl Protocol {
@@ -203,8 +210,9 @@ impl Protocol {
             beads_per_mitochondrion: 5,
             stop_generation: StopGeneration::Generated,
             exit: ExitRule::Any,
-            injection_interval_per_bead: 0.01,
+            injection_interval_per_bead: PAPER_INJECTION_INTERVAL,
             injection_disc_radius: Self::default_injection_disc_radius(force, axon),
+            cleared_entrance: false,
         }
     }
 

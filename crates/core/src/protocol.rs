@@ -7,6 +7,14 @@
 //! rule says otherwise. With an odd N_mito the last event generates only the anterograde one.
 //!
 //! Draws (injection stream): per chain, u1 then u2, (y, z) = r·(cos 2πu2, sin 2πu2), r = R_inj·√u1.
+//! R_inj = 0 puts every chain on the axis (the draws are still made).
+//!
+//! The cleared-entrance rule (`protocol.cleared_entrance`): an event draws its pair as above and
+//! each chain of the pair goes in at the first step (the event's own step on) at which its place
+//! is clear: no bead present within 2 r_m (the steric contact distance) of any bead of the new
+//! chain. A pair whose chains wait holds the event clock: the next event is due Δ after the step
+//! at which the pair's last chain went in, so waiting delays the rest of the schedule and never
+//! bunches events up. With nothing to wait for, the rule injects exactly as without it.
 //!
 //! A pre-filled start ([`Injector::fill`], `protocol.initial = "filled"`) instead places all
 //! N_mito chains at t = 0 on the rows of a hexagonal close packing of spheres of radius r_m
@@ -27,8 +35,20 @@ pub struct Injector {
     pub generated_beads: usize,
     pub target_mitochondria: usize,
     pub target_beads: usize,
-    /// Set once the stop rule is met; never re-opened.
+    /// Set once the stop rule is met (and, under the cleared-entrance rule, nothing waits);
+    /// never re-opened.
     pub done: bool,
+    /// Cleared-entrance rule: the chains of the current event that wait for their place, in
+    /// draw order, and the time the event was due.
+    pub pending: Vec<(Vec<DVec3>, Direction)>,
+    pub pending_since: f64,
+    /// Cleared-entrance rule: the time added to the event schedule by waiting pairs (0 without
+    /// the rule).
+    pub delay: f64,
+    /// Cleared-entrance rule: chains that had to wait at least one step, and the chain-steps
+    /// waited in total.
+    pub waited_chains: u64,
+    pub wait_steps: u64,
 }
 
 impl Injector {
@@ -40,6 +60,11 @@ impl Injector {
             target_mitochondria: protocol.target_mitochondria(force, axon),
             target_beads: protocol.target_beads(force, axon),
             done: false,
+            pending: Vec::new(),
+            pending_since: 0.0,
+            delay: 0.0,
+            waited_chains: 0,
+            wait_steps: 0,
         }
     }
 
@@ -48,8 +73,9 @@ impl Injector {
         protocol.injection_interval_per_bead * protocol.beads_per_mitochondrion as f64
     }
 
-    /// Runs every event due at time `t` (events at n·Δ ≤ t + dt/2, dt the model's time step);
-    /// returns chains injected.
+    /// Runs every event due at time `t` (events at n·Δ ≤ t + dt/2, dt the model's time step;
+    /// under the cleared-entrance rule, n·Δ plus the delay of the pairs that waited, and the
+    /// waiting chains first); returns chains injected.
     pub fn inject_due(
         &mut self,
         t: f64,
@@ -60,8 +86,16 @@ impl Injector {
         let (dt, protocol, force, axon) =
             (model.run.dt, &model.protocol, &model.force, &model.axon);
         let interval = Self::interval(protocol);
+        let cleared = protocol.cleared_entrance;
         let mut injected = 0;
-        while !self.done && self.next_event as f64 * interval <= t + 0.5 * dt {
+        if !self.pending.is_empty() {
+            injected += self.inject_pending(t, force.r_m, m, true);
+        }
+        while !self.done
+            && self.pending.is_empty()
+            && self.next_event as f64 * interval + self.delay <= t + 0.5 * dt
+        {
+            let due = self.next_event as f64 * interval + self.delay;
             self.next_event += 1;
             if protocol.stop_generation == StopGeneration::Present
                 && m.n_beads() >= self.target_beads
@@ -71,16 +105,57 @@ impl Injector {
             }
             for direction in [Direction::Anterograde, Direction::Retrograde] {
                 if protocol.stop_generation == StopGeneration::Generated
-                    && self.generated_mitochondria >= self.target_mitochondria
+                    && self.generated_mitochondria + self.pending.len() >= self.target_mitochondria
                 {
                     break;
                 }
-                self.inject_one(direction, protocol, force, axon, m, rng);
-                injected += 1;
+                let positions = self.draw_chain(direction, protocol, force, axon, rng);
+                if cleared {
+                    self.pending.push((positions, direction));
+                } else {
+                    self.add(&positions, direction, m);
+                    injected += 1;
+                }
+            }
+            if cleared {
+                self.pending_since = due;
+                injected += self.inject_pending(t, force.r_m, m, false);
             }
             if protocol.stop_generation == StopGeneration::Generated
+                && self.pending.is_empty()
                 && self.generated_mitochondria >= self.target_mitochondria
             {
+                self.done = true;
+            }
+        }
+        injected
+    }
+
+    /// Cleared-entrance rule: injects each waiting chain whose place is clear ([`place_is_clear`])
+    /// against the beads present, in draw order, and counts the ones that still wait. When the
+    /// last one goes in on a later step than its event (`waited`), the schedule is delayed by
+    /// the wait. Returns chains injected.
+    fn inject_pending(&mut self, t: f64, r_m: f64, m: &mut Mitochondria, waited: bool) -> usize {
+        let mut injected = 0;
+        let mut still = Vec::new();
+        for (positions, direction) in std::mem::take(&mut self.pending) {
+            if place_is_clear(&positions, &m.pos, r_m) {
+                self.add(&positions, direction, m);
+                injected += 1;
+            } else {
+                if !waited {
+                    self.waited_chains += 1;
+                }
+                self.wait_steps += 1;
+                still.push((positions, direction));
+            }
+        }
+        self.pending = still;
+        if self.pending.is_empty() && waited {
+            self.delay += t - self.pending_since;
+            if self.generated_mitochondria >= self.target_mitochondria {
+                // The stop rule "present" never leaves a pair waiting (it stops before drawing),
+                // so reaching the target here is the rule "generated".
                 self.done = true;
             }
         }
@@ -136,15 +211,15 @@ impl Injector {
         Ok(n_mito)
     }
 
-    fn inject_one(
-        &mut self,
+    /// The positions of a new chain (front first) from two draws of the injection stream.
+    fn draw_chain(
+        &self,
         direction: Direction,
         protocol: &Protocol,
         force: &ForceParams,
         axon: &AxonSpec,
-        m: &mut Mitochondria,
         rng: &mut Stream,
-    ) {
+    ) -> Vec<DVec3> {
         let (u1, u2) = (rng.uniform(), rng.uniform());
         let r = protocol.injection_disc_radius * u1.sqrt();
         let phi = std::f64::consts::TAU * u2;
@@ -156,14 +231,26 @@ impl Injector {
         };
         // Beads listed front first so that the chain order follows the motion (the rear bead,
         // at the end, is the one that entered first).
-        let positions: Vec<DVec3> = (0..n)
+        (0..n)
             .rev()
             .map(|k| DVec3::new(x0 + step * k as f64, y, z))
-            .collect();
-        m.add_chain(&positions, direction);
-        self.generated_mitochondria += 1;
-        self.generated_beads += n;
+            .collect()
     }
+
+    fn add(&mut self, positions: &[DVec3], direction: Direction, m: &mut Mitochondria) {
+        m.add_chain(positions, direction);
+        self.generated_mitochondria += 1;
+        self.generated_beads += positions.len();
+    }
+}
+
+/// Whether a new chain's place is clear: no bead of `present` closer than 2 r_m (the steric
+/// contact distance, where the Hookean repulsion starts) to any bead of `chain`.
+pub fn place_is_clear(chain: &[DVec3], present: &[DVec3], r_m: f64) -> bool {
+    let contact2 = 4.0 * r_m * r_m;
+    present
+        .iter()
+        .all(|p| chain.iter().all(|q| p.distance_squared(*q) >= contact2))
 }
 
 /// Where a pre-filled start may put a chain: the x of its first (lowest-x) bead and its (y, z).
@@ -398,6 +485,133 @@ mod tests {
         assert_eq!(exits.wall_contacts, 2);
         assert_eq!(pos[0].x, 0.0);
         assert_eq!(pos[3].x, 7.6);
+    }
+
+    /// Steps a simulation and, after each step, checks every bead injected in it (bead ids from
+    /// the generated count before the step on) against every bead of another chain; returns the
+    /// closest such distance over the run and the simulation.
+    fn closest_at_injection(model: Model, steps: usize) -> (f64, crate::sim::Simulation) {
+        let mut sim = crate::sim::Simulation::new(model).unwrap();
+        let mut closest = f64::INFINITY;
+        for _ in 0..steps {
+            let first_new = sim.injector.generated_beads as u64;
+            sim.step().unwrap();
+            let m = &sim.mito;
+            for i in (0..m.n_beads()).filter(|&i| m.bead_id[i] >= first_new) {
+                for j in (0..m.n_beads()).filter(|&j| m.chain_of[j] != m.chain_of[i]) {
+                    closest = closest.min(m.pos[i].distance(m.pos[j]));
+                }
+            }
+        }
+        (closest, sim)
+    }
+
+    #[test]
+    fn cleared_entrance_injects_only_where_no_bead_overlaps() {
+        let mut model = Model::paper();
+        let contact = 2.0 * model.force.r_m;
+        let (closest, plain) = closest_at_injection(model.clone(), 3000);
+        assert!(closest < 0.5 * contact, "the default overlaps: {closest}");
+        model.protocol.cleared_entrance = true;
+        let (closest, sim) = closest_at_injection(model, 3000);
+        assert!(closest >= contact, "{closest} < {contact}");
+        let inj = &sim.injector;
+        assert!(inj.waited_chains > 0 && inj.wait_steps > inj.waited_chains);
+        assert!(inj.generated_mitochondria < plain.injector.generated_mitochondria);
+        // Every drawn chain is either in or waiting, at most one pair waits, and nothing is lost.
+        assert!(inj.pending.len() <= 2);
+        let drawn = inj.generated_mitochondria + inj.pending.len();
+        assert!(
+            drawn <= 2 * inj.next_event as usize,
+            "{drawn} {}",
+            inj.next_event
+        );
+        assert!(drawn + 1 >= 2 * inj.next_event as usize);
+    }
+
+    #[test]
+    fn a_waiting_pair_holds_the_schedule() {
+        let mut model = Model::paper();
+        model.protocol.cleared_entrance = true;
+        let (dt, r_m) = (model.run.dt, model.force.r_m);
+        let mut inj = Injector::new(&model.protocol, &model.force, &model.axon);
+        let mut m = Mitochondria::new();
+        let mut rng = Stream::new(1, Purpose::Injection);
+        // Chains on the axis; a blocker there at the anterograde entrance, none at the
+        // retrograde end.
+        model.protocol.injection_disc_radius = 0.0;
+        m.add_chain(&[DVec3::new(0.5 * r_m, 0.0, 0.0)], Direction::Retrograde);
+        let mut log = Vec::new();
+        for step in 0..=400u64 {
+            let t = step as f64 * dt;
+            if step == 300 {
+                // The blocker leaves (and, from here on, every chain as soon as it is in).
+                m = Mitochondria::new();
+            }
+            let k = inj.inject_due(t, &model, &mut m, &mut rng);
+            if k > 0 {
+                log.push((step, k));
+                if step >= 300 {
+                    m = Mitochondria::new();
+                }
+            }
+        }
+        // t = 0: the retrograde chain goes in, the anterograde waits until the blocker leaves
+        // at step 300; no other event in between; the next is due 0.05 later, at step 350.
+        assert_eq!(log, vec![(0, 1), (300, 1), (350, 2), (400, 2)]);
+        assert_eq!((inj.waited_chains, inj.wait_steps), (1, 300));
+        assert!((inj.delay - 0.3).abs() < 1e-12, "{}", inj.delay);
+        assert!(inj.pending.is_empty());
+    }
+
+    #[test]
+    fn cleared_entrance_with_nothing_present_injects_on_time() {
+        let run = |cleared: bool| {
+            let mut model = Model::paper();
+            model.protocol.cleared_entrance = cleared;
+            let mut inj = Injector::new(&model.protocol, &model.force, &model.axon);
+            let mut rng = Stream::new(4, Purpose::Injection);
+            let mut placed = Vec::new();
+            for step in 0..2000u64 {
+                // An empty axon at every event: each pair is clear (its two chains are 7.6 − 2
+                // apart).
+                let mut m = Mitochondria::new();
+                if inj.inject_due(step as f64 * model.run.dt, &model, &mut m, &mut rng) > 0 {
+                    placed.push((step, m.pos.clone()));
+                }
+            }
+            (
+                placed,
+                inj.generated_mitochondria,
+                inj.done,
+                inj.waited_chains,
+            )
+        };
+        let (with, without) = (run(true), run(false));
+        assert_eq!(with, without);
+        assert_eq!((with.1, with.2, with.3), (49, true, 0));
+    }
+
+    #[test]
+    fn a_zero_disc_puts_every_chain_on_the_axis_and_keeps_it_there() {
+        let mut model = Model::paper();
+        model.protocol.injection_disc_radius = 0.0;
+        let (_, m, events) = run_injection(&model);
+        assert_eq!((m.chains.len(), events.len()), (49, 25));
+        assert!(m.pos.iter().all(|p| p.y == 0.0 && p.z == 0.0));
+        // Nothing breaks the symmetry: forces along the axis only, so the beads stay on it.
+        let mut sim = crate::sim::Simulation::new(model).unwrap();
+        for _ in 0..3000 {
+            sim.step().unwrap();
+        }
+        assert!(sim.mito.n_beads() > 50);
+        assert!(sim.mito.pos.iter().all(|p| p.y.hypot(p.z) == 0.0));
+        // A filled start on the axis: one row of chains.
+        let mut model = Model::paper();
+        model.protocol.injection_disc_radius = 0.0;
+        let slots = fill_slots(&model.protocol, &model.force, &model.axon);
+        assert_eq!(slots.len(), 3);
+        assert!(slots.iter().all(|&(_, y, z)| y == 0.0 && z == 0.0));
     }
 
     /// A filled paper axon at 0.4 φmax (the densest the lattice holds is about 0.5) through the

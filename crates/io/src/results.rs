@@ -399,6 +399,13 @@ pub struct Summary {
     /// The finest division a retried step needed: dt/2^k (0: none was retried).
     #[serde(default)]
     pub max_substep_halvings: u32,
+    /// Cleared-entrance rule (`protocol.cleared_entrance`): chains that waited at least one
+    /// step for their place (0 without the rule).
+    #[serde(default)]
+    pub injection_waits: u64,
+    /// Cleared-entrance rule: the time waited, summed over the waiting chains [s].
+    #[serde(default)]
+    pub injection_wait_s: f64,
 }
 
 impl Summary {

@@ -196,12 +196,26 @@ config_keys! {
         /// move towards (the other end is a wall). docs/design.md "Protocol" (not in the paper).
         exit: ExitKey = ExitKey::Any, "", Any;
         /// Time between injections per bead of a chain [s]; one pair is injected every N_chain
-        /// times this. Paper "Simulation Protocol" (every 10·N_chain steps; docs/design.md: at dt =
-        /// 1e-3).
-        injection_interval_s_per_bead: f64 = 0.01, "s", Positive;
-        /// Radius of the disc the chains' (y, z) are drawn from [nm], in (0, R - r_m]. Absent: R -
-        /// 2^(1/6)·r_m. docs/design.md "Protocol" (not in the paper).
+        /// times this, the same time at any run.dt_s. Absent: 0.01 s (the paper's every
+        /// 10·N_chain steps at dt = 1e-3), unless protocol.injection_interval_steps_per_bead is
+        /// given (give one or the other). Paper "Simulation Protocol"; docs/design.md "Protocol".
+        injection_interval_s_per_bead: Option<f64> = None, "s", Positive;
+        /// Steps between injections per bead of a chain (at least 1), instead of
+        /// protocol.injection_interval_s_per_bead: one pair every N_chain times this many steps,
+        /// so the interval in time follows run.dt_s (the paper's words: "every 10 × N_chain
+        /// subsequent timesteps"). Absent: the interval is held in seconds. docs/design.md
+        /// "Protocol".
+        injection_interval_steps_per_bead: Option<usize> = None, "", AtLeast(1);
+        /// Radius of the disc the chains' (y, z) are drawn from [nm], in [0, R - r_m]; 0 puts
+        /// every chain on the axis. Absent: R - 2^(1/6)·r_m (every bead starts outside the
+        /// membrane's WCA range). docs/design.md "Protocol" (not in the paper).
         injection_disc_radius_nm: Option<f64> = None, "nm", Any;
+        /// The cleared-entrance rule: true = a chain due for injection waits until no bead is
+        /// within 2 r_m of any bead of its place (the pair's other chain goes in when its own
+        /// place is clear, and the next pair is due one interval after the last chain of this
+        /// one went in); false = inject on time, overlapping or not (the paper). docs/design.md
+        /// "Protocol" (not in the paper).
+        cleared_entrance: bool = false, "", Any;
     }
 
     /// Membrane mechanics (paper Module 3; only a deformable axon uses them, except the WCA energy,

@@ -1,7 +1,9 @@
 //! Writing a configuration: [`commented_default_toml`] (every key under its documentation) and
 //! [`resolved_toml`] (a run's keys followed by the reduced values as a commented section).
 
-use axonjam_core::model::{AxonSpec, Model, PAPER_COLUMN_SPACING, PAPER_NODE_SPACING};
+use axonjam_core::model::{
+    AxonSpec, Model, PAPER_COLUMN_SPACING, PAPER_INJECTION_INTERVAL, PAPER_NODE_SPACING,
+};
 use axonjam_core::units;
 use toml::Value;
 
@@ -56,6 +58,26 @@ fn optional_note(spec: &KeySpec, config: &Config) -> Option<String> {
             fmt_sig(a.radius_nm - wca_factor() * config.mitochondria.bead_radius_nm),
             "the computed default R - 2^(1/6)·r_m; uncomment to set",
         ),
+        ("protocol", "injection_interval_s_per_bead")
+            if config.protocol.injection_interval_steps_per_bead.is_none() =>
+        {
+            (
+                fmt_float(units::time_to_s(PAPER_INJECTION_INTERVAL)),
+                "the default; uncomment to set",
+            )
+        }
+        ("protocol", "injection_interval_steps_per_bead")
+            if config.protocol.injection_interval_s_per_bead.is_none() =>
+        {
+            let k = config.injection_interval_s_per_bead() / config.run.dt_s;
+            if (k - k.round()).abs() > 1e-9 * k || k.round() < 1.0 {
+                return None;
+            }
+            (
+                format!("{}", k.round() as u64),
+                "the default in steps; uncomment to hold steps",
+            )
+        }
         ("axon", "column_spacing_nm") if a.columns.is_none() => (
             fmt_sig(nm(PAPER_COLUMN_SPACING)),
             "the default; uncomment to set",

@@ -263,7 +263,7 @@ fn messages_are_specific() {
     let m = model_err("[run]\ndt_s = 1e-3\n[run]\nt_max_s = 2");
     assert!(m.starts_with("TOML syntax error at line 3"), "{m}");
     let m = model_err("[protocol]\ninjection_disc_radius_nm = 400");
-    assert!(m.contains("must be in (0, 375] nm"), "{m}");
+    assert!(m.contains("must be in [0, 375] nm"), "{m}");
     let m = model_err("[mitochondria]\ndensity_fraction = 1e-4");
     assert!(m.contains("need at least 1"), "{m}");
     let m = model_err("[axon]\nclamped_columns = 3\ncolumns = 6");
@@ -389,5 +389,52 @@ fn every_declared_range_is_checked() {
         );
         checked += 1;
     }
-    assert_eq!(checked, 37);
+    assert_eq!(checked, 38);
+}
+
+#[test]
+fn the_injection_interval_is_held_in_seconds_or_in_steps() {
+    let model = |sets: &[&str]| {
+        Config::from_toml_str_with_overrides("", sets)
+            .and_then(|c| c.to_model())
+            .unwrap()
+    };
+    // Seconds (the default): the same time at any dt.
+    for dt in ["1e-3", "5e-4", "2.5e-4"] {
+        let m = model(&[&format!("run.dt_s={dt}")]);
+        assert_eq!(m.protocol.injection_interval_per_bead, 0.01, "dt {dt}");
+    }
+    // Steps: the time follows dt (10 steps per bead: 0.01, 0.005, 0.0025 s).
+    for (dt, want) in [(1e-3, 0.01), (5e-4, 0.005), (2.5e-4, 0.0025)] {
+        let m = model(&[
+            &format!("run.dt_s={dt}"),
+            "protocol.injection_interval_steps_per_bead=10",
+        ]);
+        let got = m.protocol.injection_interval_per_bead;
+        assert!((got - want).abs() < 1e-15, "dt {dt}: {got}");
+    }
+    // The resolved config keeps the steps (and reads back to the same config).
+    let c = Config::from_toml_str_with_overrides(
+        "",
+        &[
+            "run.dt_s=5e-4",
+            "protocol.injection_interval_steps_per_bead=10",
+        ],
+    )
+    .unwrap();
+    let text = resolved_toml(&c, &c.to_model().unwrap());
+    assert!(
+        text.contains("injection_interval_steps_per_bead = 10\n"),
+        "{text}"
+    );
+    assert!(!text.contains("injection_interval_s_per_bead"), "{text}");
+    assert_eq!(Config::from_toml_str(&text).unwrap(), c);
+    // A disc of radius 0 and the cleared-entrance rule reach the model.
+    let m = model(&[
+        "protocol.injection_disc_radius_nm=0",
+        "protocol.cleared_entrance=true",
+    ]);
+    assert_eq!(m.protocol.injection_disc_radius, 0.0);
+    assert!(m.protocol.cleared_entrance);
+    assert!(!Model::paper().protocol.cleared_entrance);
 }

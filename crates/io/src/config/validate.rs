@@ -3,7 +3,7 @@
 
 use axonjam_core::model::{
     AxonSpec, ForceParams, InitialState, Lifecycle, Model, Protocol, RunSpec, PAPER_COLUMN_SPACING,
-    PAPER_NODE_SPACING,
+    PAPER_INJECTION_INTERVAL, PAPER_NODE_SPACING,
 };
 use axonjam_core::protocol::fill_slots;
 use axonjam_core::units;
@@ -97,6 +97,20 @@ impl Config {
         let model = self.reduced(&mesh);
         self.check_against_model(&model, &mesh)?;
         Ok(model)
+    }
+
+    /// The injection interval per bead [s]: protocol.injection_interval_s_per_bead, or
+    /// protocol.injection_interval_steps_per_bead × run.dt_s, or the paper's 0.01 s.
+    pub fn injection_interval_s_per_bead(&self) -> f64 {
+        let p = &self.protocol;
+        match (
+            p.injection_interval_s_per_bead,
+            p.injection_interval_steps_per_bead,
+        ) {
+            (Some(s), _) => s,
+            (None, Some(k)) => k as f64 * self.run.dt_s,
+            (None, None) => units::time_to_s(PAPER_INJECTION_INTERVAL),
+        }
     }
 
     /// The mesh's columns and nodes per column: the count keys where given, else from the
@@ -207,12 +221,13 @@ impl Config {
         }
         if let Some(disc) = self.protocol.injection_disc_radius_nm {
             let max = a.radius_nm - m.bead_radius_nm;
-            if !(disc > 0.0 && disc <= max) {
+            if !(disc >= 0.0 && disc <= max) {
                 return bad_float(
                     "protocol.injection_disc_radius_nm",
                     disc,
                     &format!(
-                        "must be in (0, {}] nm (axon.radius_nm - mitochondria.bead_radius_nm)",
+                        "must be in [0, {}] nm (axon.radius_nm - mitochondria.bead_radius_nm; \
+                         0: on the axis)",
                         fmt_sig(max)
                     ),
                 );
@@ -266,11 +281,12 @@ impl Config {
             beads_per_mitochondrion: m.beads_per_mitochondrion,
             stop_generation: p.stop_generation.into(),
             exit: p.exit.into(),
-            injection_interval_per_bead: units::time_from_s(p.injection_interval_s_per_bead),
+            injection_interval_per_bead: units::time_from_s(self.injection_interval_s_per_bead()),
             injection_disc_radius: match p.injection_disc_radius_nm {
                 Some(nm) => units::length_from_nm(nm),
                 None => Protocol::default_injection_disc_radius(&force, &axon),
             },
+            cleared_entrance: p.cleared_entrance,
         };
         let lifecycle = Lifecycle {
             fission_rate: units::rate_from_per_s(l.fission_rate_per_s),
@@ -526,16 +542,29 @@ impl Config {
                 ));
             }
         }
-        let event_interval = p.injection_interval_s_per_bead * m.beads_per_mitochondrion as f64;
-        if event_interval < r.dt_s {
+        if let (Some(s), Some(k)) = (
+            p.injection_interval_s_per_bead,
+            p.injection_interval_steps_per_bead,
+        ) {
             return err(format!(
-                "protocol.injection_interval_s_per_bead = {}: the interval between injections \
-                 ({} × N_chain = {} s) must be at least run.dt_s = {} s",
-                fmt_float(p.injection_interval_s_per_bead),
-                fmt_float(p.injection_interval_s_per_bead),
-                fmt_sig(event_interval),
-                fmt_float(r.dt_s)
+                "protocol.injection_interval_s_per_bead = {}: \
+                 protocol.injection_interval_steps_per_bead = {k} is also given; set the \
+                 injection interval by one of them only",
+                fmt_float(s)
             ));
+        }
+        if let Some(s) = p.injection_interval_s_per_bead {
+            let event_interval = s * m.beads_per_mitochondrion as f64;
+            if event_interval < r.dt_s {
+                return err(format!(
+                    "protocol.injection_interval_s_per_bead = {}: the interval between \
+                     injections ({} × N_chain = {} s) must be at least run.dt_s = {} s",
+                    fmt_float(s),
+                    fmt_float(s),
+                    fmt_sig(event_interval),
+                    fmt_float(r.dt_s)
+                ));
+            }
         }
         let steps = r.t_max_s / r.dt_s;
         if steps > 1e12 {
