@@ -231,3 +231,37 @@ fn more_bad_inputs() {
         }
     }
 }
+
+/// Every study preset (`configs/studies/`) reads and expands: each of its runs is a valid
+/// configuration.
+#[test]
+fn study_presets_expand() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/studies");
+    let mut n = 0;
+    for entry in fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "toml") {
+            continue;
+        }
+        let spec = SweepSpec::load(&path)
+            .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.message()));
+        let plan = spec
+            .expand()
+            .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.message()));
+        if path.file_stem().is_some_and(|s| s == "convergence") {
+            // 7 settings × N_chain 5 and 1; the steps key resolves against each point's dt.
+            assert_eq!(plan.points.len(), 14);
+            for run in plan.runs.iter().filter(|r| r.replicate == 0) {
+                let model = run_config(run).unwrap().to_model().unwrap();
+                let per_bead = model.protocol.injection_interval_per_bead;
+                let steps = run
+                    .overrides
+                    .contains_key("protocol.injection_interval_steps_per_bead");
+                let want = if steps { 10.0 * model.run.dt } else { 0.01 };
+                assert!((per_bead - want).abs() < 1e-15, "point {}", run.point);
+            }
+        }
+        n += 1;
+    }
+    assert!(n >= 2, "{n} study presets");
+}
