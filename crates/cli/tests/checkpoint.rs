@@ -204,6 +204,17 @@ fn killed_runs_resume_to_the_uninterrupted_bytes() {
     killed_run_resumes(tmp.path(), &FIXED, &[0, 3, 10, 11, 20, 30, 38], 3);
 }
 
+/// Under the cleared-entrance rule chains wait at most checkpoints of this run: the waiting
+/// pair and the delayed schedule resume with it.
+#[test]
+fn killed_run_with_waiting_chains_resumes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cleared = args(&FIXED, &["--set", "protocol.cleared_entrance=true"]);
+    let reference = killed_run_resumes(tmp.path(), &cleared, &[3, 11, 20, 30], 2);
+    let summary = std::fs::read_to_string(reference.join("summary.json")).unwrap();
+    assert!(!summary.contains("\"injection_waits\": 0,"), "{summary}");
+}
+
 #[test]
 fn killed_deformable_run_resumes_with_its_membrane_frames() {
     let tmp = tempfile::tempdir().unwrap();
