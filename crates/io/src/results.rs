@@ -403,7 +403,7 @@ pub struct Summary {
     /// step for their place (0 without the rule).
     #[serde(default)]
     pub injection_waits: u64,
-    /// Cleared-entrance rule: the time waited, summed over the waiting chains [s].
+    /// Cleared-entrance rule: the time waited, summed over the waiting chains, in seconds.
     #[serde(default)]
     pub injection_wait_s: f64,
 }

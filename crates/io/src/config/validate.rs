@@ -99,7 +99,7 @@ impl Config {
         Ok(model)
     }
 
-    /// The injection interval per bead [s]: protocol.injection_interval_s_per_bead, or
+    /// The injection interval per bead in seconds: protocol.injection_interval_s_per_bead, or
     /// protocol.injection_interval_steps_per_bead × run.dt_s, or the paper's 0.01 s.
     pub fn injection_interval_s_per_bead(&self) -> f64 {
         let p = &self.protocol;
