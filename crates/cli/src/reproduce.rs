@@ -37,18 +37,19 @@ pub const EMBEDDED: [(&str, &str); 8] = [
 ];
 
 /// The targets on the command line.
-pub const TARGETS: [&str; 10] = [
-    "fig2", "fig3", "fig4", "fig5", "fig6", "s2", "s3", "protocol", "movies", "all",
+pub const TARGETS: [&str; 11] = [
+    "fig2", "fig3", "fig4", "fig5", "fig6", "s2", "s3", "protocol", "movies", "atlas", "all",
 ];
 
 /// `axonjam reproduce`.
 #[derive(Args)]
 pub struct ReproduceArgs {
     /// What to reproduce: fig2, fig3, fig4, fig5, fig6, s2, s3, protocol, all (default all;
-    /// several allowed), or movies (Movies 1–8 and the snapshot panels of Figs 2B, 3G, 6A).
+    /// several allowed), movies (Movies 1–8 and the snapshot panels of Figs 2B, 3G, 6A), or atlas
+    /// (every fixed-axon claim under every reading of the protocol, into DIR/atlas/).
     #[arg(value_parser = TARGETS)]
     pub targets: Vec<String>,
-    /// Replicates per condition instead of the presets' 10 (for quick looks).
+    /// Replicates per condition instead of the presets' 10 (for quick looks; the atlas: 4).
     #[arg(long)]
     pub replicates: Option<usize>,
     /// Output directory.
@@ -57,6 +58,10 @@ pub struct ReproduceArgs {
     /// Runs in parallel (each single-threaded). Default: all cores.
     #[arg(long)]
     pub jobs: Option<usize>,
+    /// `atlas` only: these readings (comma-separated names, e.g. literal,exit=far) instead of
+    /// all of them.
+    #[arg(long, value_delimiter = ',')]
+    pub readings: Vec<String>,
     /// Read the presets <NAME>.toml from this directory instead of the embedded ones (tests).
     #[arg(long, hide = true)]
     pub preset_dir: Option<PathBuf>,
@@ -74,6 +79,7 @@ pub fn presets_of(target: &str) -> Result<Vec<&'static str>> {
         "fig5" => vec!["fig5_fission", "fig5_fusion", "fig5_grid"],
         "fig6" => vec!["fig6"],
         "protocol" => vec!["protocol"],
+        "atlas" => crate::atlas::ATLAS_PRESETS.to_vec(),
         "all" => PRESETS.to_vec(),
         other => bail!(
             "unknown target {other:?}; expected one of {}",
@@ -109,7 +115,7 @@ pub fn with_replicates(text: &str, replicates: usize) -> Result<String> {
     Ok(out)
 }
 
-fn preset_text(name: &str, dir: Option<&Path>) -> Result<String> {
+pub(crate) fn preset_text(name: &str, dir: Option<&Path>) -> Result<String> {
     if let Some(dir) = dir {
         let path = dir.join(format!("{name}.toml"));
         return std::fs::read_to_string(&path)
@@ -137,7 +143,7 @@ fn run_seconds(sweep_dir: &Path) -> (usize, f64) {
 
 /// A run's expected cost for ordering, in step units: its steps, a deformable axon's weighted by
 /// its membrane's share of a step. An unreadable config costs nothing here (the run reports it).
-fn expected_cost(run: &PlannedRun) -> f64 {
+pub(crate) fn expected_cost(run: &PlannedRun) -> f64 {
     let Ok(model) = run_config(run).and_then(|c| c.to_model()) else {
         return 0.0;
     };
@@ -190,6 +196,20 @@ pub fn reproduce(args: ReproduceArgs) -> Result<()> {
                 "movies: {:.1} s total wall time",
                 start.elapsed().as_secs_f64()
             );
+            return Ok(());
+        }
+    }
+    // The atlas runs the presets under every reading, into DIR/atlas/, apart from the rest.
+    if targets.iter().any(|t| t == "atlas") {
+        crate::atlas::reproduce_atlas(
+            &args.out,
+            &args.readings,
+            args.replicates,
+            args.jobs,
+            args.preset_dir.as_deref(),
+        )?;
+        targets.retain(|t| t != "atlas");
+        if targets.is_empty() {
             return Ok(());
         }
     }

@@ -149,3 +149,115 @@ fn embedded_presets_expand_with_the_paper_values() {
             .all(|r| r.overrides.contains_key("run.t_max_s")));
     }
 }
+
+/// A tiny preset: one point at 0.3 φmax, 1 s runs.
+fn tiny(name: &str, seed: u64, extra: &str) -> String {
+    format!(
+        "name = \"{name}\"\nreplicates = 10\nmaster_seed = {seed}\n\n[base]\n\"run.t_max_s\" = 1\n\
+         \"mitochondria.density_fraction\" = 0.3\n{extra}"
+    )
+}
+
+#[test]
+fn atlas_on_tiny_presets_judges_every_reading_and_resumes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let presets = tmp.path().join("presets-in");
+    fs::create_dir_all(&presets).unwrap();
+    for (i, (name, extra)) in [
+        ("fig2", ""),
+        ("fig3", ""),
+        ("fig4", ""),
+        ("fig5_fission", "\"lifecycle.fission_rate_per_s\" = 1\n"),
+        ("fig5_fusion", "\"lifecycle.fusion_rate_per_s\" = 1\n"),
+        ("fig5_grid", ""),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        fs::write(
+            presets.join(format!("{name}.toml")),
+            tiny(name, i as u64, extra),
+        )
+        .unwrap();
+    }
+    let out = tmp.path().join("out");
+    let run = |readings: &str| {
+        axonjam()
+            .args(["reproduce", "atlas", "--replicates", "2", "--jobs", "2"])
+            .args(["--readings", readings])
+            .arg("--out")
+            .arg(&out)
+            .arg("--preset-dir")
+            .arg(&presets)
+            .output()
+            .unwrap()
+    };
+    let first = run("literal,exit=far,disc=axis");
+    let stdout = String::from_utf8_lossy(&first.stdout);
+    assert!(
+        first.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    // 3 readings × 6 presets, 2 runs each.
+    assert_eq!(
+        stdout.matches("(2 run now, 0 already complete)").count(),
+        18,
+        "{stdout}"
+    );
+    let atlas = out.join("atlas");
+    // The reading went into every preset's base; the literal one left it alone.
+    let far = fs::read_to_string(atlas.join("exit=far/presets/fig4.toml")).unwrap();
+    assert!(far.contains("\"protocol.exit\" = \"far\""), "{far}");
+    assert!(far.contains("replicates = 2"), "{far}");
+    let config = fs::read_dir(atlas.join("disc=axis/fig2/runs"))
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path()
+        .join("config.toml");
+    let config = fs::read_to_string(config).unwrap();
+    assert!(config.contains("injection_disc_radius_nm = 0"), "{config}");
+    for r in ["literal", "exit=far", "disc=axis"] {
+        assert!(atlas.join(r).join("REPRODUCTION.md").is_file(), "{r}");
+    }
+    let md = fs::read_to_string(atlas.join("ATLAS.md")).unwrap();
+    assert!(
+        md.contains("| claim | literal | exit=far | disc=axis | across readings |"),
+        "{md}"
+    );
+    // Fixed-axon claims only: Fig 6 is not in the atlas; every row has three verdicts.
+    assert!(!md.contains("Fig 6"), "{md}");
+    let row = md
+        .lines()
+        .find(|l| l.starts_with("| Table 1 / Fig 2:"))
+        .unwrap();
+    assert_eq!(row.matches(" | ").count(), 4, "{row}");
+    assert!(
+        md.contains("The reading that satisfies the most claims:"),
+        "{md}"
+    );
+    for f in ["atlas.png", "atlas.svg"] {
+        assert!(fs::metadata(atlas.join("figures").join(f)).unwrap().len() > 1000);
+    }
+    // Resumable: nothing recomputed.
+    let second = run("literal,exit=far,disc=axis");
+    let stdout = String::from_utf8_lossy(&second.stdout);
+    assert!(second.status.success(), "{stdout}");
+    assert_eq!(
+        stdout.matches("(0 run now, 2 already complete)").count(),
+        18,
+        "{stdout}"
+    );
+    // An unknown reading is refused with the known ones.
+    let bad = run("literal,exit=near");
+    assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        err.contains(
+            "--readings: unknown reading \"exit=near\"; the readings are literal, stop=present"
+        ),
+        "{err}"
+    );
+}

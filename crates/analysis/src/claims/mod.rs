@@ -16,9 +16,11 @@
 //! judge) and handles a preset without data; `judges.rs` holds the judges, `effect.rs` the
 //! effects with intervals and their threshold rules, `stats.rs` the
 //! statistical rules they apply ([`kendall_tau`], [`sigmoid_check`]), `rules.rs` the thresholds
-//! and the [`Verdict`], `data.rs` loads a preset's data ([`load_preset`]) and `report.rs` writes
-//! the Markdown ([`report()`]).
+//! and the [`Verdict`], `data.rs` loads a preset's data ([`load_preset`]), `report.rs` writes
+//! the Markdown ([`report()`]) and `atlas.rs` judges the claims under several readings of the
+//! protocol ([`Atlas`]).
 
+mod atlas;
 mod data;
 mod effect;
 mod judges;
@@ -27,6 +29,7 @@ mod rules;
 mod spec;
 mod stats;
 
+pub use atlas::{Atlas, Reading, Robustness};
 pub use data::{load_all, load_preset, PointStats, Preset, DEFAULT_T_MAX_S, PRESETS};
 pub use effect::{
     exact, mean_effect, relief_effect, replicate_values, rmst_difference, rmst_ratio, Effect,

@@ -101,11 +101,43 @@ pub struct HeatPanel {
     pub bar_label: String,
 }
 
+/// A table of categorical cells (e.g. verdicts): each cell a short label on its category's
+/// colour, rows labelled on the left, columns on top, a legend of the categories below. Its
+/// figure is sized to the table ([`GridPanel::size`]), not to the panel grid.
+#[derive(Clone, Debug, Default)]
+pub struct GridPanel {
+    pub title: String,
+    pub columns: Vec<String>,
+    pub rows: Vec<String>,
+    /// `cells[row][column]`: an index into `legend`.
+    pub cells: Vec<Vec<usize>>,
+    /// The categories: (label, colour).
+    pub legend: Vec<(String, RGBColor)>,
+}
+
+impl GridPanel {
+    const LABEL_W: u32 = 340;
+    const CELL_W: u32 = 104;
+    const CELL_H: u32 = 26;
+    const TOP: u32 = 96;
+    const BOTTOM: u32 = 64;
+
+    /// Pixels: the row labels and one cell per column across; the title, column labels, rows
+    /// and legend down.
+    pub fn size(&self) -> (u32, u32) {
+        (
+            Self::LABEL_W + Self::CELL_W * self.columns.len().max(1) as u32 + 20,
+            Self::TOP + Self::CELL_H * self.rows.len().max(1) as u32 + Self::BOTTOM,
+        )
+    }
+}
+
 #[derive(Clone, Debug)]
 pub enum Panel {
     Line(LinePanel),
     Bar(BarPanel),
     Heat(HeatPanel),
+    Grid(GridPanel),
 }
 
 /// A figure: panels on a grid of `cols` columns, saved as `<name>.png` and `<name>.svg`.
@@ -129,8 +161,11 @@ impl Figure {
         self.panels.len().div_ceil(self.cols.max(1))
     }
 
-    /// Size in pixels: cols·640 × rows·480.
+    /// Size in pixels: cols·640 × rows·480 (a figure of one grid panel: the grid's own size).
     pub fn size(&self) -> (u32, u32) {
+        if let [Panel::Grid(g)] = &self.panels[..] {
+            return g.size();
+        }
         (
             self.cols.max(1) as u32 * PANEL_W,
             self.rows().max(1) as u32 * PANEL_H,
@@ -200,6 +235,7 @@ fn draw_figure<DB: DrawingBackend>(
             Panel::Line(p) => draw_line(area, p)?,
             Panel::Bar(p) => draw_bars(area, p)?,
             Panel::Heat(p) => draw_heat(area, p)?,
+            Panel::Grid(p) => draw_grid(area, p)?,
         }
     }
     Ok(())
@@ -580,6 +616,97 @@ fn draw_bars<DB: DrawingBackend>(
             .label_font((FONT, 14))
             .draw()
             .map_err(pe)?;
+    }
+    Ok(())
+}
+
+fn draw_grid<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &GridPanel,
+) -> Result<(), PlotError> {
+    let (lw, cw, ch, top) = (
+        GridPanel::LABEL_W as i32,
+        GridPanel::CELL_W as i32,
+        GridPanel::CELL_H as i32,
+        GridPanel::TOP as i32,
+    );
+    let at = |h: HPos| Pos::new(h, VPos::Center);
+    area.draw(&Text::new(
+        p.title.clone(),
+        (lw, 24),
+        title_style().pos(at(HPos::Left)),
+    ))
+    .map_err(pe)?;
+    let label = (FONT, 13).into_font().color(&INK);
+    for (i, c) in p.columns.iter().enumerate() {
+        let x = lw + i as i32 * cw + cw / 2;
+        // Two lines when the name has a '=': the key above its value.
+        let (a, b) = c.split_once('=').unwrap_or((c.as_str(), ""));
+        let (y1, y2) = if b.is_empty() {
+            (top - 14, 0)
+        } else {
+            (top - 30, top - 13)
+        };
+        area.draw(&Text::new(
+            a.to_string(),
+            (x, y1),
+            label.pos(at(HPos::Center)),
+        ))
+        .map_err(pe)?;
+        if !b.is_empty() {
+            area.draw(&Text::new(
+                format!("={b}"),
+                (x, y2),
+                label.pos(at(HPos::Center)),
+            ))
+            .map_err(pe)?;
+        }
+    }
+    for (j, r) in p.rows.iter().enumerate() {
+        let y = top + j as i32 * ch;
+        area.draw(&Text::new(
+            r.clone(),
+            (lw - 8, y + ch / 2),
+            label.pos(at(HPos::Right)),
+        ))
+        .map_err(pe)?;
+        for (i, &k) in p.cells.get(j).into_iter().flatten().enumerate() {
+            let x = lw + i as i32 * cw;
+            let (name, colour) = p
+                .legend
+                .get(k)
+                .cloned()
+                .unwrap_or_else(|| ("?".into(), GREY));
+            area.draw(&Rectangle::new(
+                [(x + 1, y + 1), (x + cw - 1, y + ch - 1)],
+                colour.filled(),
+            ))
+            .map_err(pe)?;
+            area.draw(&Text::new(
+                name,
+                (x + cw / 2, y + ch / 2),
+                (FONT, 12)
+                    .into_font()
+                    .color(&style::ink_on(colour))
+                    .pos(at(HPos::Center)),
+            ))
+            .map_err(pe)?;
+        }
+    }
+    let y = top + p.rows.len() as i32 * ch + 30;
+    for (i, (name, colour)) in p.legend.iter().enumerate() {
+        let x = lw + i as i32 * (cw + 20);
+        area.draw(&Rectangle::new(
+            [(x, y - 9), (x + 18, y + 9)],
+            colour.filled(),
+        ))
+        .map_err(pe)?;
+        area.draw(&Text::new(
+            name.clone(),
+            (x + 24, y),
+            label.pos(at(HPos::Left)),
+        ))
+        .map_err(pe)?;
     }
     Ok(())
 }

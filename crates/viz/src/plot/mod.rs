@@ -12,6 +12,7 @@
 //! [`plot_dir`] redraws every figure whose data is in a directory: a sweep directory, or a
 //! directory whose subdirectories are sweep directories (as `axonjam reproduce` writes them).
 
+pub mod atlas;
 pub mod chart;
 pub mod data;
 pub mod figures;

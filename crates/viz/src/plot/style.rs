@@ -136,6 +136,17 @@ pub fn categorical(i: usize) -> RGBColor {
 }
 
 /// A number in its shortest readable form for labels (`0.3`, `1e-19`, `10`).
+/// Ink that reads on `fill`: white on dark colours, [`INK`] on light ones (relative luminance).
+pub fn ink_on(fill: RGBColor) -> RGBColor {
+    let RGBColor(r, g, b) = fill;
+    let lum = 0.2126 * r as f64 + 0.7152 * g as f64 + 0.0722 * b as f64;
+    if lum < 140.0 {
+        RGBColor(0xff, 0xff, 0xff)
+    } else {
+        INK
+    }
+}
+
 pub fn num(x: f64) -> String {
     if x == 0.0 {
         return "0".into();
