@@ -249,6 +249,45 @@ pub fn late_window(
     }
 }
 
+/// The course of a run's dilation: when it peaked and where it ended.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DilationCourse {
+    /// The time of the first sample at the largest `max_dilation`.
+    pub t_peak_s: Option<f64>,
+    /// `max_dilation` at the last sample.
+    pub end: Option<f64>,
+}
+
+/// The [`DilationCourse`] of a time series (`t_s`, `max_dilation` columns); both `None` without
+/// those columns or when the dilation never exceeds 0 (a fixed axon, or no swelling).
+pub fn dilation_course(header: &[String], rows: &[Vec<Option<f64>>]) -> DilationCourse {
+    let col = |name: &str| header.iter().position(|h| h == name);
+    let (Some(ct), Some(cd)) = (
+        col(column!(TimeseriesRow, t_s)),
+        col(column!(TimeseriesRow, max_dilation)),
+    ) else {
+        return DilationCourse::default();
+    };
+    let samples: Vec<(f64, f64)> = rows
+        .iter()
+        .filter_map(|r| Some((r.get(ct).copied().flatten()?, r.get(cd).copied().flatten()?)))
+        .filter(|(t, d)| t.is_finite() && d.is_finite())
+        .collect();
+    let mut peak: Option<(f64, f64)> = None;
+    for &(t, d) in &samples {
+        if peak.is_none_or(|(_, p)| d > p) {
+            peak = Some((t, d));
+        }
+    }
+    match peak {
+        Some((t, d)) if d > 0.0 => DilationCourse {
+            t_peak_s: Some(t),
+            end: samples.last().map(|s| s.1),
+        },
+        _ => DilationCourse::default(),
+    }
+}
+
 /// The time a run spent stalled: the sum of the sample intervals (t_{k−1}, t_k], t_k > 0, whose
 /// end sample has beads and ⟨|v_x|⟩ below `threshold` (the relief threshold, [`RELIEF_FRACTION`]
 /// of v0, in the units of the `mean_abs_vx` column). At most the run's length, so never
@@ -423,9 +462,9 @@ fn run_conditions(
     seed: u64,
     s: &Summary,
     window: Option<LoadedOrder>,
-    late: (LateWindow, Option<f64>),
+    late: (LateWindow, Option<f64>, DilationCourse),
 ) -> RunConditions {
-    let (late, stalled_s) = late;
+    let (late, stalled_s, dilation) = late;
     // A file of an older version may hold a relief time for a run that never jammed (the time of
     // its minimum): not a relief.
     let jammed = run_jammed(s);
@@ -450,6 +489,8 @@ fn run_conditions(
         mean_shape_factor_tail: late.shape_factor_tail,
         stalled_s,
         max_dilation: present(s.max_dilation),
+        t_peak_dilation_s: dilation.t_peak_s,
+        dilation_end: dilation.end,
         min_mean_abs_vx: present(s.min_mean_abs_vx),
         exits_back: Some(s.exits_back_antero + s.exits_back_retro),
         exits_far: Some(s.exits_far_antero + s.exits_far_retro),
@@ -516,7 +557,7 @@ pub fn aggregate(
     // need no rerun) and the point's mean time series, aggregate/p{point}.csv.
     fs::create_dir_all(sweep_dir.join(AGGREGATE_DIR))?;
     let mut loaded: HashMap<usize, Option<LoadedOrder>> = HashMap::new();
-    let mut late: HashMap<usize, (LateWindow, Option<f64>)> = HashMap::new();
+    let mut late: HashMap<usize, (LateWindow, Option<f64>, DilationCourse)> = HashMap::new();
     for point in &plan.points {
         let mut series = Vec::new();
         for run in plan.runs_of(point.point) {
@@ -538,6 +579,7 @@ pub fn aggregate(
                             late_window(&raw.header, &raw.rows, w.min_beads, w.t_min_s)
                         }),
                         stalled_time(&raw.header, &raw.rows, threshold),
+                        dilation_course(&raw.header, &raw.rows),
                     ),
                 );
                 loaded.insert(run.index, window);

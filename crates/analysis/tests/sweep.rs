@@ -2,8 +2,8 @@
 //! sweep_summary.json from synthetic run directories, and the loaded-window minimum.
 
 use axonjam_analysis::sweep::{
-    aggregate, late_window, loaded_order, run_target_beads, stalled_time, LateWindow, END_WINDOW_S,
-    PLATEAU_FRACTION,
+    aggregate, dilation_course, late_window, loaded_order, run_target_beads, stalled_time,
+    DilationCourse, LateWindow, END_WINDOW_S, PLATEAU_FRACTION,
 };
 use axonjam_io::results::summary_stat_columns;
 use axonjam_io::sweep::{record_failure, Plan, SweepSpec};
@@ -130,6 +130,8 @@ fn aggregation_of_known_series() {
         "mean_shape_factor_tail",
         "stalled_s",
         "max_dilation",
+        "t_peak_dilation_s",
+        "dilation_end",
         "min_mean_abs_vx",
         "exits_back",
         "exits_far",
@@ -562,4 +564,26 @@ fn time_stalled_of_a_known_series() {
     assert!((stalled_time(&h3, &r3, 0.95).unwrap() - 1.0).abs() < 1e-12);
     let (h2, r2) = rows_of("t_s,n_beads\n0.0,1\n");
     assert_eq!(stalled_time(&h2, &r2, 0.95), None);
+}
+
+#[test]
+fn dilation_course_of_a_known_series() {
+    // Rises to 0.4 at t = 1.0 (held at 1.5: the first sample counts), back to 0.1 at the end.
+    let (h, rows) = rows_of("t_s,max_dilation\n0,0\n0.5,0.2\n1.0,0.4\n1.5,0.4\n2.0,0.1\n");
+    assert_eq!(
+        dilation_course(&h, &rows),
+        DilationCourse {
+            t_peak_s: Some(1.0),
+            end: Some(0.1)
+        }
+    );
+    // Still rising at the end: the peak is the last sample.
+    let (h, rows) = rows_of("t_s,max_dilation\n0,0\n1,0.1\n2,0.3\n");
+    let c = dilation_course(&h, &rows);
+    assert_eq!((c.t_peak_s, c.end), (Some(2.0), Some(0.3)));
+    // A fixed axon (always 0) and a series without the column: no course.
+    let (h, rows) = rows_of("t_s,max_dilation\n0,0\n1,0\n");
+    assert_eq!(dilation_course(&h, &rows), DilationCourse::default());
+    let (h, rows) = rows_of("t_s,n_beads\n0,1\n");
+    assert_eq!(dilation_course(&h, &rows), DilationCourse::default());
 }

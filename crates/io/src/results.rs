@@ -546,6 +546,14 @@ pub struct RunConditions {
     pub stalled_s: Option<f64>,
     #[serde(with = "cell::opt_f64")]
     pub max_dilation: Option<f64>,
+    /// Time of the largest dilation: the first sample at `max_dilation` (`None`: no dilation,
+    /// e.g. a fixed axon).
+    #[serde(with = "cell::opt_f64")]
+    pub t_peak_dilation_s: Option<f64>,
+    /// The dilation at the last sample (`None`: no dilation); below `max_dilation` when the
+    /// swelling went back down within the run.
+    #[serde(with = "cell::opt_f64")]
+    pub dilation_end: Option<f64>,
     #[serde(with = "cell::opt_f64")]
     pub min_mean_abs_vx: Option<f64>,
     /// Both directions summed.
@@ -637,11 +645,13 @@ pub mod stat {
     pub const MEAN_SHAPE_FACTOR_TAIL: Stat = stat!(mean_shape_factor_tail);
     /// The period of stalling and its depth (the minimum of ⟨|v_x|⟩, in v0).
     pub const STALLED_S: Stat = stat!(stalled_s);
+    pub const T_PEAK_DILATION_S: Stat = stat!(t_peak_dilation_s);
+    pub const DILATION_END: Stat = stat!(dilation_end);
     pub const MIN_MEAN_ABS_VX: Stat = stat!(min_mean_abs_vx);
 }
 
 /// The statistics of `conditions_summary.csv`, in file order.
-pub const SUMMARY_STATS: [Stat; 11] = [
+pub const SUMMARY_STATS: [Stat; 13] = [
     stat::MIN_NEMATIC_ORDER,
     stat::MIN_NEMATIC_ORDER_LOADED,
     stat::SHAPE_FACTOR_AT_MIN_NEMATIC,
@@ -653,6 +663,8 @@ pub const SUMMARY_STATS: [Stat; 11] = [
     stat::MEAN_SHAPE_FACTOR_TAIL,
     stat::STALLED_S,
     stat::MIN_MEAN_ABS_VX,
+    stat::T_PEAK_DILATION_S,
+    stat::DILATION_END,
 ];
 
 /// The relief columns of `conditions_summary.csv`, after `point` and the axes.
@@ -932,7 +944,7 @@ mod tests {
         let line = text.lines().nth(1).unwrap();
         assert_eq!(
             line,
-            "1,0.3,far,2,7,30.0,1,0,nan,,,81,1e-19,,,,,,,,,,,4,,,,,"
+            "1,0.3,far,2,7,30.0,1,0,nan,,,81,1e-19,,,,,,,,,,,,,4,,,,,"
         );
         let back = RunConditions::read_from(&path);
         assert_eq!(back.axes, axes);
@@ -1002,7 +1014,8 @@ mod tests {
         assert_eq!(cols[6], "min_nematic_order_mean");
         assert_eq!(cols[15], "max_dilation_std");
         assert_eq!(cols[16], "nematic_order_end_loaded_mean");
-        assert_eq!(cols.last().unwrap(), "min_mean_abs_vx_std");
-        assert_eq!(cols.len(), 28);
+        assert_eq!(cols[27], "min_mean_abs_vx_std");
+        assert_eq!(cols.last().unwrap(), "dilation_end_std");
+        assert_eq!(cols.len(), 32);
     }
 }
