@@ -564,6 +564,7 @@ fn censored_standard_error_known_value() {
     // censored values have mean 20 s and sample variance
     // ((k−1)s² + k·m² + (n−k)·T² − n·τ_c²)/(n − 1) = (4 + 200 + 1800 − 1600)/3 = 404/3.
     let p = PointStats {
+        preset: "fig4".into(),
         point: 0,
         values: Default::default(),
         n: 4,
@@ -732,6 +733,7 @@ fn rules_on_intervals_hold_differ_or_are_undecided() {
         rule: Rule::Above(0.0),
         method: Method::Rmst,
         n: 1,
+        conditions: Vec::new(),
     };
     assert_eq!(one.verdict(), Verdict::Undecided);
     assert_eq!(Effect { n: 2, ..one }.verdict(), Verdict::Holds);

@@ -20,6 +20,7 @@ use axonjam_io::sweep::{
 };
 use clap::{ArgAction, Args};
 use indicatif::{ProgressBar, ProgressStyle};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
@@ -105,6 +106,13 @@ pub struct Prepared {
 
 /// Locks the sweep directory of `args`, checks and writes its plan and finds the pending runs.
 pub fn prepare(args: &SweepArgs) -> Result<Prepared> {
+    prepare_with(args, &BTreeMap::new())
+}
+
+/// [`prepare`] with at least `replicates_at[point]` replicates at the listed points
+/// ([`Plan::with_replicates_at`]); the extra replicates an existing plan.json already has are
+/// kept.
+pub fn prepare_with(args: &SweepArgs, replicates_at: &BTreeMap<usize, usize>) -> Result<Prepared> {
     let start = Instant::now();
     let spec = SweepSpec::load(&args.file).map_err(|e| anyhow!("{}", e.message()))?;
     let plan = spec
@@ -122,7 +130,7 @@ pub fn prepare(args: &SweepArgs) -> Result<Prepared> {
         );
     }
     let lock = DirLock::acquire(&out, "axonjam sweep").map_err(|e| anyhow!("{e}"))?;
-    check_existing_plan(&out, &plan, &args.file)?;
+    let plan = check_existing_plan(&out, plan, &args.file)?.with_replicates_at(replicates_at);
     let (mut pending, mut skipped, mut resumed) = (Vec::new(), 0, 0);
     if !args.aggregate_only {
         plan.write(&out)
@@ -175,8 +183,13 @@ impl Prepared {
         let wall = timed.then(|| start.elapsed().as_secs_f64());
         let report = aggregate(&out, &plan, wall.filter(|_| !aggregate_only))
             .with_context(|| format!("cannot aggregate {}", out.display()))?;
+        let more = if plan.replicates_at.is_empty() {
+            String::new()
+        } else {
+            format!(", more at {} points", plan.replicates_at.len())
+        };
         let mut line = format!(
-            "{}: {} runs ({} points × {} replicates): {} complete",
+            "{}: {} runs ({} points × {} replicates{more}): {} complete",
             out.display(),
             report.runs,
             plan.points.len(),
@@ -253,14 +266,15 @@ fn pending_runs<'a>(
     Ok((pending, complete))
 }
 
-/// Refuses a sweep directory whose plan.json expands differently from the sweep file.
-fn check_existing_plan(out: &Path, plan: &Plan, file: &Path) -> Result<()> {
+/// Refuses a sweep directory whose plan.json (without its extra replicates) expands
+/// differently from the sweep file; returns `plan` with the extra replicates plan.json has.
+fn check_existing_plan(out: &Path, plan: Plan, file: &Path) -> Result<Plan> {
     if !out.join(PLAN_FILE).exists() {
-        return Ok(());
+        return Ok(plan);
     }
     let existing = Plan::load(out)
         .with_context(|| format!("cannot read {}", out.join(PLAN_FILE).display()))?;
-    if let Some(diff) = existing.expansion_difference(plan) {
+    if let Some(diff) = existing.base().expansion_difference(&plan) {
         bail!(
             "{} does not match {}: the sweep file changed since this sweep started (plan.json \
              has {diff}); give a new --out DIR for the changed sweep, or remove {}",
@@ -269,7 +283,7 @@ fn check_existing_plan(out: &Path, plan: &Plan, file: &Path) -> Result<()> {
             out.display()
         );
     }
-    Ok(())
+    Ok(plan.with_replicates_at(&existing.replicates_at))
 }
 
 /// Runs `pending` (each with its sweep directory) in parallel over runs (`--jobs` threads), each
@@ -503,7 +517,7 @@ pub fn emit(sweep: &SweepArgs, kind: &str, dir: &Path, slurm: &SlurmOptions) -> 
     let plan = spec
         .expand()
         .map_err(|e| anyhow!("{}: {}", sweep.file.display(), e.message()))?;
-    check_existing_plan(dir, &plan, &sweep.file)?;
+    let plan = check_existing_plan(dir, plan, &sweep.file)?;
     std::fs::create_dir_all(dir.join(LOGS_DIR))
         .with_context(|| format!("cannot create {}", dir.join(LOGS_DIR).display()))?;
     let dir = dir

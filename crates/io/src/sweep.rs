@@ -150,6 +150,11 @@ pub struct Plan {
     pub base: BTreeMap<String, Value>,
     pub points: Vec<PlanPoint>,
     pub runs: Vec<PlannedRun>,
+    /// The points with more replicates than `replicates` (point → its replicate count), added
+    /// to a sweep directory by `axonjam reproduce --adaptive` ([`Plan::with_replicates_at`]);
+    /// their extra runs follow the others in `runs`. Absent from plan.json when empty.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub replicates_at: BTreeMap<usize, usize>,
 }
 
 /// The seed of run (point, replicate): [`derive_seed`] with the top bit cleared (TOML integers
@@ -493,6 +498,7 @@ impl SweepSpec {
             base,
             points: plan_points,
             runs,
+            replicates_at: BTreeMap::new(),
         })
     }
 }
@@ -618,6 +624,56 @@ impl Plan {
             }
         }
         None
+    }
+
+    /// The replicate count of a point: `replicates`, or more where [`Plan::replicates_at`] says.
+    pub fn replicates_of(&self, point: usize) -> usize {
+        self.replicates_at
+            .get(&point)
+            .copied()
+            .unwrap_or(self.replicates)
+            .max(self.replicates)
+    }
+
+    /// The plan without its extra replicates: what the sweep file expands to.
+    pub fn base(&self) -> Plan {
+        let mut plan = self.clone();
+        plan.replicates_at.clear();
+        plan.runs.retain(|r| r.replicate < plan.replicates);
+        plan
+    }
+
+    /// The plan with at least `at[point]` replicates at each listed point (counts at or below
+    /// the current ones, and unknown points, change nothing). Replicate r of point p is the run
+    /// it would be in a sweep of more replicates: seed [`run_seed`]`(master_seed, p, r)`,
+    /// directory [`run_dir_name`]`(p, r)`, whenever it is added. The extra runs follow the base
+    /// runs ordered by (point, replicate); `index` is the position in `runs`.
+    pub fn with_replicates_at(&self, at: &BTreeMap<usize, usize>) -> Plan {
+        let mut plan = self.base();
+        let mut counts = self.replicates_at.clone();
+        for (&p, &n) in at {
+            if p < plan.points.len() && n > self.replicates_of(p) {
+                counts.insert(p, n);
+            }
+        }
+        counts.retain(|&p, n| p < plan.points.len() && *n > plan.replicates);
+        for (&p, &n) in &counts {
+            let Some(overrides) = plan.runs_of(p).next().map(|r| r.overrides.clone()) else {
+                continue;
+            };
+            for r in plan.replicates..n {
+                plan.runs.push(PlannedRun {
+                    index: plan.runs.len(),
+                    point: p,
+                    replicate: r,
+                    seed: run_seed(plan.master_seed, p, r),
+                    overrides: overrides.clone(),
+                    dir: run_dir_name(p, r),
+                });
+            }
+        }
+        plan.replicates_at = counts;
+        plan
     }
 
     /// The runs of a point.

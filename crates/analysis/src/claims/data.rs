@@ -45,6 +45,8 @@ pub(super) fn no_summary(preset: &str) -> String {
 /// One row of `conditions_summary.csv`, with the point's t_max.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PointStats {
+    /// The preset (sweep directory name) of the point.
+    pub preset: String,
     pub point: usize,
     /// The varied-key columns as text (numbers in shortest form, strings without quotes).
     pub values: BTreeMap<String, String>,
@@ -328,10 +330,16 @@ fn finite(x: Option<f64>) -> Option<f64> {
 }
 
 /// One row of `conditions_summary.csv` as the claims read it, with the point's t_max.
-fn point_stats(axes: &[String], row: PointRow<PointConditions>, t_max_s: f64) -> PointStats {
+fn point_stats(
+    preset: &str,
+    axes: &[String],
+    row: PointRow<PointConditions>,
+    t_max_s: f64,
+) -> PointStats {
     let relief = &row.row.relief;
     let mean = |s: Stat| finite(row.row.get(s).mean);
     PointStats {
+        preset: preset.to_string(),
         point: row.point,
         values: axes.iter().cloned().zip(row.axes.iter().cloned()).collect(),
         n: relief.n,
@@ -368,7 +376,7 @@ pub fn load_preset(dir: &Path, name: &str) -> io::Result<Preset> {
         .map(|row| {
             let t = t_max_s(row.point);
             let point = row.point;
-            let mut p = point_stats(&table.axes, row, t);
+            let mut p = point_stats(name, &table.axes, row, t);
             p.runs = runs
                 .iter()
                 .filter(|r| r.point == point)

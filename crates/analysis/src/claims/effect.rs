@@ -94,6 +94,9 @@ pub struct Effect {
     pub method: Method,
     /// The smallest number of replicates of the conditions it uses.
     pub n: usize,
+    /// The conditions (preset, point) whose replicates it is taken over: where more replicates
+    /// can narrow its interval (`axonjam reproduce --adaptive`). Empty for exact effects.
+    pub conditions: Vec<(String, usize)>,
 }
 
 impl Effect {
@@ -118,6 +121,11 @@ impl Effect {
             self.verdict().as_str()
         )
     }
+}
+
+/// The (preset, point) of each of `points`.
+fn conditions_of(points: &[&PointStats]) -> Vec<(String, usize)> {
+    points.iter().map(|p| (p.preset.clone(), p.point)).collect()
 }
 
 /// A number in 3 significant digits (at least 2 decimals below 10).
@@ -160,6 +168,7 @@ pub fn mean_effect(
         rule,
         method: Method::Bootstrap,
         n,
+        conditions: conditions_of(points),
     })
 }
 
@@ -190,6 +199,7 @@ pub fn relief_effect(
         rule,
         method: Method::Bootstrap,
         n,
+        conditions: conditions_of(points),
     })
 }
 
@@ -207,6 +217,7 @@ pub fn rmst_difference(
         rule,
         method: Method::Rmst,
         n: a.relief_obs().len().min(b.relief_obs().len()),
+        conditions: conditions_of(&[a, b]),
     })
 }
 
@@ -235,6 +246,7 @@ pub fn rmst_ratio(
         rule,
         method: Method::Rmst,
         n: a.relief_obs().len().min(b.relief_obs().len()),
+        conditions: conditions_of(&[a, b]),
     })
 }
 
@@ -250,6 +262,7 @@ pub fn exact(label: impl Into<String>, value: f64, rule: Rule, n: usize) -> Effe
         rule,
         method: Method::Exact,
         n,
+        conditions: Vec::new(),
     }
 }
 

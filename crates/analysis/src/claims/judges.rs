@@ -458,15 +458,17 @@ pub fn late_chain_length(key: &'static str, at: f64, rule: Rule) -> Judge {
         let top = s
             .iter()
             .find(|pt| pt.num(key).is_some_and(|k| close(k, at)));
-        let effect = top
-            .and_then(|pt| p.late_mean_bound(pt.point, col, LATE_T_S))
-            .map(|(l, _, se, n)| Effect {
+        let effect = top.and_then(|pt| {
+            let (l, _, se, n) = p.late_mean_bound(pt.point, col, LATE_T_S)?;
+            Some(Effect {
                 label: format!("L̄ late at k={at}"),
                 interval: Interval::normal(l, se),
                 rule,
                 method: Method::Bound,
                 n,
-            });
+                conditions: vec![(pt.preset.clone(), pt.point)],
+            })
+        });
         Judged::decided(m, vec![effect])
     })
 }

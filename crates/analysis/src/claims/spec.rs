@@ -32,6 +32,30 @@ pub struct Claim {
     pub verdict: Verdict,
 }
 
+impl Claim {
+    /// The conditions (preset, point) more replicates could decide this claim at: those of its
+    /// undecided effects when the claim is undecided (a claim that holds, differs or has no
+    /// data has none), in first-use order without repeats.
+    pub fn undecided_conditions(&self) -> Vec<(String, usize)> {
+        let mut out: Vec<(String, usize)> = Vec::new();
+        if self.verdict != Verdict::Undecided {
+            return out;
+        }
+        for e in self
+            .effects
+            .iter()
+            .filter(|e| e.verdict() == Verdict::Undecided)
+        {
+            for c in &e.conditions {
+                if !out.contains(c) {
+                    out.push(c.clone());
+                }
+            }
+        }
+        out
+    }
+}
+
 /// One claim of the paper and how it is judged.
 pub struct ClaimSpec {
     /// Figure panel, e.g. "Fig 2D".
