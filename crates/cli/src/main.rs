@@ -3,6 +3,7 @@
 // and `[base]` there are placeholders and TOML tables, not HTML or intra-doc links.
 #![allow(rustdoc::invalid_html_tags, rustdoc::broken_intra_doc_links)]
 
+mod adaptive;
 mod bench;
 mod collect;
 mod forces;

@@ -3,7 +3,7 @@
 //! draws the figures into DIR/figures/ (`axonjam_viz::plot`) and writes DIR/REPRODUCTION.md from
 //! their data (`axonjam_analysis::claims`). See docs/reproduction.md.
 
-use crate::sweep::{prepare, run_all, SweepArgs};
+use crate::sweep::{prepare_with, run_all, SweepArgs};
 use anyhow::{bail, Context, Result};
 use axonjam_analysis::claims::{write_report, PRESETS};
 use axonjam_io::results::Summary;
@@ -60,6 +60,18 @@ pub struct ReproduceArgs {
     /// Read the presets <NAME>.toml from this directory instead of the embedded ones (tests).
     #[arg(long, hide = true)]
     pub preset_dir: Option<PathBuf>,
+    /// Add replicates to the conditions of undecided claims, round by round (--batch each), until
+    /// every claim is decided or its conditions have --cap replicates; resumable.
+    #[arg(long)]
+    pub adaptive: bool,
+    /// --adaptive: the most replicates per condition.
+    #[arg(long, default_value_t = 100, requires = "adaptive",
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    pub cap: usize,
+    /// --adaptive: the replicates added per round at each condition of an undecided claim.
+    #[arg(long, default_value_t = 10, requires = "adaptive",
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    pub batch: usize,
     /// `movies` only: simulated seconds per run instead of 30 (tests).
     #[arg(long, hide = true)]
     pub movie_t_max_s: Option<f64>,
@@ -173,45 +185,21 @@ fn git_commit() -> Option<String> {
     Some(c)
 }
 
-pub fn reproduce(args: ReproduceArgs) -> Result<()> {
-    let start = Instant::now();
-    let mut targets = if args.targets.is_empty() {
-        vec!["all".to_string()]
-    } else {
-        args.targets.clone()
-    };
-    // Movies and snapshot panels are runs and renders, not sweeps: done apart, and only when asked
-    // for by name (they take tens of minutes for the deformable ones).
-    if targets.iter().any(|t| t == "movies") {
-        crate::movies::reproduce_movies(&args.out, args.jobs, args.movie_t_max_s)?;
-        targets.retain(|t| t != "movies");
-        if targets.is_empty() {
-            println!(
-                "movies: {:.1} s total wall time",
-                start.elapsed().as_secs_f64()
-            );
-            return Ok(());
-        }
-    }
-    let mut presets: Vec<&str> = Vec::new();
-    for t in &targets {
-        for p in presets_of(t)? {
-            if !presets.contains(&p) {
-                presets.push(p);
-            }
-        }
-    }
-    // Report order.
-    presets.sort_by_key(|p| PRESETS.iter().position(|q| q == p));
-    std::fs::create_dir_all(args.out.join("presets"))
-        .with_context(|| format!("cannot create {}", args.out.display()))?;
-
+/// One pass over the presets: writes their sweep files, prepares every sweep directory (with
+/// the extra replicates of `replicates_at`), runs all their pending runs through one pool and
+/// aggregates them. Returns the sweeps' errors and each preset's (complete runs, summed wall_s).
+#[allow(clippy::type_complexity)]
+fn run_presets(
+    args: &ReproduceArgs,
+    presets: &[&'static str],
+    replicates_at: &crate::adaptive::Counts,
+) -> Result<(Vec<String>, Vec<(String, (usize, f64))>)> {
     // Every preset's sweep directory is prepared first, then all their pending runs go through
     // one pool, the most expensive first, so that no preset's last long run leaves a core idle
     // while the next preset waits.
     let mut errors = Vec::new();
     let mut prepared = Vec::new();
-    for name in &presets {
+    for name in presets {
         let mut text = preset_text(name, args.preset_dir.as_deref())?;
         if let Some(r) = args.replicates {
             text = with_replicates(&text, r).with_context(|| format!("preset {name}"))?;
@@ -225,7 +213,8 @@ pub fn reproduce(args: ReproduceArgs) -> Result<()> {
             aggregate_only: false,
             trajectory: false,
         };
-        match prepare(&sweep_args) {
+        let more = replicates_at.get(*name).cloned().unwrap_or_default();
+        match prepare_with(&sweep_args, &more) {
             Ok(p) => prepared.push((*name, p)),
             Err(e) => {
                 eprintln!("{name}: {e:#}");
@@ -260,6 +249,65 @@ pub fn reproduce(args: ReproduceArgs) -> Result<()> {
         }
         run_time.push((name.to_string(), run_seconds(&dir)));
     }
+    Ok((errors, run_time))
+}
+
+pub fn reproduce(args: ReproduceArgs) -> Result<()> {
+    let start = Instant::now();
+    let mut targets = if args.targets.is_empty() {
+        vec!["all".to_string()]
+    } else {
+        args.targets.clone()
+    };
+    // Movies and snapshot panels are runs and renders, not sweeps: done apart, and only when asked
+    // for by name (they take tens of minutes for the deformable ones).
+    if targets.iter().any(|t| t == "movies") {
+        crate::movies::reproduce_movies(&args.out, args.jobs, args.movie_t_max_s)?;
+        targets.retain(|t| t != "movies");
+        if targets.is_empty() {
+            println!(
+                "movies: {:.1} s total wall time",
+                start.elapsed().as_secs_f64()
+            );
+            return Ok(());
+        }
+    }
+    let mut presets: Vec<&str> = Vec::new();
+    for t in &targets {
+        for p in presets_of(t)? {
+            if !presets.contains(&p) {
+                presets.push(p);
+            }
+        }
+    }
+    // Report order.
+    presets.sort_by_key(|p| PRESETS.iter().position(|q| q == p));
+    std::fs::create_dir_all(args.out.join("presets"))
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+
+    let mut replicates_at = if args.adaptive {
+        crate::adaptive::load(&args.out)?
+    } else {
+        Default::default()
+    };
+    let (errors, run_time) = loop {
+        let (errors, run_time) = run_presets(&args, &presets, &replicates_at)?;
+        if !args.adaptive {
+            break (errors, run_time);
+        }
+        let Some(round) = crate::adaptive::next_round(&args.out, &presets, args.cap, args.batch)?
+        else {
+            break (errors, run_time);
+        };
+        println!(
+            "adaptive: {} more runs at {} conditions for the undecided {}",
+            round.runs,
+            round.conditions,
+            round.claims.join(", ")
+        );
+        crate::adaptive::merge(&mut replicates_at, &round.counts);
+        crate::adaptive::save(&args.out, &replicates_at)?;
+    };
     let runs_wall = start.elapsed().as_secs_f64();
 
     // Figures: the paper's panels from the same directories (axonjam_viz::plot, as `axonjam plot`).
@@ -312,6 +360,11 @@ pub fn reproduce(args: ReproduceArgs) -> Result<()> {
     ));
     if let Some(c) = git_commit() {
         header.push_str(&format!("- commit: {c}\n"));
+    }
+    if args.adaptive {
+        header.push_str(&crate::adaptive::summary_line(
+            &args.out, &presets, args.cap, args.batch,
+        ));
     }
     header.push_str(&format!("- figures: {figures}\n"));
     if !errors.is_empty() {
