@@ -66,11 +66,11 @@ pub struct ReproduceArgs {
     pub adaptive: bool,
     /// --adaptive: the most replicates per condition.
     #[arg(long, default_value_t = 100, requires = "adaptive",
-          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100_000))]
     pub cap: usize,
     /// --adaptive: the replicates added per round at each condition of an undecided claim.
     #[arg(long, default_value_t = 10, requires = "adaptive",
-          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100_000))]
     pub batch: usize,
     /// `movies` only: simulated seconds per run instead of 30 (tests).
     #[arg(long, hide = true)]

@@ -149,3 +149,209 @@ fn embedded_presets_expand_with_the_paper_values() {
             .all(|r| r.overrides.contains_key("run.t_max_s")));
     }
 }
+
+/// Fig 4D on two cheap conditions: N = 1 relieves in about 9 s; N = 5 jams and is censored at
+/// its own t_max of 3.6 s, so the RMST ratio (about 2.4) sits near the claim's 2.5 threshold:
+/// undecided at 2 replicates (and still at 6), differs at 10 (fixed seeds).
+const ADAPTIVE_FIG4: &str = r#"name = "fig4"
+replicates = 10
+master_seed = 4
+points = [
+  { "mitochondria.beads_per_mitochondrion" = 1, "mitochondria.density_fraction" = 0.9, "run.t_max_s" = 15 },
+  { "mitochondria.beads_per_mitochondrion" = 5, "mitochondria.density_fraction" = 0.9, "run.t_max_s" = 3.6 },
+]
+"#;
+
+/// The presets of the adaptive tests: the tiny fig2 (decided or without data at 2 replicates)
+/// and [`ADAPTIVE_FIG4`].
+fn adaptive_presets(root: &std::path::Path) -> std::path::PathBuf {
+    let presets = root.join("presets-in");
+    fs::create_dir_all(&presets).unwrap();
+    fs::write(presets.join("fig2.toml"), TINY_FIG2).unwrap();
+    fs::write(presets.join("fig4.toml"), ADAPTIVE_FIG4).unwrap();
+    presets
+}
+
+fn adaptive_command(presets: &std::path::Path, out: &std::path::Path, extra: &[&str]) -> Command {
+    let mut cmd = axonjam();
+    cmd.args(["reproduce", "fig2", "s3", "--replicates", "2"])
+        .args(extra)
+        .arg("--out")
+        .arg(out)
+        .arg("--preset-dir")
+        .arg(presets);
+    cmd
+}
+
+fn adaptive_run(presets: &std::path::Path, out: &std::path::Path, extra: &[&str]) -> String {
+    let o = adaptive_command(presets, out, extra).output().unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(
+        o.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    stdout
+}
+
+/// The replicate count of each point of a sweep directory's plan.json.
+fn replicates_per_point(dir: &std::path::Path) -> Vec<usize> {
+    let plan = axonjam_io::sweep::Plan::load(dir).unwrap();
+    (0..plan.points.len())
+        .map(|p| plan.runs_of(p).count())
+        .collect()
+}
+
+fn report_row(out: &std::path::Path, panel: &str) -> String {
+    let report = fs::read_to_string(out.join("REPRODUCTION.md")).unwrap();
+    report
+        .lines()
+        .find(|l| l.starts_with(&format!("| {panel} |")))
+        .unwrap_or_else(|| panic!("no {panel} row in\n{report}"))
+        .to_string()
+}
+
+/// The modification times of the complete runs' summary.json under a reproduction directory.
+fn run_mtimes(out: &std::path::Path) -> std::collections::BTreeMap<String, std::time::SystemTime> {
+    let mut times = std::collections::BTreeMap::new();
+    for preset in ["fig2", "fig4"] {
+        let Ok(entries) = fs::read_dir(out.join(preset).join("runs")) else {
+            continue;
+        };
+        for e in entries {
+            let dir = e.unwrap().path();
+            if let Ok(meta) = fs::metadata(dir.join("summary.json")) {
+                times.insert(dir.display().to_string(), meta.modified().unwrap());
+            }
+        }
+    }
+    times
+}
+
+#[test]
+fn adaptive_replication_stops_at_the_cap_or_when_decided() {
+    let tmp = tempfile::tempdir().unwrap();
+    let presets = adaptive_presets(tmp.path());
+    let out = tmp.path().join("out");
+
+    // Without --adaptive: 2 replicates, Fig 4D undecided, no adaptive state.
+    let plain = adaptive_run(&presets, &out, &["--jobs", "2"]);
+    assert!(!plain.contains("adaptive:"), "{plain}");
+    assert!(report_row(&out, "Fig 4D").ends_with("| 2 | **undecided** |"));
+    assert!(!out.join("adaptive.json").exists());
+    assert!(!fs::read_to_string(out.join("REPRODUCTION.md"))
+        .unwrap()
+        .contains("adaptive replication"));
+
+    // Cap 6: two rounds of 2 at Fig 4D's two conditions only; still undecided at the cap.
+    let args = ["--jobs", "2", "--adaptive", "--batch", "2", "--cap", "6"];
+    let capped = adaptive_run(&presets, &out, &args);
+    assert_eq!(
+        capped.matches("adaptive: 4 more runs at 2 conditions for the undecided Fig 4D").count(),
+        2,
+        "{capped}"
+    );
+    assert_eq!(replicates_per_point(&out.join("fig4")), [6, 6]);
+    assert_eq!(replicates_per_point(&out.join("fig2")), [2, 2, 2]);
+    assert!(fs::read_to_string(out.join("fig2/plan.json"))
+        .unwrap()
+        .find("replicates_at")
+        .is_none());
+    let row = report_row(&out, "Fig 4D");
+    assert!(row.ends_with("| 6 | **undecided** |"), "{row}");
+    let report = fs::read_to_string(out.join("REPRODUCTION.md")).unwrap();
+    assert!(
+        report.contains("8 runs added at 2 conditions (up to 6 replicates)"),
+        "{report}"
+    );
+
+    // The same again: nothing to run or add (every condition of the undecided claim is at the cap).
+    let before = run_mtimes(&out);
+    let again = adaptive_run(&presets, &out, &args);
+    assert!(!again.contains("adaptive:"), "{again}");
+    assert!(again.contains("0 run now, 12 already complete"), "{again}");
+    assert_eq!(run_mtimes(&out), before);
+
+    // A higher cap continues from 6 and stops when the claim is decided (at 10), not at 20.
+    let decided = adaptive_run(
+        &presets,
+        &out,
+        &["--jobs", "2", "--adaptive", "--batch", "2", "--cap", "20"],
+    );
+    assert!(decided.contains("4 run now, 12 already complete"), "{decided}");
+    assert_eq!(replicates_per_point(&out.join("fig4")), [10, 10]);
+    assert_eq!(replicates_per_point(&out.join("fig2")), [2, 2, 2]);
+    let row = report_row(&out, "Fig 4D");
+    assert!(row.ends_with("| 10 | **differs** |"), "{row}");
+    assert_eq!(run_mtimes(&out).len(), 26);
+    for (dir, t) in &before {
+        assert_eq!(run_mtimes(&out)[dir], *t, "{dir} was recomputed");
+    }
+
+    // Without --adaptive the extra replicates stay in the data and nothing runs.
+    let plain = adaptive_run(&presets, &out, &["--jobs", "2"]);
+    assert!(plain.contains("0 run now, 20 already complete"), "{plain}");
+    assert!(report_row(&out, "Fig 4D").ends_with("| 10 | **differs** |"));
+}
+
+#[test]
+fn adaptive_replication_resumes_after_a_kill_without_recomputing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let presets = adaptive_presets(tmp.path());
+    let args = ["--jobs", "1", "--adaptive", "--batch", "2", "--cap", "20"];
+
+    // Uninterrupted reference.
+    let reference = tmp.path().join("reference");
+    adaptive_run(&presets, &reference, &args);
+
+    // Killed (SIGKILL: no checkpoint or cleanup) as soon as the first round of extra
+    // replicates is planned, then resumed with the same arguments.
+    let out = tmp.path().join("out");
+    let mut child = adaptive_command(&presets, &out, &args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let plan = out.join("fig4/plan.json");
+    let start = std::time::Instant::now();
+    while !fs::read_to_string(&plan).is_ok_and(|t| t.contains("replicates_at")) {
+        assert!(
+            start.elapsed().as_secs() < 120,
+            "no adaptive round was planned"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let killed = run_mtimes(&out);
+    eprintln!("killed with {} complete runs", killed.len());
+    assert!(killed.len() >= 10, "{killed:?}");
+    let resumed = adaptive_run(&presets, &out, &args);
+    let done = run_mtimes(&out);
+    for (dir, t) in &killed {
+        assert_eq!(done[dir], *t, "{dir} was recomputed");
+    }
+    // The same state as the uninterrupted reproduction: the same runs (seeds, directories) and
+    // the same verdict.
+    for preset in ["fig2", "fig4"] {
+        let a = axonjam_io::sweep::Plan::load(&reference.join(preset)).unwrap();
+        let b = axonjam_io::sweep::Plan::load(&out.join(preset)).unwrap();
+        assert_eq!(a, b, "{preset}: {resumed}");
+    }
+    assert_eq!(
+        fs::read_to_string(reference.join("fig4/conditions.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        21
+    );
+    let row = |dir: &std::path::Path| {
+        let r = report_row(dir, "Fig 4D");
+        r.split('|').skip(4).collect::<Vec<_>>().join("|")
+    };
+    assert_eq!(row(&reference), row(&out));
+    assert_eq!(
+        fs::read_to_string(reference.join("adaptive.json")).unwrap(),
+        fs::read_to_string(out.join("adaptive.json")).unwrap()
+    );
+}
