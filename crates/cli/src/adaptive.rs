@@ -170,3 +170,71 @@ pub fn summary_line(out: &Path, presets: &[&str], cap: usize, batch: usize) -> S
          {now}\n"
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use axonjam_analysis::bootstrap::Interval;
+    use axonjam_analysis::claims::{Effect, Method, Rule, Verdict};
+    use axonjam_io::sweep::SweepSpec;
+
+    fn effect(lo: f64, hi: f64, conditions: &[usize]) -> Effect {
+        Effect {
+            label: "x".into(),
+            interval: Interval {
+                estimate: (lo + hi) / 2.0,
+                lo,
+                hi,
+            },
+            rule: Rule::Above(0.0),
+            method: Method::Bootstrap,
+            n: 2,
+            conditions: conditions.iter().map(|&p| ("fig4".into(), p)).collect(),
+        }
+    }
+
+    fn claim(figure: &str, effects: Vec<Effect>) -> Claim {
+        let verdict = Verdict::all(effects.iter().map(|e| e.verdict()));
+        Claim {
+            figure: figure.into(),
+            claim: String::new(),
+            rule: String::new(),
+            measured: String::new(),
+            replicates: None,
+            effects,
+            verdict,
+        }
+    }
+
+    #[test]
+    fn replicates_go_to_the_undecided_effects_conditions_up_to_the_cap() {
+        let text = "replicates = 2\n[axes]\n\"run.t_max_s\" = [1, 2, 3, 4]\n";
+        let plan = SweepSpec::parse(text).unwrap().expand().unwrap();
+        let plan = plan.with_replicates_at(&[(1, 5)].into_iter().collect());
+        let plans: BTreeMap<String, Plan> = [("fig4".to_string(), plan)].into();
+        let claims = [
+            // Undecided: its undecided effect's points 0 and 1 (1 is near the cap), not the
+            // point 2 of its effect that holds.
+            claim(
+                "A",
+                vec![effect(-1.0, 1.0, &[0, 1]), effect(1.0, 2.0, &[2])],
+            ),
+            // Holds, differs: nothing.
+            claim("B", vec![effect(1.0, 2.0, &[3])]),
+            claim("C", vec![effect(-2.0, -1.0, &[3]), effect(-1.0, 1.0, &[3])]),
+        ];
+        let (counts, asking) = more_replicates(&claims, &plans, 6, 4).unwrap();
+        assert_eq!(asking, ["A"]);
+        assert_eq!(counts["fig4"], [(0, 6), (1, 6)].into());
+        assert_eq!(added(&counts, &plans), (4 + 1, 2));
+        // At the cap: no round.
+        assert!(more_replicates(&claims, &plans, 2, 4).is_none());
+        let mut into = Counts::new();
+        merge(&mut into, &counts);
+        merge(
+            &mut into,
+            &[("fig4".to_string(), [(0, 3), (2, 4)].into())].into(),
+        );
+        assert_eq!(into["fig4"], [(0, 6), (1, 6), (2, 4)].into());
+    }
+}

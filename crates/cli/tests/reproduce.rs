@@ -247,7 +247,9 @@ fn adaptive_replication_stops_at_the_cap_or_when_decided() {
     let args = ["--jobs", "2", "--adaptive", "--batch", "2", "--cap", "6"];
     let capped = adaptive_run(&presets, &out, &args);
     assert_eq!(
-        capped.matches("adaptive: 4 more runs at 2 conditions for the undecided Fig 4D").count(),
+        capped
+            .matches("adaptive: 4 more runs at 2 conditions for the undecided Fig 4D")
+            .count(),
         2,
         "{capped}"
     );
@@ -278,7 +280,10 @@ fn adaptive_replication_stops_at_the_cap_or_when_decided() {
         &out,
         &["--jobs", "2", "--adaptive", "--batch", "2", "--cap", "20"],
     );
-    assert!(decided.contains("4 run now, 12 already complete"), "{decided}");
+    assert!(
+        decided.contains("4 run now, 12 already complete"),
+        "{decided}"
+    );
     assert_eq!(replicates_per_point(&out.join("fig4")), [10, 10]);
     assert_eq!(replicates_per_point(&out.join("fig2")), [2, 2, 2]);
     let row = report_row(&out, "Fig 4D");

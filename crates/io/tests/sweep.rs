@@ -3,7 +3,7 @@
 
 use axonjam_core::rng::derive_seed;
 use axonjam_io::sweep::{run_config, run_seed, Plan, SweepSpec};
-use std::collections::HashSet;
+use std::collections::{BTreeMap, HashSet};
 use std::fs;
 use std::path::{Path, PathBuf};
 use toml::Value;
@@ -168,6 +168,59 @@ fn plan_json_round_trips() {
     assert_eq!(back, p);
     assert!(back.expansion_difference(&p).is_none());
     assert_eq!(p.runs.len(), 4);
+}
+
+#[test]
+fn extra_replicates_are_the_runs_of_a_larger_sweep_whatever_the_round() {
+    let grid = "replicates = 2\nmaster_seed = 7\n[axes]\n\"run.t_max_s\" = [1, 2, 3]\n";
+    let base = plan(grid);
+    let larger = plan(&grid.replace("replicates = 2", "replicates = 6"));
+    let at = |pairs: &[(usize, usize)]| pairs.iter().copied().collect::<BTreeMap<_, _>>();
+    // Point 1 to 6 replicates in one round, or in two (4 then 6, with point 2 to 3 between).
+    let once = base.with_replicates_at(&at(&[(1, 6)]));
+    let twice = base
+        .with_replicates_at(&at(&[(1, 4), (2, 3)]))
+        .with_replicates_at(&at(&[(1, 6), (2, 1), (9, 5)]));
+    assert_eq!(once.runs.len(), 6 + 4);
+    assert_eq!(twice.runs.len(), 6 + 4 + 1);
+    assert_eq!(twice.replicates_at, at(&[(1, 6), (2, 3)]));
+    assert_eq!(
+        (0..3).map(|p| twice.replicates_of(p)).collect::<Vec<_>>(),
+        [2, 6, 3]
+    );
+    let key = |r: &axonjam_io::sweep::PlannedRun| {
+        (
+            r.point,
+            r.replicate,
+            r.seed,
+            r.dir.clone(),
+            r.overrides.clone(),
+        )
+    };
+    for plan in [&once, &twice] {
+        // Every run is the run of the same (point, replicate) in the 6-replicate sweep.
+        for r in &plan.runs {
+            let same = larger
+                .runs
+                .iter()
+                .find(|l| (l.point, l.replicate) == (r.point, r.replicate))
+                .unwrap();
+            assert_eq!(key(r), key(same));
+        }
+        // Indices are positions; the base runs come first, unchanged.
+        assert!(plan.runs.iter().enumerate().all(|(i, r)| r.index == i));
+        assert_eq!(plan.runs[..6], base.runs[..]);
+        assert!(plan.base().expansion_difference(&base).is_none());
+        assert_eq!(plan.base(), base);
+    }
+    assert_eq!(twice.runs[6].dir, "runs/p001-r02");
+    assert_eq!(twice.runs[10].dir, "runs/p002-r02");
+    // plan.json keeps them; without extras it has no such key.
+    let tmp = tempfile::tempdir().unwrap();
+    twice.write(tmp.path()).unwrap();
+    assert_eq!(Plan::load(tmp.path()).unwrap(), twice);
+    assert!(!base.to_json().contains("replicates_at"));
+    assert!(twice.to_json().contains("replicates_at"));
 }
 
 #[test]
