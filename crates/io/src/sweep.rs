@@ -17,6 +17,7 @@
 //!
 //! ```text
 //! plan.json                   the expansion: every run with its point, replicate, seed, overrides, dir
+//!                             (and the extra replicates of some points, `replicates_at`)
 //! sweep.toml                  a copy of the sweep file
 //! axonjam.lock                the lock of the running sweep (crate::lock)
 //! runs/p{point:03}-r{rep:02}/ one run directory each (complete iff summary.json exists;
@@ -122,7 +123,8 @@ pub struct PlanPoint {
 /// One run of the plan.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlannedRun {
-    /// `point · replicates + replicate`.
+    /// Its position in [`Plan::runs`]: `point · replicates + replicate` for the base runs (the
+    /// extra ones of [`Plan::replicates_at`] follow).
     pub index: usize,
     pub point: usize,
     pub replicate: usize,
