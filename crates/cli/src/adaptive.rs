@@ -152,7 +152,7 @@ pub fn summary_line(out: &Path, presets: &[&str], cap: usize, batch: usize) -> S
         let Ok(plan) = Plan::load(&out.join(name)) else {
             continue;
         };
-        for (&p, _) in &plan.replicates_at {
+        for &p in plan.replicates_at.keys() {
             let n = plan.replicates_of(p);
             conditions += 1;
             extra += n - plan.replicates;
