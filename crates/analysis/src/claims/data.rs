@@ -287,13 +287,32 @@ impl Preset {
         }
         (k > 0).then(|| (mean, max, sum / k as f64 / (n as f64).sqrt(), n))
     }
+    /// The run directories of a point (every replicate, extra ones included), in replicate
+    /// order.
+    fn run_dirs(&self, point: usize) -> Vec<PathBuf> {
+        let first = self.dir.join(run_dir_name(point, 0));
+        let (Some(parent), Some(name)) = (first.parent(), first.file_name()) else {
+            return Vec::new();
+        };
+        let name = name.to_string_lossy();
+        // "p003-r00" without its trailing zeros: "p003-r", then any replicate number.
+        let prefix = name.trim_end_matches('0');
+        let mut dirs: Vec<(usize, PathBuf)> = fs::read_dir(parent)
+            .into_iter()
+            .flatten()
+            .filter_map(|e| {
+                let e = e.ok()?;
+                let r = e.file_name().to_str()?.strip_prefix(prefix)?.parse().ok()?;
+                Some((r, e.path()))
+            })
+            .collect();
+        dirs.sort();
+        dirs.into_iter().map(|(_, p)| p).collect()
+    }
     /// The bead count N of a point: the `# n_beads = N` line of its first run's config.toml.
     pub fn target_beads(&self, point: usize) -> Option<usize> {
-        for r in 0..100 {
-            let path = self
-                .dir
-                .join(run_dir_name(point, r))
-                .join(axonjam_io::results::CONFIG_FILE);
+        for dir in self.run_dirs(point) {
+            let path = dir.join(axonjam_io::results::CONFIG_FILE);
             let Ok(text) = fs::read_to_string(&path) else {
                 continue;
             };
@@ -313,8 +332,8 @@ impl Preset {
     /// Mean `generated_beads` of the point's complete runs (summary.json).
     pub fn generated_beads_mean(&self, point: usize) -> Option<f64> {
         let (mut sum, mut k) = (0.0, 0);
-        for r in 0..100 {
-            let Ok(summary) = Summary::read(&self.dir.join(run_dir_name(point, r))) else {
+        for dir in self.run_dirs(point) {
+            let Ok(summary) = Summary::read(&dir) else {
                 continue;
             };
             sum += summary.generated_beads as f64;
