@@ -187,17 +187,16 @@ fn git_commit() -> Option<String> {
 
 /// One pass over the presets: writes their sweep files, prepares every sweep directory (with
 /// the extra replicates of `replicates_at`), runs all their pending runs through one pool and
-/// aggregates them. Returns the sweeps' errors and each preset's (complete runs, summed wall_s).
-#[allow(clippy::type_complexity)]
+/// aggregates them. Returns each preset's sweep error and (complete runs, summed wall_s).
 fn run_presets(
     args: &ReproduceArgs,
     presets: &[&'static str],
     replicates_at: &crate::adaptive::Counts,
-) -> Result<(Vec<String>, Vec<(String, (usize, f64))>)> {
+) -> Result<Vec<Pass>> {
     // Every preset's sweep directory is prepared first, then all their pending runs go through
     // one pool, the most expensive first, so that no preset's last long run leaves a core idle
     // while the next preset waits.
-    let mut errors = Vec::new();
+    let mut passes = Vec::new();
     let mut prepared = Vec::new();
     for name in presets {
         let mut text = preset_text(name, args.preset_dir.as_deref())?;
@@ -218,7 +217,11 @@ fn run_presets(
             Ok(p) => prepared.push((*name, p)),
             Err(e) => {
                 eprintln!("{name}: {e:#}");
-                errors.push(format!("{name}: {e:#}"));
+                passes.push(Pass {
+                    name,
+                    error: Some(format!("{e:#}")),
+                    run_time: None,
+                });
             }
         }
     }
@@ -240,16 +243,27 @@ fn run_presets(
         )
         .into());
     }
-    let mut run_time = Vec::new();
     for (name, p) in prepared {
         let dir = p.out.clone();
-        if let Err(e) = p.finish(false) {
-            eprintln!("{name}: {e:#}");
-            errors.push(format!("{name}: {e:#}"));
+        let error = p.finish(false).err().map(|e| format!("{e:#}"));
+        if let Some(e) = &error {
+            eprintln!("{name}: {e}");
         }
-        run_time.push((name.to_string(), run_seconds(&dir)));
+        passes.push(Pass {
+            name,
+            error,
+            run_time: Some(run_seconds(&dir)),
+        });
     }
-    Ok((errors, run_time))
+    Ok(passes)
+}
+
+/// A preset's outcome in [`run_presets`]: its sweep's error, and its complete runs with their
+/// summed `wall_s` (when it was prepared).
+struct Pass {
+    name: &'static str,
+    error: Option<String>,
+    run_time: Option<(usize, f64)>,
 }
 
 pub fn reproduce(args: ReproduceArgs) -> Result<()> {
@@ -290,14 +304,20 @@ pub fn reproduce(args: ReproduceArgs) -> Result<()> {
     } else {
         Default::default()
     };
-    let (errors, run_time) = loop {
-        let (errors, run_time) = run_presets(&args, &presets, &replicates_at)?;
+    // --adaptive: rounds of more replicates, each over the presets it adds runs to.
+    let mut passes: Vec<Pass> = Vec::new();
+    let mut todo = presets.clone();
+    loop {
+        for pass in run_presets(&args, &todo, &replicates_at)? {
+            passes.retain(|p| p.name != pass.name);
+            passes.push(pass);
+        }
         if !args.adaptive {
-            break (errors, run_time);
+            break;
         }
         let Some(round) = crate::adaptive::next_round(&args.out, &presets, args.cap, args.batch)?
         else {
-            break (errors, run_time);
+            break;
         };
         println!(
             "adaptive: {} more runs at {} conditions for the undecided {}",
@@ -307,7 +327,21 @@ pub fn reproduce(args: ReproduceArgs) -> Result<()> {
         );
         crate::adaptive::merge(&mut replicates_at, &round.counts);
         crate::adaptive::save(&args.out, &replicates_at)?;
-    };
+        todo = presets
+            .iter()
+            .copied()
+            .filter(|p| round.counts.contains_key(*p))
+            .collect();
+    }
+    passes.sort_by_key(|p| presets.iter().position(|q| *q == p.name));
+    let errors: Vec<String> = passes
+        .iter()
+        .filter_map(|p| Some(format!("{}: {}", p.name, p.error.as_ref()?)))
+        .collect();
+    let run_time: Vec<(String, (usize, f64))> = passes
+        .iter()
+        .filter_map(|p| Some((p.name.to_string(), p.run_time?)))
+        .collect();
     let runs_wall = start.elapsed().as_secs_f64();
 
     // Figures: the paper's panels from the same directories (axonjam_viz::plot, as `axonjam plot`).

@@ -255,6 +255,9 @@ fn adaptive_replication_stops_at_the_cap_or_when_decided() {
     );
     assert_eq!(replicates_per_point(&out.join("fig4")), [6, 6]);
     assert_eq!(replicates_per_point(&out.join("fig2")), [2, 2, 2]);
+    // The rounds go over fig4 alone: fig2 is prepared and aggregated once.
+    assert_eq!(capped.matches("/fig2: ").count(), 1, "{capped}");
+    assert_eq!(capped.matches("/fig4: ").count(), 3, "{capped}");
     assert!(fs::read_to_string(out.join("fig2/plan.json"))
         .unwrap()
         .find("replicates_at")
