@@ -3,7 +3,7 @@
 //! draws the figures into DIR/figures/ (`axonjam_viz::plot`) and writes DIR/REPRODUCTION.md from
 //! their data (`axonjam_analysis::claims`). See docs/reproduction.md.
 
-use crate::sweep::{prepare, run_all, SweepArgs};
+use crate::sweep::{prepare_with, run_all, SweepArgs};
 use anyhow::{bail, Context, Result};
 use axonjam_analysis::claims::{write_report, PRESETS};
 use axonjam_io::results::Summary;
@@ -65,6 +65,18 @@ pub struct ReproduceArgs {
     /// Read the presets <NAME>.toml from this directory instead of the embedded ones (tests).
     #[arg(long, hide = true)]
     pub preset_dir: Option<PathBuf>,
+    /// Add replicates to the conditions of undecided claims, round by round (--batch each), until
+    /// every claim is decided or its conditions have --cap replicates; resumable.
+    #[arg(long)]
+    pub adaptive: bool,
+    /// --adaptive: the most replicates per condition.
+    #[arg(long, default_value_t = 100, requires = "adaptive",
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100_000))]
+    pub cap: usize,
+    /// --adaptive: the replicates added per round at each condition of an undecided claim.
+    #[arg(long, default_value_t = 10, requires = "adaptive",
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100_000))]
+    pub batch: usize,
     /// `movies` only: simulated seconds per run instead of 30 (tests).
     #[arg(long, hide = true)]
     pub movie_t_max_s: Option<f64>,
@@ -179,6 +191,87 @@ fn git_commit() -> Option<String> {
     Some(c)
 }
 
+/// One pass over the presets: writes their sweep files, prepares every sweep directory (with
+/// the extra replicates of `replicates_at`), runs all their pending runs through one pool and
+/// aggregates them. Returns each preset's sweep error and (complete runs, summed wall_s).
+fn run_presets(
+    args: &ReproduceArgs,
+    presets: &[&'static str],
+    replicates_at: &crate::adaptive::Counts,
+) -> Result<Vec<Pass>> {
+    // Every preset's sweep directory is prepared first, then all their pending runs go through
+    // one pool, the most expensive first, so that no preset's last long run leaves a core idle
+    // while the next preset waits.
+    let mut passes = Vec::new();
+    let mut prepared = Vec::new();
+    for name in presets {
+        let mut text = preset_text(name, args.preset_dir.as_deref())?;
+        if let Some(r) = args.replicates {
+            text = with_replicates(&text, r).with_context(|| format!("preset {name}"))?;
+        }
+        let file = args.out.join("presets").join(format!("{name}.toml"));
+        std::fs::write(&file, &text).with_context(|| format!("cannot write {}", file.display()))?;
+        let sweep_args = SweepArgs {
+            file,
+            out: Some(args.out.join(name)),
+            jobs: args.jobs,
+            aggregate_only: false,
+            trajectory: false,
+        };
+        let more = replicates_at.get(*name).cloned().unwrap_or_default();
+        match prepare_with(&sweep_args, &more) {
+            Ok(p) => prepared.push((*name, p)),
+            Err(e) => {
+                eprintln!("{name}: {e:#}");
+                passes.push(Pass {
+                    name,
+                    error: Some(format!("{e:#}")),
+                    run_time: None,
+                });
+            }
+        }
+    }
+    let mut pending: Vec<(f64, (&Path, &PlannedRun))> = prepared
+        .iter()
+        .flat_map(|(_, p)| p.pending())
+        .map(|run| (expected_cost(run.1), run))
+        .collect();
+    // Longest first; ties keep the report order.
+    pending.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let pending: Vec<(&Path, &PlannedRun)> = pending.into_iter().map(|(_, r)| r).collect();
+    let total: usize = prepared.iter().map(|(_, p)| p.plan.runs.len()).sum();
+    run_all(&pending, total, total - pending.len(), args.jobs, false)?;
+    if crate::run::interrupted() {
+        return Err(crate::run::Interrupted(
+            "interrupted: the unfinished runs are checkpointed; `axonjam reproduce` with the \
+             same arguments resumes them"
+                .into(),
+        )
+        .into());
+    }
+    for (name, p) in prepared {
+        let dir = p.out.clone();
+        let error = p.finish(false).err().map(|e| format!("{e:#}"));
+        if let Some(e) = &error {
+            eprintln!("{name}: {e}");
+        }
+        passes.push(Pass {
+            name,
+            error,
+            run_time: Some(run_seconds(&dir)),
+        });
+    }
+    Ok(passes)
+}
+
+/// A preset's outcome in [`run_presets`]: its sweep's error, and its complete runs with their
+/// summed `wall_s` (when it was prepared).
+struct Pass {
+    name: &'static str,
+    error: Option<String>,
+    run_time: Option<(usize, f64)>,
+}
+
 pub fn reproduce(args: ReproduceArgs) -> Result<()> {
     let start = Instant::now();
     let mut targets = if args.targets.is_empty() {
@@ -226,60 +319,49 @@ pub fn reproduce(args: ReproduceArgs) -> Result<()> {
     std::fs::create_dir_all(args.out.join("presets"))
         .with_context(|| format!("cannot create {}", args.out.display()))?;
 
-    // Every preset's sweep directory is prepared first, then all their pending runs go through
-    // one pool, the most expensive first, so that no preset's last long run leaves a core idle
-    // while the next preset waits.
-    let mut errors = Vec::new();
-    let mut prepared = Vec::new();
-    for name in &presets {
-        let mut text = preset_text(name, args.preset_dir.as_deref())?;
-        if let Some(r) = args.replicates {
-            text = with_replicates(&text, r).with_context(|| format!("preset {name}"))?;
+    let mut replicates_at = if args.adaptive {
+        crate::adaptive::load(&args.out)?
+    } else {
+        Default::default()
+    };
+    // --adaptive: rounds of more replicates, each over the presets it adds runs to.
+    let mut passes: Vec<Pass> = Vec::new();
+    let mut todo = presets.clone();
+    loop {
+        for pass in run_presets(&args, &todo, &replicates_at)? {
+            passes.retain(|p| p.name != pass.name);
+            passes.push(pass);
         }
-        let file = args.out.join("presets").join(format!("{name}.toml"));
-        std::fs::write(&file, &text).with_context(|| format!("cannot write {}", file.display()))?;
-        let sweep_args = SweepArgs {
-            file,
-            out: Some(args.out.join(name)),
-            jobs: args.jobs,
-            aggregate_only: false,
-            trajectory: false,
+        if !args.adaptive {
+            break;
+        }
+        let Some(round) = crate::adaptive::next_round(&args.out, &presets, args.cap, args.batch)?
+        else {
+            break;
         };
-        match prepare(&sweep_args) {
-            Ok(p) => prepared.push((*name, p)),
-            Err(e) => {
-                eprintln!("{name}: {e:#}");
-                errors.push(format!("{name}: {e:#}"));
-            }
-        }
+        println!(
+            "adaptive: {} more runs at {} conditions for the undecided {}",
+            round.runs,
+            round.conditions,
+            round.claims.join(", ")
+        );
+        crate::adaptive::merge(&mut replicates_at, &round.counts);
+        crate::adaptive::save(&args.out, &replicates_at)?;
+        todo = presets
+            .iter()
+            .copied()
+            .filter(|p| round.counts.contains_key(*p))
+            .collect();
     }
-    let mut pending: Vec<(f64, (&Path, &PlannedRun))> = prepared
+    passes.sort_by_key(|p| presets.iter().position(|q| *q == p.name));
+    let errors: Vec<String> = passes
         .iter()
-        .flat_map(|(_, p)| p.pending())
-        .map(|run| (expected_cost(run.1), run))
+        .filter_map(|p| Some(format!("{}: {}", p.name, p.error.as_ref()?)))
         .collect();
-    // Longest first; ties keep the report order.
-    pending.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let pending: Vec<(&Path, &PlannedRun)> = pending.into_iter().map(|(_, r)| r).collect();
-    let total: usize = prepared.iter().map(|(_, p)| p.plan.runs.len()).sum();
-    run_all(&pending, total, total - pending.len(), args.jobs, false)?;
-    if crate::run::interrupted() {
-        return Err(crate::run::Interrupted(
-            "interrupted: the unfinished runs are checkpointed; `axonjam reproduce` with the \
-             same arguments resumes them"
-                .into(),
-        )
-        .into());
-    }
-    let mut run_time = Vec::new();
-    for (name, p) in prepared {
-        let dir = p.out.clone();
-        if let Err(e) = p.finish(false) {
-            eprintln!("{name}: {e:#}");
-            errors.push(format!("{name}: {e:#}"));
-        }
-        run_time.push((name.to_string(), run_seconds(&dir)));
-    }
+    let run_time: Vec<(String, (usize, f64))> = passes
+        .iter()
+        .filter_map(|p| Some((p.name.to_string(), p.run_time?)))
+        .collect();
     let runs_wall = start.elapsed().as_secs_f64();
 
     // Figures: the paper's panels from the same directories (axonjam_viz::plot, as `axonjam plot`).
@@ -332,6 +414,11 @@ pub fn reproduce(args: ReproduceArgs) -> Result<()> {
     ));
     if let Some(c) = git_commit() {
         header.push_str(&format!("- commit: {c}\n"));
+    }
+    if args.adaptive {
+        header.push_str(&crate::adaptive::summary_line(
+            &args.out, &presets, args.cap, args.batch,
+        ));
     }
     header.push_str(&format!("- figures: {figures}\n"));
     if !errors.is_empty() {

@@ -45,6 +45,8 @@ pub(super) fn no_summary(preset: &str) -> String {
 /// One row of `conditions_summary.csv`, with the point's t_max.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PointStats {
+    /// The preset (sweep directory name) of the point.
+    pub preset: String,
     pub point: usize,
     /// The varied-key columns as text (numbers in shortest form, strings without quotes).
     pub values: BTreeMap<String, String>,
@@ -299,13 +301,32 @@ impl Preset {
         }
         (k > 0).then(|| (mean, max, sum / k as f64 / (n as f64).sqrt(), n))
     }
+    /// The run directories of a point (every replicate, extra ones included), in replicate
+    /// order.
+    fn run_dirs(&self, point: usize) -> Vec<PathBuf> {
+        let first = self.dir.join(run_dir_name(point, 0));
+        let (Some(parent), Some(name)) = (first.parent(), first.file_name()) else {
+            return Vec::new();
+        };
+        let name = name.to_string_lossy();
+        // "p003-r00" without its trailing zeros: "p003-r", then any replicate number.
+        let prefix = name.trim_end_matches('0');
+        let mut dirs: Vec<(usize, PathBuf)> = fs::read_dir(parent)
+            .into_iter()
+            .flatten()
+            .filter_map(|e| {
+                let e = e.ok()?;
+                let r = e.file_name().to_str()?.strip_prefix(prefix)?.parse().ok()?;
+                Some((r, e.path()))
+            })
+            .collect();
+        dirs.sort();
+        dirs.into_iter().map(|(_, p)| p).collect()
+    }
     /// The bead count N of a point: the `# n_beads = N` line of its first run's config.toml.
     pub fn target_beads(&self, point: usize) -> Option<usize> {
-        for r in 0..100 {
-            let path = self
-                .dir
-                .join(run_dir_name(point, r))
-                .join(axonjam_io::results::CONFIG_FILE);
+        for dir in self.run_dirs(point) {
+            let path = dir.join(axonjam_io::results::CONFIG_FILE);
             let Ok(text) = fs::read_to_string(&path) else {
                 continue;
             };
@@ -325,8 +346,8 @@ impl Preset {
     /// Mean `generated_beads` of the point's complete runs (summary.json).
     pub fn generated_beads_mean(&self, point: usize) -> Option<f64> {
         let (mut sum, mut k) = (0.0, 0);
-        for r in 0..100 {
-            let Ok(summary) = Summary::read(&self.dir.join(run_dir_name(point, r))) else {
+        for dir in self.run_dirs(point) {
+            let Ok(summary) = Summary::read(&dir) else {
                 continue;
             };
             sum += summary.generated_beads as f64;
@@ -342,10 +363,16 @@ fn finite(x: Option<f64>) -> Option<f64> {
 }
 
 /// One row of `conditions_summary.csv` as the claims read it, with the point's t_max.
-fn point_stats(axes: &[String], row: PointRow<PointConditions>, t_max_s: f64) -> PointStats {
+fn point_stats(
+    preset: &str,
+    axes: &[String],
+    row: PointRow<PointConditions>,
+    t_max_s: f64,
+) -> PointStats {
     let relief = &row.row.relief;
     let mean = |s: Stat| finite(row.row.get(s).mean);
     PointStats {
+        preset: preset.to_string(),
         point: row.point,
         values: axes.iter().cloned().zip(row.axes.iter().cloned()).collect(),
         n: relief.n,
@@ -388,7 +415,7 @@ pub fn load_preset(dir: &Path, name: &str) -> io::Result<Preset> {
         .map(|row| {
             let t = t_max_s(row.point);
             let point = row.point;
-            let mut p = point_stats(&table.axes, row, t);
+            let mut p = point_stats(name, &table.axes, row, t);
             p.runs = runs
                 .iter()
                 .filter(|r| r.point == point)
