@@ -83,7 +83,7 @@ mod tests {
             panic!("not a grid")
         };
         assert_eq!(g.cells, vec![vec![0, 2], vec![1, 3]]);
-        assert_eq!(g.rows[0], "Fig 2D: relief time rises with density, a…");
+        assert_eq!(g.rows[0], "Fig 2D: relief time rises with density, an…");
         assert_eq!(fig.size(), g.size());
         let dir = tempfile::tempdir().unwrap();
         let paths = fig.save(dir.path()).unwrap();
