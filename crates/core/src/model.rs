@@ -99,6 +99,20 @@ pub struct AxonSpec {
     pub rest_dihedral: bool,
     /// Spectrin/actin rest lengths: the initial bond lengths (None, stress-free) or fixed values.
     pub literal_rest_lengths: Option<(f64, f64)>,
+    /// What the bead–membrane WCA measures ([`MembraneContact`]).
+    #[serde(default)]
+    pub contact: MembraneContact,
+}
+
+/// What the bead–membrane WCA measures (`membrane.contact`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum MembraneContact {
+    /// The distance from a bead to each membrane node within the cutoff (paper Eq. 7).
+    #[default]
+    Nodes,
+    /// The distance from a bead to the nearest membrane triangle, its reaction on that
+    /// triangle's three nodes ([`crate::force::faces`]); deformable axon only.
+    Faces,
 }
 
 impl AxonSpec {
@@ -113,6 +127,7 @@ impl AxonSpec {
             clamped_columns: 2,
             rest_dihedral: false,
             literal_rest_lengths: None,
+            contact: MembraneContact::Nodes,
         }
     }
 

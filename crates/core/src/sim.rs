@@ -15,12 +15,13 @@ pub mod mts;
 pub use mts::MembraneClock;
 
 use crate::force::bend::{self, BendScratch};
+use crate::force::faces::FaceContact;
 use crate::force::membrane::{MembraneEvaluator, MembraneForces, StepForces};
 use crate::force::pair::{add_cross, add_pairs};
 use crate::force::wca::{self, Wca};
 use crate::force::{spring, steric::Steric};
 use crate::mesh::Mesh;
-use crate::model::{InitialState, Model};
+use crate::model::{InitialState, MembraneContact, Model};
 use crate::neighbor::VerletLists;
 use crate::observe;
 use crate::protocol::{mark_exits, Exits, Injector};
@@ -148,11 +149,13 @@ pub fn bead_forces(
     out: &mut BeadForces,
     node_wca: Option<&mut [DVec3]>,
 ) -> BeadEnergies {
-    bead_terms::<true>(model, m, nodes, lists, out, node_wca)
+    bead_terms::<true>(model, m, nodes, lists, out, node_wca, None)
 }
 
 /// [`bead_forces`], with the energies only if `ENERGY` (else the pair terms' are 0: a step needs
-/// the forces alone, and the energies' arithmetic compiles away).
+/// the forces alone, and the energies' arithmetic compiles away). `faces`: the faces contact and
+/// its candidate reach ([`FaceContact::add`]), which replaces the bead–node WCA when the nodes
+/// feel the reaction.
 fn bead_terms<const ENERGY: bool>(
     model: &Model,
     m: &Mitochondria,
@@ -160,6 +163,7 @@ fn bead_terms<const ENERGY: bool>(
     lists: &VerletLists,
     out: &mut BeadForces,
     node_wca: Option<&mut [DVec3]>,
+    faces: Option<(&mut FaceContact, f64)>,
 ) -> BeadEnergies {
     let p = &model.force;
     out.reset(m.n_beads());
@@ -180,8 +184,17 @@ fn bead_terms<const ENERGY: bool>(
         &mut out.steric,
     );
     // Nodes that feel the reaction (a deformable axon): pair by pair. Otherwise in lanes.
-    let wca = match node_wca {
-        Some(node_wca) => add_cross::<ENERGY, _>(
+    let wca = match (node_wca, faces) {
+        (Some(node_wca), Some((faces, reach))) => faces.add::<ENERGY>(
+            &Wca::new(p),
+            &m.pos,
+            nodes,
+            &lists.bead_nodes,
+            reach,
+            &mut out.wca,
+            node_wca,
+        ),
+        (Some(node_wca), None) => add_cross::<ENERGY, _>(
             &Wca::new(p),
             &m.pos,
             nodes,
@@ -189,7 +202,7 @@ fn bead_terms<const ENERGY: bool>(
             &mut out.wca,
             Some(node_wca),
         ),
-        None => wca::add_lanes::<ENERGY>(
+        (None, _) => wca::add_lanes::<ENERGY>(
             &Wca::new(p),
             &m.pos,
             nodes,
@@ -366,8 +379,10 @@ pub struct MembraneState {
     pub evaluator: MembraneEvaluator,
     /// The membrane forces of the last evaluation, as the integrator reads them.
     pub forces: StepForces,
-    /// Reaction of the bead–node WCA on each node.
+    /// Reaction of the bead–membrane WCA on each node.
     pub wca: Vec<DVec3>,
+    /// `membrane.contact = "faces"`: the triangles' contact (else the WCA is on the nodes).
+    pub faces: Option<FaceContact>,
     /// The integrator's output buffer: the nodes' new positions, swapped with `Mesh::nodes` once
     /// every node has moved without running away (so that a failed step leaves the positions it
     /// was evaluated at).
@@ -375,10 +390,12 @@ pub struct MembraneState {
 }
 
 impl MembraneState {
-    /// The evaluator of `mesh` and zeroed buffers.
-    fn of(mesh: &Mesh) -> Self {
+    /// The evaluator of `mesh`, zeroed buffers, and the faces contact if `contact` asks for it.
+    fn of(mesh: &Mesh, contact: MembraneContact) -> Self {
         Self {
             evaluator: MembraneEvaluator::new(mesh),
+            faces: (contact == MembraneContact::Faces)
+                .then(|| FaceContact::new(&mesh.triangles, mesh.nodes.len())),
             forces: StepForces::default(),
             wca: vec![DVec3::ZERO; mesh.nodes.len()],
             next_nodes: mesh.nodes.clone(),
@@ -430,7 +447,7 @@ impl Simulation {
         let membrane = model
             .axon
             .deformable
-            .then(|| Box::new(MembraneState::of(&mesh)));
+            .then(|| Box::new(MembraneState::of(&mesh, model.axon.contact)));
         let injector = Injector::new(&model.protocol, &model.force, &model.axon);
         let clock = model
             .axon
@@ -483,7 +500,7 @@ impl Simulation {
             .model
             .axon
             .deformable
-            .then(|| Box::new(MembraneState::of(&self.mesh)));
+            .then(|| Box::new(MembraneState::of(&self.mesh, self.model.axon.contact)));
         Ok(())
     }
 
@@ -542,21 +559,32 @@ impl Simulation {
         let (model, mito, mesh) = (&self.model, &self.mito, &self.mesh);
         let (lists, bead_out) = (&mut self.lists, &mut self.forces);
         let p = &model.force;
+        // The faces contact finds a bead's triangles through the nodes within the cutoff plus
+        // the longest edge L of it. The lists reach one node skin farther: between a bead's list
+        // builds the nodes move less than half a node skin (else every list is rebuilt), so L
+        // grows by less than one.
+        let faces_reach = self
+            .membrane
+            .as_deref()
+            .and_then(|m| m.faces.as_ref())
+            .map(|f| p.wca_cutoff() + f.longest_edge(&mesh.nodes));
+        let node_cutoff = faces_reach.map_or(p.wca_cutoff(), |r| r + lists.node_skin);
         // The lists, then the bead terms, against the nodes' positions (WCA reactions into
         // `node_wca` when the membrane moves). Returns whether a list was rebuilt.
-        let mut beads = |node_wca: Option<&mut [DVec3]>| {
+        let mut beads = |node_wca: Option<&mut [DVec3]>, faces: Option<&mut FaceContact>| {
             let rebuilt = lists.update(
                 &mito.pos,
                 &mesh.nodes,
                 node_motion,
                 2.0 * p.r_m,
-                p.wca_cutoff(),
+                node_cutoff,
             );
-            bead_terms::<false>(model, mito, &mesh.nodes, lists, bead_out, node_wca);
+            let faces = faces.zip(faces_reach);
+            bead_terms::<false>(model, mito, &mesh.nodes, lists, bead_out, node_wca, faces);
             rebuilt
         };
         let rebuilt = match self.membrane.as_deref_mut() {
-            None => beads(None),
+            None => beads(None, None),
             Some(membrane) => {
                 // The bead side (lists and bead terms, serial) and the membrane terms (parallel
                 // over rings) read the same positions and write disjoint arrays, so they run
@@ -566,14 +594,16 @@ impl Simulation {
                     evaluator,
                     forces,
                     wca,
+                    faces,
                     ..
                 } = membrane;
+                let faces = faces.as_mut();
                 match self.clock.as_mut() {
                     None => {
                         let (bead_side, ()) = rayon::join(
                             || {
                                 wca.iter_mut().for_each(|f| *f = DVec3::ZERO);
-                                beads(Some(&mut wca[..]))
+                                beads(Some(&mut wca[..]), faces)
                             },
                             || evaluator.evaluate_for_step(&mesh.nodes, p, forces),
                         );
@@ -593,12 +623,12 @@ impl Simulation {
                         };
                         if evaluate {
                             let (bead_side, ()) = rayon::join(
-                                || beads(Some(target)),
+                                || beads(Some(target), faces),
                                 || evaluator.evaluate_for_step(&mesh.nodes, p, forces),
                             );
                             bead_side
                         } else {
-                            beads(Some(target))
+                            beads(Some(target), faces)
                         }
                     }
                 }
@@ -769,6 +799,7 @@ impl Simulation {
                 forces,
                 wca,
                 next_nodes,
+                ..
             } = m;
             let (forces, wca) = (&*forces, impulse.unwrap_or(&wca[..]));
             let limit2 = limit * limit;

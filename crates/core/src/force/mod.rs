@@ -4,6 +4,7 @@
 pub mod area;
 pub mod bend;
 pub mod bond;
+pub mod faces;
 pub mod membrane;
 pub mod pair;
 pub mod spring;
