@@ -3,7 +3,7 @@
 //! `name: type = default, "unit", range;` (see [`config_keys!`](super::schema)); the unit is the
 //! one written after a number in messages and the range is a [`Range`](super::Range).
 
-use axonjam_core::model::{ExitRule, InitialState, LeakPolicy, StopGeneration};
+use axonjam_core::model::{ExitRule, InitialState, LeakPolicy, MembraneContact, StopGeneration};
 
 #[allow(clippy::enum_glob_use)]
 use super::schema::Range::*;
@@ -47,6 +47,16 @@ choice_key! {
         Error = "error" => LeakPolicy::Error,
         /// `"warn"`: the first leaked bead prints a warning; the run goes on.
         Warn = "warn" => LeakPolicy::Warn,
+    }
+}
+
+choice_key! {
+    /// `membrane.contact`.
+    pub enum ContactKey -> MembraneContact {
+        /// `"nodes"`: the WCA between a bead and each membrane node within the cutoff.
+        Nodes = "nodes" => MembraneContact::Nodes,
+        /// `"faces"`: the WCA on the distance to the nearest membrane triangle.
+        Faces = "faces" => MembraneContact::Faces,
     }
 }
 
@@ -218,6 +228,12 @@ config_keys! {
         actin_n_per_m: f64 = 0.26, "N/m", NonNegative;
         /// Bead-membrane WCA energy φ0 [J]. Paper Table 1.
         wca_energy_j: f64 = 5e-15, "J", Positive;
+        /// What the bead-membrane WCA measures: "nodes" = the distance from a bead to each
+        /// membrane node within the cutoff (paper Eq. 7); "faces" = the distance to the nearest
+        /// membrane triangle, with the reaction on its three nodes, which no stretched mesh lets a
+        /// bead through (deformable axon only; docs/deformable-axon.md "Faces contact"). Not in
+        /// the paper.
+        contact: ContactKey = ContactKey::Nodes, "", Any;
         /// Membrane-node drag coefficient γ_a [kg/s]. Paper Table 1.
         drag_kg_per_s: f64 = 1.0, "kg/s", Positive;
         /// Spectrin rest length l_0 [nm], used only with axon.literal_rest_lengths = true. Paper

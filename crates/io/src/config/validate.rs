@@ -2,8 +2,8 @@
 //! the conversion to reduced units (through [`axonjam_core::units`] only).
 
 use axonjam_core::model::{
-    AxonSpec, ForceParams, InitialState, Lifecycle, Model, Protocol, RunSpec, PAPER_COLUMN_SPACING,
-    PAPER_NODE_SPACING,
+    AxonSpec, ForceParams, InitialState, Lifecycle, MembraneContact, Model, Protocol, RunSpec,
+    PAPER_COLUMN_SPACING, PAPER_NODE_SPACING,
 };
 use axonjam_core::protocol::fill_slots;
 use axonjam_core::units;
@@ -259,6 +259,7 @@ impl Config {
                     units::length_from_nm(mem.actin_rest_nm),
                 )
             }),
+            contact: mem.contact.into(),
         };
         let protocol = Protocol {
             initial: p.initial.into(),
@@ -409,7 +410,17 @@ impl Config {
         let p = &self.protocol;
         let r = &self.run;
 
-        self.check_mesh_resolution(model, mesh)?;
+        if model.axon.contact == MembraneContact::Faces && !model.axon.deformable {
+            return err(
+                "membrane.contact = \"faces\": needs axon.deformable = true (a fixed axon keeps \
+                 only the nodes of its mesh; \"nodes\" is allowed)"
+                    .to_string(),
+            );
+        }
+        // The faces of a mesh leave no hole between its nodes.
+        if model.axon.contact == MembraneContact::Nodes {
+            self.check_mesh_resolution(model, mesh)?;
+        }
 
         const MAX_BEADS: usize = 10_000_000;
         let n_beads = model.protocol.target_beads(&model.force, &model.axon);
