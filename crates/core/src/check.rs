@@ -3,9 +3,11 @@
 //! other mesh layouts and shuffled indices, so nothing here assumes the program's own layout:
 //! neighbours are found through cell lists over whatever positions are given.
 
+use crate::force::faces;
 use crate::force::membrane::{MembraneEvaluator, MembraneForces, Method};
+use crate::force::wca::Wca;
 use crate::mesh::Mesh;
-use crate::model::ForceParams;
+use crate::model::{ForceParams, MembraneContact};
 use crate::neighbor::{cell_cross, pairs_within, CellGrid, CrossList, VerletLists};
 use crate::sim::{bead_forces, BeadEnergies, BeadForces};
 use crate::state::Mitochondria;
@@ -18,6 +20,10 @@ pub struct CheckState {
     pub mito: Mitochondria,
     /// Nodes, triangles, spectrin, actin, hinges and area0 are used; other fields may be empty.
     pub membrane: Option<Mesh>,
+    /// What the bead–membrane WCA measures: with [`MembraneContact::Faces`] it is evaluated by
+    /// brute force over every triangle of `membrane` ([`faces::brute_force`]), independently of
+    /// the candidate lists a run uses.
+    pub contact: MembraneContact,
 }
 
 /// Every term, per bead and per node, and every energy.
@@ -105,7 +111,7 @@ pub fn evaluate(state: &CheckState) -> CheckReport {
     };
     let mut beads = BeadForces::default();
     let mut node_wca = vec![DVec3::ZERO; nodes.len()];
-    let bead_energy = bead_forces(
+    let mut bead_energy = bead_forces(
         &model,
         &state.mito,
         nodes,
@@ -113,6 +119,18 @@ pub fn evaluate(state: &CheckState) -> CheckReport {
         &mut beads,
         Some(&mut node_wca),
     );
+    if let (MembraneContact::Faces, Some(m)) = (state.contact, &state.membrane) {
+        beads.wca.iter_mut().for_each(|f| *f = DVec3::ZERO);
+        node_wca.iter_mut().for_each(|f| *f = DVec3::ZERO);
+        bead_energy.wca = faces::brute_force(
+            &Wca::new(p),
+            &state.mito.pos,
+            nodes,
+            &m.triangles,
+            &mut beads.wca,
+            &mut node_wca,
+        );
+    }
     let (membrane, membrane_method) = match &state.membrane {
         None => (None, None),
         Some(m) => {
@@ -226,6 +244,7 @@ mod tests {
             params: ForceParams::paper(),
             mito: Mitochondria::from_parts(pos.clone(), chains.clone()).unwrap(),
             membrane: Some(mesh.clone()),
+            contact: MembraneContact::Nodes,
         };
         let a = evaluate(&state);
         for term in BeadForces::TERMS {

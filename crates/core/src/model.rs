@@ -106,6 +106,7 @@ pub struct AxonSpec {
 
 /// What the bead–membrane WCA measures (`membrane.contact`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum MembraneContact {
     /// The distance from a bead to each membrane node within the cutoff (paper Eq. 7).
     #[default]

@@ -563,11 +563,13 @@ impl Simulation {
         // the longest edge L of it. The lists reach one node skin farther: between a bead's list
         // builds the nodes move less than half a node skin (else every list is rebuilt), so L
         // grows by less than one.
+        // (Measured again only after the nodes moved.)
+        let moved = node_motion.is_some_and(|d| d > 0.0);
         let faces_reach = self
             .membrane
-            .as_deref()
-            .and_then(|m| m.faces.as_ref())
-            .map(|f| p.wca_cutoff() + f.longest_edge(&mesh.nodes));
+            .as_deref_mut()
+            .and_then(|m| m.faces.as_mut())
+            .map(|f| p.wca_cutoff() + f.longest_edge(&mesh.nodes, moved));
         let node_cutoff = faces_reach.map_or(p.wca_cutoff(), |r| r + lists.node_skin);
         // The lists, then the bead terms, against the nodes' positions (WCA reactions into
         // `node_wca` when the membrane moves). Returns whether a list was rebuilt.
@@ -702,6 +704,9 @@ impl Simulation {
                 // The nodes are back where the step started: no farther from where the node grid
                 // was built than the lists' accumulated motion bound already allows.
                 self.node_step = 0.0;
+                if let Some(f) = self.membrane.as_deref_mut().and_then(|m| m.faces.as_mut()) {
+                    f.forget_edges();
+                }
                 self.compute_forces();
             }
             if let Some(c) = self.clock.as_mut() {

@@ -4,6 +4,7 @@
 //! on the number of threads, and a coarse mesh that the node contact leaks through holds every
 //! bead.
 
+use axonjam_core::check::{evaluate, CheckState};
 use axonjam_core::force::faces;
 use axonjam_core::force::wca::Wca;
 use axonjam_core::model::{MembraneContact, Model};
@@ -44,6 +45,15 @@ fn faces_forces_in_a_run_equal_the_brute_force_over_all_triangles() {
             &mut fnodes,
         );
         assert_eq!(sim.forces.wca, fb, "bead forces differ at check {k}");
+        // The force check (`axonjam forces`) evaluates the faces by brute force too.
+        let report = evaluate(&CheckState {
+            params: sim.model.force.clone(),
+            mito: sim.mito.clone(),
+            membrane: Some(sim.mesh.clone()),
+            contact: MembraneContact::Faces,
+        });
+        assert_eq!(report.beads.wca, fb);
+        assert_eq!(report.node_wca, fnodes);
         let node_wca = &sim.membrane.as_ref().unwrap().wca;
         let scale = fnodes.iter().map(|f| f.length()).fold(0.0, f64::max);
         for (i, (a, b)) in node_wca.iter().zip(&fnodes).enumerate() {

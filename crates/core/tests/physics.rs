@@ -111,6 +111,7 @@ fn dense_state_third_law_and_lists_equal_brute_force() {
         params: p.clone(),
         mito: m.clone(),
         membrane: Some(sim.mesh.clone()),
+        contact: axonjam_core::model::MembraneContact::Nodes,
     });
     for term in BeadForces::TERMS {
         for i in 0..m.n_beads() {

@@ -6,7 +6,8 @@
 //!              "beads": [[x,y,z], ...],
 //!              "chains": [{"direction": 1 | -1, "beads": [indices in order]}, ...],
 //!              "membrane": {"nodes", "triangles", "spectrin": [[i,j,rest]], "actin": [[i,j,rest]],
-//!                           "area0", "hinges": [[i,j,k,l,weight,phi0]]}}   ("membrane" optional)
+//!                           "area0", "hinges": [[i,j,k,l,weight,phi0]]},  ("membrane" optional)
+//!              "contact": "nodes" | "faces"}                                    ("contact" optional)
 //! output:     {"beads": {"spring", "bend", "steric", "wca"},
 //!              "membrane": {"bending", "area", "spectrin", "actin", "wca"},
 //!              "energy": {"spring", "bend", "steric", "wca", "bending", "area", "spectrin", "actin"}}
@@ -14,7 +15,7 @@
 
 use axonjam_core::check::{CheckReport, CheckState};
 use axonjam_core::mesh::{Hinge, Mesh, MeshBond};
-use axonjam_core::model::ForceParams;
+use axonjam_core::model::{ForceParams, MembraneContact};
 use axonjam_core::sim::Simulation;
 use axonjam_core::state::{Direction, Mitochondria};
 use axonjam_core::DVec3;
@@ -75,6 +76,14 @@ pub struct StateJson {
     pub chains: Vec<ChainJson>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub membrane: Option<MembraneJson>,
+    /// `"nodes"` (absent) or `"faces"`: what the bead–membrane WCA measures
+    /// (`membrane.contact`).
+    #[serde(default, skip_serializing_if = "is_nodes")]
+    pub contact: MembraneContact,
+}
+
+fn is_nodes(c: &MembraneContact) -> bool {
+    *c == MembraneContact::Nodes
 }
 
 /// `message` with its control characters (a key's `\n` or `\r`, quoted back from the file)
@@ -128,6 +137,7 @@ impl StateJson {
             params,
             mito,
             membrane,
+            contact: self.contact,
         })
     }
 
@@ -155,6 +165,7 @@ impl StateJson {
                     MembraneJson::from_mesh(&mesh)
                 }
             }),
+            contact: sim.model.axon.contact,
         }
     }
 }
@@ -304,14 +315,37 @@ mod tests {
     }
 
     #[test]
+    fn contact_reads_nodes_by_default_and_faces_when_given() {
+        let state = StateJson {
+            params: ForceParams::paper(),
+            beads: vec![],
+            chains: vec![],
+            membrane: None,
+            contact: MembraneContact::Faces,
+        };
+        let text = serde_json::to_string(&state).unwrap();
+        assert!(text.ends_with(r#""contact":"faces"}"#), "{text}");
+        let back = StateJson::parse(&text).unwrap().to_check_state().unwrap();
+        assert_eq!(back.contact, MembraneContact::Faces);
+        let nodes = text.replace(r#","contact":"faces""#, "");
+        let back = StateJson::parse(&nodes).unwrap().to_check_state().unwrap();
+        assert_eq!(back.contact, MembraneContact::Nodes);
+        let bad = text.replace("faces", "edges");
+        let e = StateJson::parse(&bad).unwrap_err();
+        assert!(e.contains("unknown variant `edges`"), "{e}");
+    }
+
+    #[test]
     fn params_round_trip_under_the_paper_names() {
         let state = StateJson {
             params: ForceParams::paper(),
             beads: vec![],
             chains: vec![],
             membrane: None,
+            contact: MembraneContact::Nodes,
         };
         let text = serde_json::to_string(&state).unwrap();
+        assert!(!text.contains("contact"), "{text}");
         assert!(
             text.starts_with(
                 r#"{"params":{"r_m":0.25,"k_s_mito":100.0,"k_b_mito":0.8,"k_M":40.0,"phi0":0.02,"#

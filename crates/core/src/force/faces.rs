@@ -12,7 +12,6 @@
 
 use super::pair::PairPotential;
 use super::wca::Wca;
-use crate::mesh::unique_edges;
 use crate::neighbor::CrossList;
 use glam::DVec3;
 
@@ -117,16 +116,18 @@ fn apply(
 }
 
 /// The faces contact of a mesh: its triangles, each node's incident triangles (CSR, from the
-/// topology, built once) and the unique edges (for the longest one), and a stamp per triangle
-/// that dedupes the candidates of a bead.
+/// topology, built once), a stamp per triangle that dedupes the candidates of a bead, and each
+/// triangle's longest edge at the nodes of the last [`FaceContact::measure`].
 #[derive(Clone, Debug, Default)]
 pub struct FaceContact {
     triangles: Vec<[u32; 3]>,
     start: Vec<u32>,
     incident: Vec<u32>,
-    edges: Vec<(u32, u32)>,
     stamp: Vec<u32>,
     epoch: u32,
+    /// Longest edge of each triangle, and of all, as last measured (None: not yet).
+    edge: Vec<f64>,
+    longest: Option<f64>,
 }
 
 impl FaceContact {
@@ -154,9 +155,10 @@ impl FaceContact {
             triangles: triangles.to_vec(),
             start,
             incident,
-            edges: unique_edges(triangles),
             stamp: vec![0; triangles.len()],
             epoch: 0,
+            edge: vec![0.0; triangles.len()],
+            longest: None,
         }
     }
 
@@ -170,24 +172,48 @@ impl FaceContact {
         &self.incident[self.start[i as usize] as usize..self.start[i as usize + 1] as usize]
     }
 
-    /// The longest edge of the mesh at `nodes`: every point of a triangle lies within it of each
-    /// of the triangle's vertices.
-    pub fn longest_edge(&self, nodes: &[DVec3]) -> f64 {
-        self.edges
-            .iter()
-            .map(|&(i, j)| nodes[i as usize].distance_squared(nodes[j as usize]))
-            .fold(0.0, f64::max)
-            .sqrt()
+    /// Measures every triangle's longest edge at `nodes` (every point of a triangle lies within
+    /// it of each of the triangle's vertices); returns the longest of all.
+    pub fn measure(&mut self, nodes: &[DVec3]) -> f64 {
+        let mut longest = 0.0f64;
+        for (e, t) in self.edge.iter_mut().zip(&self.triangles) {
+            let [a, b, c] = t.map(|i| nodes[i as usize]);
+            let l2 = a
+                .distance_squared(b)
+                .max(b.distance_squared(c))
+                .max(c.distance_squared(a));
+            *e = l2.sqrt();
+            longest = longest.max(*e);
+        }
+        self.longest = Some(longest);
+        longest
     }
 
-    /// The nearest triangle to `p` among those incident to the nodes of `listed` within `reach`
-    /// of `p` (each triangle tried once), if any.
+    /// The longest edge of the last [`FaceContact::measure`], if the nodes have not moved since
+    /// (`moved` false); else measures again.
+    pub fn longest_edge(&mut self, nodes: &[DVec3], moved: bool) -> f64 {
+        match self.longest {
+            Some(l) if !moved => l,
+            _ => self.measure(nodes),
+        }
+    }
+
+    /// Forgets the measured edges (the nodes moved outside the integrator's knowledge).
+    pub fn forget_edges(&mut self) {
+        self.longest = None;
+    }
+
+    /// The nearest triangle to `p` within `cutoff` among those incident to the nodes of `listed`
+    /// within `reach` of `p` (each triangle tried once), if any: a triangle whose node n is
+    /// farther than `cutoff` plus the triangle's longest edge (as measured) cannot be within
+    /// `cutoff` and is not tried.
     pub fn nearest(
         &mut self,
         p: DVec3,
         nodes: &[DVec3],
         listed: &[u32],
         reach: f64,
+        cutoff: f64,
     ) -> Option<Nearest> {
         self.epoch = self.epoch.wrapping_add(1);
         if self.epoch == 0 {
@@ -195,22 +221,25 @@ impl FaceContact {
             self.epoch = 1;
         }
         let reach2 = reach * reach;
+        let cutoff2 = cutoff * cutoff;
         let mut best: Option<Nearest> = None;
         for &i in listed {
-            if nodes[i as usize].distance_squared(p) > reach2 {
+            let r2 = nodes[i as usize].distance_squared(p);
+            if r2 > reach2 {
                 continue;
             }
+            let r = r2.sqrt();
             let (s, e) = (
                 self.start[i as usize] as usize,
                 self.start[i as usize + 1] as usize,
             );
             for &t in &self.incident[s..e] {
-                if self.stamp[t as usize] == self.epoch {
+                if self.stamp[t as usize] == self.epoch || r > cutoff + self.edge[t as usize] {
                     continue;
                 }
                 self.stamp[t as usize] = self.epoch;
                 let n = to_triangle(p, nodes, self.triangles[t as usize], t);
-                if best.is_none_or(|b| b.beaten_by(n.d2, t)) {
+                if n.d2 < cutoff2 && best.is_none_or(|b| b.beaten_by(n.d2, t)) {
                     best = Some(n);
                 }
             }
@@ -220,7 +249,7 @@ impl FaceContact {
 
     /// The faces WCA of every bead against the nearest triangle among its candidates: the
     /// triangles incident to its listed nodes (`list`) within `reach` of it. `reach` must be at
-    /// least the WCA cutoff plus the longest edge ([`FaceContact::longest_edge`]), and every node
+    /// least the WCA cutoff plus the longest edge measured at `nodes` ([`FaceContact::measure`]), and every node
     /// within `reach` of a bead must be listed, for every triangle within the cutoff to be
     /// found. Forces add to `out_beads` and `out_nodes`; returns the energy (0 unless `ENERGY`).
     #[allow(clippy::too_many_arguments)]
@@ -240,7 +269,7 @@ impl FaceContact {
             if listed.is_empty() {
                 continue;
             }
-            let near = self.nearest(p, nodes, listed, reach);
+            let near = self.nearest(p, nodes, listed, reach, wca.cutoff);
             let u = apply(wca, near, &self.triangles, &mut out_beads[q], out_nodes);
             if ENERGY {
                 e += u;
@@ -474,7 +503,7 @@ mod tests {
     fn candidates_from_the_node_lists_equal_the_brute_force() {
         let m = crate::force::membrane::perturbed_cylinder(4, 0.3, false);
         let mut contact = FaceContact::new(&m.triangles, m.nodes.len());
-        let reach = wca().cutoff + contact.longest_edge(&m.nodes);
+        let reach = wca().cutoff + contact.measure(&m.nodes);
         // Beads near the wall, inside and outside it, in a random order.
         let beads: Vec<DVec3> = random_points(17, 2000, 1.0)
             .into_iter()
@@ -495,7 +524,7 @@ mod tests {
             if want.d2 < wca().cutoff.powi(2) {
                 touching += 1;
                 assert_eq!(
-                    contact.nearest(p, &m.nodes, list.of(q), reach),
+                    contact.nearest(p, &m.nodes, list.of(q), reach, wca().cutoff),
                     Some(want),
                     "bead {q}"
                 );
@@ -543,7 +572,7 @@ mod tests {
         let dt = 1e-3;
         let run = |faces: bool, push: f64| {
             let mut contact = FaceContact::new(&m.triangles, m.nodes.len());
-            let reach = w.cutoff + contact.longest_edge(&m.nodes);
+            let reach = w.cutoff + contact.measure(&m.nodes);
             let all: Vec<u32> = (0..m.nodes.len() as u32).collect();
             let list = CrossList { lists: vec![all] };
             // Halfway between columns 1 and 2, at the angle halfway between two nodes of each.
