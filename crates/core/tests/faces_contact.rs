@@ -156,3 +156,32 @@ fn a_coarse_mesh_holds_every_bead_with_faces() {
         "{faces} of {beads} beads leaked through the faces"
     );
 }
+
+/// Fig 6's dense N = 5 run (0.9 φmax, nodes every 5 steps) with faces for 8 s: beads outside the
+/// membrane by the axis-to-bead crossing parity, against `leaked_beads` (nearest node at the
+/// bead's angle). Heavy (≈ 1 min): `cargo test --release -- --ignored faces_dense`.
+#[test]
+#[ignore]
+fn faces_dense_run_keeps_the_beads_inside() {
+    let mut model = deformable(MembraneContact::Faces);
+    model.run.membrane_interval = 5;
+    let mut sim = Simulation::new(model).unwrap();
+    let mut worst = 0;
+    for _ in 0..8 {
+        for _ in 0..1000 {
+            sim.step().unwrap();
+        }
+        let (out, leaked) = (
+            outside(&sim),
+            leaked_beads(&sim.mito.pos, &sim.mesh, true),
+        );
+        println!(
+            "t = {:.1} s: {} beads, {out} outside, leaked_beads {leaked}, max dilation {:.2}",
+            sim.time,
+            sim.mito.n_beads(),
+            axonjam_core::observe::max_dilation(&sim.mesh)
+        );
+        worst = worst.max(out);
+    }
+    assert_eq!(worst, 0);
+}

@@ -205,8 +205,8 @@ impl FaceContact {
 
     /// The nearest triangle to `p` within `cutoff` among those incident to the nodes of `listed`
     /// within `reach` of `p` (each triangle tried once), if any: a triangle whose node n is
-    /// farther than `cutoff` plus the triangle's longest edge (as measured) cannot be within
-    /// `cutoff` and is not tried.
+    /// farther than `cutoff` (or the nearest distance found so far) plus the triangle's longest
+    /// edge (as measured) cannot be nearer and is not tried.
     pub fn nearest(
         &mut self,
         p: DVec3,
@@ -222,6 +222,8 @@ impl FaceContact {
         }
         let reach2 = reach * reach;
         let cutoff2 = cutoff * cutoff;
+        // Nothing farther than the cutoff, or than the nearest triangle found so far, counts.
+        let mut bound = cutoff;
         let mut best: Option<Nearest> = None;
         for &i in listed {
             let r2 = nodes[i as usize].distance_squared(p);
@@ -234,12 +236,13 @@ impl FaceContact {
                 self.start[i as usize + 1] as usize,
             );
             for &t in &self.incident[s..e] {
-                if self.stamp[t as usize] == self.epoch || r > cutoff + self.edge[t as usize] {
+                if self.stamp[t as usize] == self.epoch || r > bound + self.edge[t as usize] {
                     continue;
                 }
                 self.stamp[t as usize] = self.epoch;
                 let n = to_triangle(p, nodes, self.triangles[t as usize], t);
                 if n.d2 < cutoff2 && best.is_none_or(|b| b.beaten_by(n.d2, t)) {
+                    bound = n.d2.sqrt();
                     best = Some(n);
                 }
             }
