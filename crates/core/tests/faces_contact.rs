@@ -171,10 +171,7 @@ fn faces_dense_run_keeps_the_beads_inside() {
         for _ in 0..1000 {
             sim.step().unwrap();
         }
-        let (out, leaked) = (
-            outside(&sim),
-            leaked_beads(&sim.mito.pos, &sim.mesh, true),
-        );
+        let (out, leaked) = (outside(&sim), leaked_beads(&sim.mito.pos, &sim.mesh, true));
         println!(
             "t = {:.1} s: {} beads, {out} outside, leaked_beads {leaked}, max dilation {:.2}",
             sim.time,
