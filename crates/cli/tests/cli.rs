@@ -281,7 +281,7 @@ fn killed_run_leaves_no_finished_outputs() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("killed");
     let mut child = Command::new(BIN)
-        .args(["run", "--out", s(&out), "--set", "run.t_max_s=30"])
+        .args(["run", "--out", s(&out), "--set", "run.t_max_s=600"])
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(Stdio::null())
@@ -293,7 +293,7 @@ fn killed_run_leaves_no_finished_outputs() {
     child.wait().unwrap();
     assert!(
         still_running,
-        "a 30 s run finished within 0.5 s; the kill test needs a longer run"
+        "a 600 s run finished within 0.5 s; the kill test needs a longer run"
     );
     let files = names(&out);
     assert!(
