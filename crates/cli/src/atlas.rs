@@ -8,7 +8,7 @@
 use crate::reproduce::{expected_cost, preset_text, with_replicates};
 use crate::sweep::{prepare, run_all, SweepArgs};
 use anyhow::{bail, Context, Result};
-use axonjam_analysis::claims::{write_report, Atlas, Reading};
+use axonjam_analysis::claims::{write_report, Atlas, Reading, PRESETS};
 use axonjam_io::sweep::PlannedRun;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -82,15 +82,9 @@ pub const READINGS: [ReadingSpec; 9] = [
     },
 ];
 
-/// The presets of the fixed-axon claims.
-pub const ATLAS_PRESETS: [&str; 6] = [
-    "fig2",
-    "fig3",
-    "fig4",
-    "fig5_fission",
-    "fig5_fusion",
-    "fig5_grid",
-];
+/// The presets of the fixed-axon claims: those of the report before fig6 (the deformable axon)
+/// and protocol (itself a set of readings).
+pub const ATLAS_PRESETS: &[&str] = PRESETS.split_at(6).0;
 
 /// Replicates per condition unless `--replicates` says otherwise.
 pub const ATLAS_REPLICATES: usize = 4;
@@ -233,7 +227,7 @@ pub fn reproduce_atlas(
             dir,
         });
     }
-    let atlas = Atlas::judge(readings, &ATLAS_PRESETS);
+    let atlas = Atlas::judge(readings, ATLAS_PRESETS);
     let figure = axonjam_viz::plot::atlas::atlas_figure(&atlas)
         .save(&root.join("figures"))
         .map_err(|e| anyhow::anyhow!("the atlas figure: {e}"))?;
@@ -296,6 +290,15 @@ mod tests {
         };
         assert_eq!(t(&READINGS[0]), Some(30));
         assert_eq!(t(&READINGS[8]), Some(120));
+    }
+
+    #[test]
+    fn the_atlas_takes_the_fixed_axon_presets() {
+        assert_eq!(ATLAS_PRESETS.len(), 6);
+        assert!(ATLAS_PRESETS
+            .iter()
+            .all(|p| p.starts_with("fig") && *p != "fig6"));
+        assert_eq!(&PRESETS[6..], &["fig6", "protocol"]);
     }
 
     #[test]
