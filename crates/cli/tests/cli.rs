@@ -281,7 +281,9 @@ fn killed_run_leaves_no_finished_outputs() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("killed");
     let mut child = Command::new(BIN)
-        .args(["run", "--out", s(&out), "--set", "run.t_max_s=600"])
+        // A deformable axon: far slower a step than the 0.5 s wait, where a fixed axon's whole
+        // run (it ends when every bead has left) can fit in it.
+        .args(["run", "--out", s(&out), "--set", "axon.deformable=true"])
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(Stdio::null())
@@ -293,7 +295,7 @@ fn killed_run_leaves_no_finished_outputs() {
     child.wait().unwrap();
     assert!(
         still_running,
-        "a 600 s run finished within 0.5 s; the kill test needs a longer run"
+        "a deformable 30 s run finished within 0.5 s; the kill test needs a longer run"
     );
     let files = names(&out);
     assert!(
