@@ -5,11 +5,10 @@
 //! readings (`DIR/atlas/ATLAS.md`, `DIR/atlas/figures/atlas.png` and `.svg`). See
 //! docs/reproduction.md, "The robustness atlas".
 
-use crate::reproduce::{expected_cost, preset_text, with_replicates};
-use crate::sweep::{prepare, run_all, SweepArgs};
+use crate::reproduce::{preset_text, run_pool, with_replicates};
+use crate::sweep::{prepare, SweepArgs};
 use anyhow::{bail, Context, Result};
 use axonjam_analysis::claims::{write_report, Atlas, Reading, PRESETS};
-use axonjam_io::sweep::PlannedRun;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -189,23 +188,8 @@ pub fn reproduce_atlas(
             }
         }
     }
-    let mut pending: Vec<(f64, (&Path, &PlannedRun))> = prepared
-        .iter()
-        .flat_map(|(_, _, p)| p.pending())
-        .map(|run| (expected_cost(run.1), run))
-        .collect();
-    pending.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let pending: Vec<(&Path, &PlannedRun)> = pending.into_iter().map(|(_, r)| r).collect();
-    let total: usize = prepared.iter().map(|(_, _, p)| p.plan.runs.len()).sum();
-    run_all(&pending, total, total - pending.len(), jobs, false)?;
-    if crate::run::interrupted() {
-        return Err(crate::run::Interrupted(
-            "interrupted: the unfinished runs are checkpointed; `axonjam reproduce atlas` with \
-             the same arguments resumes them"
-                .into(),
-        )
-        .into());
-    }
+    let sweeps: Vec<_> = prepared.iter().map(|(_, _, p)| p).collect();
+    run_pool(&sweeps, jobs, "axonjam reproduce atlas")?;
     for (reading, name, p) in prepared {
         if let Err(e) = p.finish(false) {
             errors.push(format!("{reading}/{name}: {e:#}"));

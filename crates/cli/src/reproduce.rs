@@ -3,7 +3,7 @@
 //! draws the figures into DIR/figures/ (`axonjam_viz::plot`) and writes DIR/REPRODUCTION.md from
 //! their data (`axonjam_analysis::claims`). See docs/reproduction.md.
 
-use crate::sweep::{prepare_with, run_all, SweepArgs};
+use crate::sweep::{prepare_with, run_all, Prepared, SweepArgs};
 use anyhow::{bail, Context, Result};
 use axonjam_analysis::claims::{write_report, PRESETS};
 use axonjam_io::results::Summary;
@@ -155,7 +155,7 @@ fn run_seconds(sweep_dir: &Path) -> (usize, f64) {
 
 /// A run's expected cost for ordering, in step units: its steps, a deformable axon's weighted by
 /// its membrane's share of a step. An unreadable config costs nothing here (the run reports it).
-pub(crate) fn expected_cost(run: &PlannedRun) -> f64 {
+fn expected_cost(run: &PlannedRun) -> f64 {
     let Ok(model) = run_config(run).and_then(|c| c.to_model()) else {
         return 0.0;
     };
@@ -189,6 +189,30 @@ fn git_commit() -> Option<String> {
         c.push_str(" (with uncommitted changes)");
     }
     Some(c)
+}
+
+/// Runs the pending runs of the prepared sweeps through one pool of `jobs` workers, the most
+/// expensive first (ties keep the given order), so that no sweep's last long run leaves a core
+/// idle while the next one waits. After an interrupt the error says that `command` with the same
+/// arguments resumes.
+pub(crate) fn run_pool(sweeps: &[&Prepared], jobs: Option<usize>, command: &str) -> Result<()> {
+    let mut pending: Vec<(f64, (&Path, &PlannedRun))> = sweeps
+        .iter()
+        .flat_map(|p| p.pending())
+        .map(|run| (expected_cost(run.1), run))
+        .collect();
+    pending.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let pending: Vec<(&Path, &PlannedRun)> = pending.into_iter().map(|(_, r)| r).collect();
+    let total: usize = sweeps.iter().map(|p| p.plan.runs.len()).sum();
+    run_all(&pending, total, total - pending.len(), jobs, false)?;
+    if crate::run::interrupted() {
+        return Err(crate::run::Interrupted(format!(
+            "interrupted: the unfinished runs are checkpointed; `{command}` with the same \
+             arguments resumes them"
+        ))
+        .into());
+    }
+    Ok(())
 }
 
 /// One pass over the presets: writes their sweep files, prepares every sweep directory (with
@@ -231,24 +255,8 @@ fn run_presets(
             }
         }
     }
-    let mut pending: Vec<(f64, (&Path, &PlannedRun))> = prepared
-        .iter()
-        .flat_map(|(_, p)| p.pending())
-        .map(|run| (expected_cost(run.1), run))
-        .collect();
-    // Longest first; ties keep the report order.
-    pending.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let pending: Vec<(&Path, &PlannedRun)> = pending.into_iter().map(|(_, r)| r).collect();
-    let total: usize = prepared.iter().map(|(_, p)| p.plan.runs.len()).sum();
-    run_all(&pending, total, total - pending.len(), args.jobs, false)?;
-    if crate::run::interrupted() {
-        return Err(crate::run::Interrupted(
-            "interrupted: the unfinished runs are checkpointed; `axonjam reproduce` with the \
-             same arguments resumes them"
-                .into(),
-        )
-        .into());
-    }
+    let sweeps: Vec<&Prepared> = prepared.iter().map(|(_, p)| p).collect();
+    run_pool(&sweeps, args.jobs, "axonjam reproduce")?;
     for (name, p) in prepared {
         let dir = p.out.clone();
         let error = p.finish(false).err().map(|e| format!("{e:#}"));

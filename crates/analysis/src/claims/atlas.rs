@@ -131,12 +131,12 @@ impl Atlas {
             .map(|r| format!("{}/{}", self.holds(r), self.rows.len()))
             .collect();
         let _ = writeln!(s, "| **claims that hold** | {} | |", counts.join(" | "));
-        let best: Vec<&str> = self
-            .best()
-            .into_iter()
-            .map(|r| self.readings[r].name.as_str())
+        let best_readings = self.best();
+        let most = best_readings.first().map(|&r| self.holds(r)).unwrap_or(0);
+        let best: Vec<&str> = best_readings
+            .iter()
+            .map(|&r| self.readings[r].name.as_str())
             .collect();
-        let most = self.best().first().map(|&r| self.holds(r)).unwrap_or(0);
         let _ = writeln!(
             s,
             "\nThe reading that satisfies the most claims: {} ({most} of {}).\n",
