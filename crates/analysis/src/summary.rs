@@ -43,7 +43,7 @@ pub fn summarize(samples: &[Sample], sim: &Simulation, wall_s: f64, frames: u64)
         wall_s,
         seed: sim.model.seed,
         t_end_s: units::time_to_s(sim.time),
-        ended_by: if sim.injector.done && sim.mito.n_beads() == 0 {
+        ended_by: if sim.model.run.stop_when_empty && sim.emptied() {
             "all_beads_left".into()
         } else {
             "t_max".into()

@@ -220,3 +220,37 @@ fn an_empty_axon_writes_empty_means() {
         assert!(ts.num(1, c).is_some(), "{c} at the second sample");
     }
 }
+
+#[test]
+fn an_emptied_run_goes_on_to_t_max_when_asked() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (stop, go) = (tmp.path().join("stop"), tmp.path().join("go"));
+    let sparse = ["mitochondria.density_fraction=0.3", "run.t_max_s=12"];
+    let out = run(&stop, &sparse);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let mut keys = sparse.to_vec();
+    keys.push("run.stop_when_empty=false");
+    let out = run(&go, &keys);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let (s, g) = (Summary::read(&stop).unwrap(), Summary::read(&go).unwrap());
+    assert_eq!(s.ended_by, "all_beads_left");
+    assert!(s.t_end_s < 12.0, "{s:?}");
+    assert_eq!(g.ended_by, "t_max");
+    assert!((g.t_end_s - 12.0).abs() < 1e-9, "{g:?}");
+    // The same trajectory up to the emptying: the same events and observables.
+    assert_eq!(g.relief_time_s, s.relief_time_s);
+    assert_eq!(g.exits_far_antero, s.exits_far_antero);
+    assert_eq!(g.exits_back_retro, s.exits_back_retro);
+    assert_eq!(g.min_nematic_order, s.min_nematic_order);
+    let (ts, tg) = (
+        Table::read(&stop.join("timeseries.csv")).unwrap(),
+        Table::read(&go.join("timeseries.csv")).unwrap(),
+    );
+    // The stopped run's last sample is at its end, off the sampling grid.
+    let n = ts.rows.len() - 1;
+    assert!(tg.rows.len() > n + 1);
+    assert_eq!(tg.rows[..n], ts.rows[..n]);
+    for r in n..tg.rows.len() {
+        assert_eq!(tg.num(r, "n_beads"), Some(0.0), "row {r}");
+    }
+}

@@ -302,6 +302,8 @@ impl LeakPolicy {
 pub struct RunSpec {
     pub dt: f64,
     pub t_max: f64,
+    /// Whether the run stops once injection is over and every bead has left (else at `t_max`).
+    pub stop_when_empty: bool,
     pub sample_interval: f64,
     pub frame_interval: f64,
     /// Membrane frames (deformable axon): coarser by default, as each is ~2 MB on disk.
@@ -323,6 +325,7 @@ impl RunSpec {
         Self {
             dt: 1e-3,
             t_max: 30.0,
+            stop_when_empty: true,
             sample_interval: 0.05,
             frame_interval: 0.1,
             membrane_frame_interval: 0.5,

@@ -541,15 +541,21 @@ impl Simulation {
         self.lists.append_beads(self.mito.n_beads() - before);
     }
 
+    /// True when generation has ended and every generated bead has left.
+    pub fn emptied(&self) -> bool {
+        self.injector.done && self.mito.n_beads() == 0
+    }
+
     fn free_velocity(&self, i: usize) -> DVec3 {
         let p = &self.model.force;
         free_velocity(self.mito.direction[i], p.v_a, p.v_r)
     }
 
-    /// True when every generated bead has left (after generation ended) or t ≥ t_max.
+    /// True when the run is over: t ≥ t_max, or every generated bead has left (after generation
+    /// ended) and `run.stop_when_empty` holds.
     pub fn finished(&self) -> bool {
-        let all_gone = self.injector.done && self.mito.n_beads() == 0;
-        all_gone || self.time >= self.model.run.t_max - 0.5 * self.model.run.dt
+        (self.model.run.stop_when_empty && self.emptied())
+            || self.time >= self.model.run.t_max - 0.5 * self.model.run.dt
     }
 
     /// Evaluates the forces at the current state (rebuilding lists if needed).

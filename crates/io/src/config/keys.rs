@@ -75,9 +75,13 @@ config_keys! {
         /// explicit-Euler stability bound of the stiffest term. docs/design.md (the paper does not
         /// state Δt).
         dt_s: f64 = 1e-3, "s", Positive;
-        /// Maximum simulated time [s]; a run also stops once every generated bead has left.
-        /// docs/design.md default.
+        /// Maximum simulated time [s]; a run also stops once every generated bead has left,
+        /// unless run.stop_when_empty = false. docs/design.md default.
         t_max_s: f64 = 30.0, "s", Positive;
+        /// Whether a run stops once injection is over and every bead has left (true), or goes
+        /// on to run.t_max_s with an empty axon (false: a deformable membrane relaxing after
+        /// the jam). Not in the paper.
+        stop_when_empty: bool = true, "", Any;
         /// Interval between observable samples (timeseries.csv) [s], at least dt. Not in the paper
         /// (docs/design.md "Observables").
         sample_interval_s: f64 = 0.05, "s", Positive;

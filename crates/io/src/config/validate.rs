@@ -298,6 +298,7 @@ impl Config {
         let run = RunSpec {
             dt: units::time_from_s(r.dt_s),
             t_max: units::time_from_s(r.t_max_s),
+            stop_when_empty: r.stop_when_empty,
             sample_interval: units::time_from_s(r.sample_interval_s),
             frame_interval: units::time_from_s(r.frame_interval_s),
             membrane_frame_interval: units::time_from_s(r.membrane_frame_interval_s),
