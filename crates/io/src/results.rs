@@ -56,6 +56,14 @@ pub mod axis {
     pub const EXIT: &str = "protocol.exit";
     /// Injection spacing [s per bead].
     pub const INJECTION_SPACING: &str = "protocol.injection_interval_s_per_bead";
+    /// The membrane constants of Table 1 (deformable axon), in the order of the config.
+    pub const MEMBRANE_CONSTANTS: [&str; 5] = [
+        "membrane.bending_rigidity_j",
+        "membrane.area_modulus_j",
+        "membrane.spectrin_n_per_m",
+        "membrane.actin_n_per_m",
+        "membrane.drag_kg_per_s",
+    ];
 }
 
 /// The name of a column of a row type, checked against the type's fields at compile time:

@@ -48,6 +48,11 @@ pub struct Point {
     pub sf_at_min_std: Option<f64>,
     pub max_dilation_mean: Option<f64>,
     pub max_dilation_std: Option<f64>,
+    /// Time of the largest dilation and the dilation at the last sample (deformable axon).
+    pub t_peak_dilation_mean: Option<f64>,
+    pub t_peak_dilation_std: Option<f64>,
+    pub dilation_end_mean: Option<f64>,
+    pub dilation_end_std: Option<f64>,
     /// Per-replicate relief times (None: never relieved, or never jammed).
     pub relief_times: Vec<Option<f64>>,
     /// Per-replicate times of minimum nematic order.
@@ -115,6 +120,8 @@ impl Sweep {
             let min_nematic_loaded = p.get(stat::MIN_NEMATIC_ORDER_LOADED);
             let sf_at_min = p.get(stat::SHAPE_FACTOR_AT_MIN_NEMATIC);
             let max_dilation = p.get(stat::MAX_DILATION);
+            let t_peak = p.get(stat::T_PEAK_DILATION_S);
+            let dilation_end = p.get(stat::DILATION_END);
             points.push(Point {
                 index,
                 values,
@@ -132,6 +139,10 @@ impl Sweep {
                 sf_at_min_std: sf_at_min.std,
                 max_dilation_mean: max_dilation.mean,
                 max_dilation_std: max_dilation.std,
+                t_peak_dilation_mean: t_peak.mean,
+                t_peak_dilation_std: t_peak.std,
+                dilation_end_mean: dilation_end.mean,
+                dilation_end_std: dilation_end.std,
                 relief_times,
                 t_min_nematic,
             });

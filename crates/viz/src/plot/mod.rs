@@ -8,6 +8,8 @@
 //! - [`fit`]: the relief-time sigmoid (Levenberg–Marquardt), re-exported from
 //!   `axonjam_analysis::fit`.
 //! - [`figures`]: one function per figure; the table there lists the axes each expects.
+//! - [`membrane`]: the membrane-constants study (`fig6_membrane`: N_chain and the five membrane
+//!   constants of Table 1, one at a time).
 //!
 //! [`plot_dir`] redraws every figure whose data is in a directory: a sweep directory, or a
 //! directory whose subdirectories are sweep directories (as `axonjam reproduce` writes them).
@@ -17,9 +19,10 @@ pub mod chart;
 pub mod data;
 pub mod figures;
 pub mod fit;
+pub mod membrane;
 pub mod style;
 
-use axonjam_io::results::axis::{CHAIN, DENSITY, FISSION, FUSION, STIFFNESS};
+use axonjam_io::results::axis::{CHAIN, DENSITY, FISSION, FUSION, MEMBRANE_CONSTANTS, STIFFNESS};
 use data::Sweep;
 use std::path::{Path, PathBuf};
 
@@ -87,6 +90,18 @@ pub const FIGURES: &[FigureDef] = &[
         name: "fig6",
         axes: &[CHAIN, FISSION],
         draw: figures::fig6_of,
+    },
+    FigureDef {
+        name: "fig6_membrane",
+        axes: &[
+            CHAIN,
+            MEMBRANE_CONSTANTS[0],
+            MEMBRANE_CONSTANTS[1],
+            MEMBRANE_CONSTANTS[2],
+            MEMBRANE_CONSTANTS[3],
+            MEMBRANE_CONSTANTS[4],
+        ],
+        draw: membrane::membrane_of,
     },
     FigureDef {
         name: "s2",
