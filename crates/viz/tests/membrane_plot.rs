@@ -35,8 +35,10 @@ fn points() -> Vec<(f64, Option<usize>, f64)> {
 
 fn write_sweep(dir: &Path) {
     fs::create_dir_all(dir).unwrap();
+    // A numerics key varied per point does not hide the figure from detection.
     let axes = std::iter::once(CHAIN)
         .chain(MEMBRANE_CONSTANTS)
+        .chain(["run.membrane_interval_steps"])
         .collect::<Vec<_>>()
         .join(",");
     let mut summary = format!(
@@ -55,6 +57,7 @@ fn write_sweep(dir: &Path) {
             };
             values.push(format!("{v:e}"));
         }
+        values.push(if p % 3 == 0 { "1" } else { "5" }.to_string());
         let values = values.join(",");
         let d = dilation(n, key.unwrap_or(0), if key.is_some() { lf } else { 0.0 });
         writeln!(

@@ -120,9 +120,12 @@ pub fn figure_names() -> Vec<&'static str> {
     FIGURES.iter().map(|f| f.name).collect()
 }
 
-/// The figures drawn automatically for `sweep`: those whose axes are exactly its varied axes.
+/// The figures drawn automatically for `sweep`: those whose axes are exactly its varied axes,
+/// leaving out the `run.` keys (numerics such as `run.membrane_interval_steps`, which a study
+/// may set per point where a stiffer membrane needs it).
 pub fn detect(sweep: &Sweep) -> Vec<&'static FigureDef> {
     let mut varied = sweep.varied_axes();
+    varied.retain(|a| !a.starts_with("run."));
     varied.sort();
     FIGURES
         .iter()
