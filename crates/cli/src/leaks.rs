@@ -20,7 +20,7 @@ use std::path::Path;
 /// 40) is outside the membrane at x = 1.234 µm, ρ = 512.3 nm > 500.0 nm, the membrane there; 2
 /// beads outside".
 pub fn describe(sample: &Sample, sim: &Simulation) -> Option<String> {
-    let leak = observe::leaked(&sim.mito.pos, &sim.mesh, sim.model.axon.deformable).next()?;
+    let leak = *observe::leaked(&sim.mito.pos, &sim.mesh, sim.model.axon.deformable).first()?;
     let m = &sim.mito;
     let p = m.pos[leak.bead];
     let nm = |x: f64| units::length_to_um(x) * 1e3;

@@ -2,13 +2,13 @@
 //! loop of a deformable axon: in a dense run its forces are those of the nearest of all the
 //! triangles (the node lists find every candidate while the mesh moves), the run does not depend
 //! on the number of threads, and a coarse mesh that the node contact leaks through holds every
-//! bead.
+//! bead (counted by `leaked_beads`, checked against an independent crossing test).
 
 use axonjam_core::check::{evaluate, CheckState};
 use axonjam_core::force::faces;
 use axonjam_core::force::wca::Wca;
 use axonjam_core::model::{MembraneContact, Model};
-use axonjam_core::observe::leaked_beads;
+use axonjam_core::observe::{leaked, Enclosure};
 use axonjam_core::sim::Simulation;
 use glam::DVec3;
 
@@ -20,7 +20,8 @@ fn deformable(contact: MembraneContact) -> Model {
 }
 
 /// Every bead's faces force in a dense deformable run, every 200 steps, against the brute force
-/// over every triangle: the bead forces to the bit, the node reactions to rounding.
+/// over every triangle: the bead forces to the bit, the node reactions to rounding; and the
+/// beads outside against the parity over every triangle and Möller–Trumbore.
 #[test]
 fn faces_forces_in_a_run_equal_the_brute_force_over_all_triangles() {
     let mut model = deformable(MembraneContact::Faces);
@@ -60,6 +61,7 @@ fn faces_forces_in_a_run_equal_the_brute_force_over_all_triangles() {
             assert!((*a - *b).length() <= 1e-12 * scale, "node {i}: {a} vs {b}");
         }
         touching += fb.iter().filter(|f| **f != DVec3::ZERO).count();
+        leaks_agree(&sim);
     }
     assert!(touching > 100, "only {touching} bead contacts");
 }
@@ -102,17 +104,17 @@ fn segment_crosses(o: DVec3, p: DVec3, [a, b, c]: [DVec3; 3]) -> bool {
     u >= 0.0 && v >= 0.0 && u + v <= 1.0 && (0.0..=1.0).contains(&t)
 }
 
-/// Beads between the second and the second-to-last column outside the membrane: the segment
-/// from the axis to the bead crosses the triangles an odd number of times. Only there is the
-/// tube closed: its triangles span three columns, so between the first two columns, and the
+/// Beads between the second and the second-to-last column outside the membrane by
+/// Möller–Trumbore: the segment from the axis to the bead crosses the triangles an odd number of
+/// times. Only there is the tube closed without the rims' closing triangles of
+/// [`Enclosure`]: its triangles span three columns, so between the first two columns, and the
 /// last two, its rim is a zigzag (notches one column deep, 19 nm).
-fn outside(sim: &Simulation) -> usize {
+fn outside(sim: &Simulation) -> Vec<usize> {
     let m = &sim.mesh;
     let (x0, x1) = (m.column_x[1], m.column_x[m.column_x.len() - 2]);
-    sim.mito
-        .pos
-        .iter()
-        .filter(|&&p| {
+    (0..sim.mito.n_beads())
+        .filter(|&b| {
+            let p = sim.mito.pos[b];
             let o = DVec3::new(p.x, 0.0, 0.0);
             let crossings = m
                 .triangles
@@ -121,7 +123,29 @@ fn outside(sim: &Simulation) -> usize {
                 .count();
             p.x > x0 && p.x < x1 && crossings % 2 == 1
         })
-        .count()
+        .collect()
+}
+
+/// `leaked_beads`' beads against [`outside`] (where it looks) and against the parity over
+/// every triangle (everywhere); returns the number of beads `leaked_beads` counts.
+fn leaks_agree(sim: &Simulation) -> usize {
+    let m = &sim.mesh;
+    let leaks = leaked(&sim.mito.pos, m, true);
+    let e = Enclosure::new(m);
+    assert_eq!(
+        leaks,
+        e.leaked_brute_force(&sim.mito.pos),
+        "at step {}",
+        sim.step
+    );
+    let (x0, x1) = (m.column_x[1], m.column_x[m.column_x.len() - 2]);
+    let inner: Vec<usize> = leaks
+        .iter()
+        .map(|l| l.bead)
+        .filter(|&b| sim.mito.pos[b].x > x0 && sim.mito.pos[b].x < x1)
+        .collect();
+    assert_eq!(inner, outside(sim), "at step {}", sim.step);
+    leaks.len()
 }
 
 /// A mesh of 5 nodes around (holes of 155 nm radius between them, wider than a bead) that the
@@ -133,16 +157,12 @@ fn a_coarse_mesh_holds_every_bead_with_faces() {
         let mut model = deformable(contact);
         model.axon.nodes_per_column = 5;
         let mut sim = Simulation::new(model).unwrap();
-        let (mut most, mut most_leaked) = (0, 0);
+        let mut most = 0;
         for _ in 0..2000 {
             sim.step().unwrap();
             if sim.step.is_multiple_of(50) {
-                most = most.max(outside(&sim));
-                most_leaked = most_leaked.max(leaked_beads(&sim.mito.pos, &sim.mesh, true));
+                most = most.max(leaks_agree(&sim));
             }
-        }
-        if contact == MembraneContact::Nodes {
-            assert!(most_leaked > 10, "leaked_beads saw only {most_leaked}");
         }
         (most, sim.mito.n_beads())
     };
@@ -157,9 +177,10 @@ fn a_coarse_mesh_holds_every_bead_with_faces() {
     );
 }
 
-/// Fig 6's dense N = 5 run (0.9 φmax, nodes every 5 steps) with faces for 8 s: beads outside the
-/// membrane by the axis-to-bead crossing parity, against `leaked_beads` (nearest node at the
-/// bead's angle). Heavy (≈ 1 min): `cargo test --release -- --ignored faces_dense`.
+/// Fig 6's dense N = 5 run (0.9 φmax, nodes every 5 steps) with faces for 8 s: no bead outside
+/// the membrane (`leaked_beads`, checked against the parity over every triangle and
+/// Möller–Trumbore) at any second. Heavy (≈ 1 min): `cargo test --release -- --ignored
+/// faces_dense`.
 #[test]
 #[ignore]
 fn faces_dense_run_keeps_the_beads_inside() {
@@ -171,9 +192,9 @@ fn faces_dense_run_keeps_the_beads_inside() {
         for _ in 0..1000 {
             sim.step().unwrap();
         }
-        let (out, leaked) = (outside(&sim), leaked_beads(&sim.mito.pos, &sim.mesh, true));
+        let out = leaks_agree(&sim);
         println!(
-            "t = {:.1} s: {} beads, {out} outside, leaked_beads {leaked}, max dilation {:.2}",
+            "t = {:.1} s: {} beads, {out} outside, max dilation {:.2}",
             sim.time,
             sim.mito.n_beads(),
             axonjam_core::observe::max_dilation(&sim.mesh)
