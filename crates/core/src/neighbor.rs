@@ -500,6 +500,15 @@ pub struct VerletLists {
     #[serde(skip)]
     node_chunks: Vec<Vec<NodeChunk>>,
     rho_min: f64,
+    /// Per-node reach ([`VerletLists::update_with_reach`]): how much farther than the uniform
+    /// range each node is listed, as passed when the node grid was built (empty: uniform), the
+    /// part of it every grid query covers, and the nodes that reach farther (scanned one by one).
+    #[serde(default)]
+    node_extra: Vec<f64>,
+    #[serde(default)]
+    short_extra: f64,
+    #[serde(default)]
+    long_nodes: Vec<u32>,
     pub builds: u64,
     pub node_list_builds: u64,
 }
@@ -590,6 +599,24 @@ impl VerletLists {
         bead_cutoff: f64,
         node_cutoff: f64,
     ) -> bool {
+        self.update_with_reach(beads, nodes, node_motion, bead_cutoff, node_cutoff, None)
+    }
+
+    /// [`VerletLists::update`], with node i listed for a bead within `node_cutoff` +
+    /// `node_extra[i]` (plus the skin) if `node_extra` is given (one value per node, read when
+    /// the node grid is built: values that grow by at most a node skin until then keep every
+    /// list complete for the values of now). The grid query covers the extra of most nodes
+    /// (twice the median); the few nodes that reach farther are tried one by one, so one long
+    /// reach does not widen every bead's query.
+    pub fn update_with_reach(
+        &mut self,
+        beads: &[DVec3],
+        nodes: &[DVec3],
+        node_motion: Option<f64>,
+        bead_cutoff: f64,
+        node_cutoff: f64,
+        node_extra: Option<&[f64]>,
+    ) -> bool {
         let mut rebuilt = false;
         if self.built_beads.len() != beads.len()
             || beads.is_empty()
@@ -613,15 +640,21 @@ impl VerletLists {
         // up half the skin, rebuild the grid and every list.
         self.node_motion += node_motion.unwrap_or(0.0);
         let mut node_moved = self.node_motion;
+        let extra_stale = match node_extra {
+            Some(e) => e.len() != nodes.len() || self.node_extra.len() != nodes.len(),
+            None => !self.node_extra.is_empty(),
+        };
         if self.node_grid.is_none()
             || self.built_node_count != nodes.len()
             || node_moved > 0.5 * self.node_skin
+            || extra_stale
         {
+            self.set_node_extra(node_extra.filter(|e| e.len() == nodes.len()));
             // Cells of half the range: on a thin shell of nodes small cells keep the candidates
             // close to the ball (CellGrid::for_each_within); smaller ones cost more in cell
             // visits. Callgrind, dense default, 10 s: range/3 → 2.66e9, range/2 → 2.54e9,
             // range/1.5 → 2.50e9, range → 2.50e9 instructions; range/2 was fastest in wall time.
-            self.node_grid = Some(CellGrid::new(nodes, range / 2.0));
+            self.node_grid = Some(CellGrid::new(nodes, (range + self.short_extra) / 2.0));
             self.built_node_count = nodes.len();
             self.rho_min = nodes
                 .iter()
@@ -656,6 +689,7 @@ impl VerletLists {
         }
         let grid = self.node_grid.as_ref().expect("grid built above");
         let budget2 = (self.node_skin - node_moved).powi(2);
+        let farthest = range + self.node_extra.iter().copied().fold(0.0, f64::max);
         for (q, &p) in beads.iter().enumerate() {
             let built = self.node_built_at[q];
             // NaN (never built) compares false and falls through to a rebuild.
@@ -663,8 +697,30 @@ impl VerletLists {
                 continue;
             }
             let out = &mut self.bead_nodes.lists[q];
-            if (p.y * p.y + p.z * p.z).sqrt() < self.rho_min - range {
+            if (p.y * p.y + p.z * p.z).sqrt() < self.rho_min - farthest {
                 out.clear();
+            } else if !self.node_extra.is_empty() {
+                let extra = &self.node_extra;
+                let within = |t: u32, d2: f64| {
+                    let r = range + extra[t as usize];
+                    d2 <= r * r
+                };
+                let short = range + self.short_extra;
+                let short2 = short * short;
+                out.clear();
+                grid.for_each_within(p, short, |t| {
+                    let d2 = nodes[t as usize].distance_squared(p);
+                    if d2 <= short2 && within(t, d2) {
+                        out.push(t);
+                    }
+                });
+                for &t in &self.long_nodes {
+                    let d2 = nodes[t as usize].distance_squared(p);
+                    if d2 > short2 && within(t, d2) {
+                        out.push(t);
+                    }
+                }
+                out.sort_unstable();
             } else if let Some(lattice) = &self.lattice {
                 lattice.query_into(p, nodes, range, out);
             } else {
@@ -678,6 +734,30 @@ impl VerletLists {
             rebuilt = true;
         }
         rebuilt
+    }
+}
+
+impl VerletLists {
+    /// Keeps the per-node extra reach (`None`: uniform) and splits it: the grid queries cover
+    /// twice the median, the nodes beyond are listed as long.
+    fn set_node_extra(&mut self, extra: Option<&[f64]>) {
+        self.node_extra.clear();
+        self.long_nodes.clear();
+        self.short_extra = 0.0;
+        let Some(extra) = extra else { return };
+        self.node_extra.extend_from_slice(extra);
+        if extra.is_empty() {
+            return;
+        }
+        let mut sorted = extra.to_vec();
+        let mid = sorted.len() / 2;
+        let (_, median, _) = sorted.select_nth_unstable_by(mid, f64::total_cmp);
+        // A NaN extra (a node gone to NaN) is long: tried one by one, never listed.
+        self.short_extra = (2.0 * *median).max(0.0);
+        let short = self.short_extra;
+        self.long_nodes = (0..extra.len() as u32)
+            .filter(|&i| !(extra[i as usize] <= short))
+            .collect();
     }
 }
 
@@ -749,6 +829,68 @@ mod tests {
         assert!(pairs
             .iter()
             .all(|p| ![5, 17, 30].contains(&p[0]) && ![5, 17, 30].contains(&p[1])));
+    }
+
+    /// Per-node reach: the lists of moving nodes with an extra reach per node (most under 0.1,
+    /// a few of 2 and 4) hold exactly the nodes within the cutoff plus the node's extra plus
+    /// the skin when built, and every node within the cutoff plus its extra as nodes and beads
+    /// move (through grid builds and bead-by-bead refreshes); the same once the extra is
+    /// dropped (the uniform range).
+    #[test]
+    fn lists_with_a_reach_per_node_equal_the_brute_force() {
+        let mut nodes = paper_nodes();
+        let extra: Vec<f64> = cloud(8, nodes.len(), 1.0)
+            .iter()
+            .enumerate()
+            .map(|(i, d)| match i % 1000 {
+                7 => 2.0,
+                500 => 4.0,
+                _ => 0.1 * d.x,
+            })
+            .collect();
+        let mut beads = beads_around(4, 300, 7.6);
+        let mut lists = VerletLists::new(0.1, 0.05);
+        let cutoff = 0.3;
+        let mut r = crate::rng::Stream::new(9, crate::rng::Purpose::Injection);
+        for round in 0..6 {
+            let motion = if round == 0 { 0.0 } else { 0.01 };
+            for n in &mut nodes {
+                n.y *= 1.0 + motion * (r.uniform() - 0.5);
+            }
+            for b in &mut beads {
+                b.x += 0.03 * (r.uniform() - 0.5);
+            }
+            let with = round < 4;
+            lists.update_with_reach(
+                &beads,
+                &nodes,
+                Some(motion),
+                0.5,
+                cutoff,
+                with.then_some(&extra[..]),
+            );
+            // Fresh lists hold the nodes within the reach plus the skin; lists kept since, at
+            // least those within the reach.
+            let skin = if round == 0 { 0.05 } else { 0.0 };
+            for (q, b) in beads.iter().enumerate() {
+                let near = |i: &u32| {
+                    let reach = cutoff + if with { extra[*i as usize] } else { 0.0 } + skin;
+                    nodes[*i as usize].distance_squared(*b) <= reach * reach
+                };
+                let want: Vec<u32> = (0..nodes.len() as u32).filter(near).collect();
+                let listed = lists.bead_nodes.of(q);
+                if round == 0 {
+                    assert_eq!(listed, &want[..], "bead {q}");
+                }
+                let got: Vec<u32> = listed.iter().copied().filter(near).collect();
+                assert_eq!(got, want, "round {round}, bead {q}");
+            }
+        }
+        assert!(lists
+            .bead_nodes
+            .lists
+            .iter()
+            .any(|l| l.contains(&7) || l.contains(&500)));
     }
 
     fn paper_nodes() -> Vec<DVec3> {

@@ -153,9 +153,8 @@ pub fn bead_forces(
 }
 
 /// [`bead_forces`], with the energies only if `ENERGY` (else the pair terms' are 0: a step needs
-/// the forces alone, and the energies' arithmetic compiles away). `faces`: the faces contact and
-/// its candidate reach ([`FaceContact::add`]), which replaces the bead–node WCA when the nodes
-/// feel the reaction.
+/// the forces alone, and the energies' arithmetic compiles away). `faces`: the faces contact
+/// ([`FaceContact::add`]), which replaces the bead–node WCA when the nodes feel the reaction.
 fn bead_terms<const ENERGY: bool>(
     model: &Model,
     m: &Mitochondria,
@@ -163,7 +162,7 @@ fn bead_terms<const ENERGY: bool>(
     lists: &VerletLists,
     out: &mut BeadForces,
     node_wca: Option<&mut [DVec3]>,
-    faces: Option<(&mut FaceContact, f64)>,
+    faces: Option<&mut FaceContact>,
 ) -> BeadEnergies {
     let p = &model.force;
     out.reset(m.n_beads());
@@ -185,12 +184,11 @@ fn bead_terms<const ENERGY: bool>(
     );
     // Nodes that feel the reaction (a deformable axon): pair by pair. Otherwise in lanes.
     let wca = match (node_wca, faces) {
-        (Some(node_wca), Some((faces, reach))) => faces.add::<ENERGY>(
+        (Some(node_wca), Some(faces)) => faces.add::<ENERGY>(
             &Wca::new(p),
             &m.pos,
             nodes,
             &lists.bead_nodes,
-            reach,
             &mut out.wca,
             node_wca,
         ),
@@ -560,28 +558,29 @@ impl Simulation {
         let (lists, bead_out) = (&mut self.lists, &mut self.forces);
         let p = &model.force;
         // The faces contact finds a bead's triangles through the nodes within the cutoff plus
-        // the longest edge L of it. The lists reach one node skin farther: between a bead's list
-        // builds the nodes move less than half a node skin (else every list is rebuilt), so L
-        // grows by less than one.
-        // (Measured again only after the nodes moved.)
+        // their own longest edge E (every vertex of a triangle within the cutoff is that near).
+        // The lists reach one node skin farther, with E as measured when the node grid was
+        // built: until the grid is built again the nodes move less than half a node skin, so
+        // an E grows by less than one. (Measured again only after the nodes moved.)
         let moved = node_motion.is_some_and(|d| d > 0.0);
-        let faces_reach = self
+        let faces_on = self
             .membrane
             .as_deref_mut()
             .and_then(|m| m.faces.as_mut())
-            .map(|f| p.wca_cutoff() + f.longest_edge(&mesh.nodes, moved));
-        let node_cutoff = faces_reach.map_or(p.wca_cutoff(), |r| r + lists.node_skin);
+            .map(|f| f.longest_edge(&mesh.nodes, moved))
+            .is_some();
+        let node_cutoff = p.wca_cutoff() + if faces_on { lists.node_skin } else { 0.0 };
         // The lists, then the bead terms, against the nodes' positions (WCA reactions into
         // `node_wca` when the membrane moves). Returns whether a list was rebuilt.
         let mut beads = |node_wca: Option<&mut [DVec3]>, faces: Option<&mut FaceContact>| {
-            let rebuilt = lists.update(
+            let rebuilt = lists.update_with_reach(
                 &mito.pos,
                 &mesh.nodes,
                 node_motion,
                 2.0 * p.r_m,
                 node_cutoff,
+                faces.as_deref().map(FaceContact::node_edges),
             );
-            let faces = faces.zip(faces_reach);
             bead_terms::<false>(model, mito, &mesh.nodes, lists, bead_out, node_wca, faces);
             rebuilt
         };

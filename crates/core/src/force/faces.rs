@@ -117,7 +117,7 @@ fn apply(
 
 /// The faces contact of a mesh: its triangles, each node's incident triangles (CSR, from the
 /// topology, built once), a stamp per triangle that dedupes the candidates of a bead, and each
-/// triangle's longest edge at the nodes of the last [`FaceContact::measure`].
+/// triangle's and each node's longest edge at the nodes of the last [`FaceContact::measure`].
 #[derive(Clone, Debug, Default)]
 pub struct FaceContact {
     triangles: Vec<[u32; 3]>,
@@ -125,11 +125,12 @@ pub struct FaceContact {
     incident: Vec<u32>,
     stamp: Vec<u32>,
     epoch: u32,
-    /// Longest edge of each triangle, and of all, as last measured (None: not yet).
+    /// Longest edge of each triangle, of each node (among the edges it is an end of), and of
+    /// all, as last measured (None: not yet).
     edge: Vec<f64>,
+    node_edge: Vec<f64>,
     longest: Option<f64>,
 }
-
 impl FaceContact {
     /// The contact of a mesh of `n_nodes` nodes and these triangles.
     pub fn new(triangles: &[[u32; 3]], n_nodes: usize) -> Self {
@@ -158,6 +159,7 @@ impl FaceContact {
             stamp: vec![0; triangles.len()],
             epoch: 0,
             edge: vec![0.0; triangles.len()],
+            node_edge: vec![0.0; n_nodes],
             longest: None,
         }
     }
@@ -172,19 +174,27 @@ impl FaceContact {
         &self.incident[self.start[i as usize] as usize..self.start[i as usize + 1] as usize]
     }
 
-    /// Measures every triangle's longest edge at `nodes` (every point of a triangle lies within
-    /// it of each of the triangle's vertices); returns the longest of all.
+    /// Measures every triangle's longest edge, and every node's, at `nodes` (every point of a
+    /// triangle lies within the longer of its two edges at a vertex of that vertex, the distance
+    /// from it being convex); returns the longest of all.
     pub fn measure(&mut self, nodes: &[DVec3]) -> f64 {
         let mut longest = 0.0f64;
+        self.node_edge.iter_mut().for_each(|e| *e = 0.0);
         for (e, t) in self.edge.iter_mut().zip(&self.triangles) {
             let [a, b, c] = t.map(|i| nodes[i as usize]);
-            let l2 = a
-                .distance_squared(b)
-                .max(b.distance_squared(c))
-                .max(c.distance_squared(a));
-            *e = l2.sqrt();
+            let (ab, bc, ca) = (
+                a.distance_squared(b),
+                b.distance_squared(c),
+                c.distance_squared(a),
+            );
+            for (i, l2) in t.iter().zip([ab.max(ca), ab.max(bc), bc.max(ca)]) {
+                let n = &mut self.node_edge[*i as usize];
+                *n = n.max(l2);
+            }
+            *e = ab.max(bc).max(ca).sqrt();
             longest = longest.max(*e);
         }
+        self.node_edge.iter_mut().for_each(|e| *e = e.sqrt());
         self.longest = Some(longest);
         longest
     }
@@ -198,21 +208,25 @@ impl FaceContact {
         }
     }
 
+    /// Each node's longest edge, as last measured ([`FaceContact::measure`]).
+    pub fn node_edges(&self) -> &[f64] {
+        &self.node_edge
+    }
+
     /// Forgets the measured edges (the nodes moved outside the integrator's knowledge).
     pub fn forget_edges(&mut self) {
         self.longest = None;
     }
 
     /// The nearest triangle to `p` within `cutoff` among those incident to the nodes of `listed`
-    /// within `reach` of `p` (each triangle tried once), if any: a triangle whose node n is
-    /// farther than `cutoff` (or the nearest distance found so far) plus the triangle's longest
-    /// edge (as measured) cannot be nearer and is not tried.
+    /// (each triangle tried once), if any: a node farther than `cutoff` plus its longest edge,
+    /// and a triangle whose node is farther than `cutoff` (or the nearest distance found so far)
+    /// plus the triangle's longest edge (as measured), cannot be nearer and are not tried.
     pub fn nearest(
         &mut self,
         p: DVec3,
         nodes: &[DVec3],
         listed: &[u32],
-        reach: f64,
         cutoff: f64,
     ) -> Option<Nearest> {
         self.epoch = self.epoch.wrapping_add(1);
@@ -220,14 +234,14 @@ impl FaceContact {
             self.stamp.iter_mut().for_each(|s| *s = 0);
             self.epoch = 1;
         }
-        let reach2 = reach * reach;
         let cutoff2 = cutoff * cutoff;
         // Nothing farther than the cutoff, or than the nearest triangle found so far, counts.
         let mut bound = cutoff;
         let mut best: Option<Nearest> = None;
         for &i in listed {
             let r2 = nodes[i as usize].distance_squared(p);
-            if r2 > reach2 {
+            let reach = cutoff + self.node_edge[i as usize];
+            if r2 > reach * reach {
                 continue;
             }
             let r = r2.sqrt();
@@ -251,18 +265,16 @@ impl FaceContact {
     }
 
     /// The faces WCA of every bead against the nearest triangle among its candidates: the
-    /// triangles incident to its listed nodes (`list`) within `reach` of it. `reach` must be at
-    /// least the WCA cutoff plus the longest edge measured at `nodes` ([`FaceContact::measure`]), and every node
-    /// within `reach` of a bead must be listed, for every triangle within the cutoff to be
-    /// found. Forces add to `out_beads` and `out_nodes`; returns the energy (0 unless `ENERGY`).
-    #[allow(clippy::too_many_arguments)]
+    /// triangles incident to its listed nodes (`list`). Every node within the WCA cutoff plus
+    /// its own longest edge (measured at `nodes`, [`FaceContact::measure`]) of a bead must be
+    /// listed, for every triangle within the cutoff to be found (each of its vertices is that
+    /// near). Forces add to `out_beads` and `out_nodes`; returns the energy (0 unless `ENERGY`).
     pub fn add<const ENERGY: bool>(
         &mut self,
         wca: &Wca,
         beads: &[DVec3],
         nodes: &[DVec3],
         list: &CrossList,
-        reach: f64,
         out_beads: &mut [DVec3],
         out_nodes: &mut [DVec3],
     ) -> f64 {
@@ -272,7 +284,7 @@ impl FaceContact {
             if listed.is_empty() {
                 continue;
             }
-            let near = self.nearest(p, nodes, listed, reach, wca.cutoff);
+            let near = self.nearest(p, nodes, listed, wca.cutoff);
             let u = apply(wca, near, &self.triangles, &mut out_beads[q], out_nodes);
             if ENERGY {
                 e += u;
@@ -502,43 +514,90 @@ mod tests {
         assert!(total.length() <= 1e-12 * scale, "{total}");
     }
 
+    /// The nodes of `nodes` within `cutoff` plus their own longest edge of each bead: the
+    /// smallest lists [`FaceContact::add`] takes.
+    fn per_node_cross(beads: &[DVec3], nodes: &[DVec3], cutoff: f64, edge: &[f64]) -> CrossList {
+        CrossList {
+            lists: beads
+                .iter()
+                .map(|p| {
+                    (0..nodes.len() as u32)
+                        .filter(|&i| {
+                            let r = cutoff + edge[i as usize];
+                            nodes[i as usize].distance_squared(*p) <= r * r
+                        })
+                        .collect()
+                })
+                .collect(),
+        }
+    }
+
+    /// On a perturbed mesh, and on one with a node pulled out 3 radii (a spike of edges 30 times
+    /// the others): the nearest triangle and the forces from the lists within the cutoff plus
+    /// the longest edge of all, and from the lists within the cutoff plus each node's own
+    /// longest edge, equal the brute force over every triangle, bead for bead and to the bit.
     #[test]
     fn candidates_from_the_node_lists_equal_the_brute_force() {
-        let m = crate::force::membrane::perturbed_cylinder(4, 0.3, false);
-        let mut contact = FaceContact::new(&m.triangles, m.nodes.len());
-        let reach = wca().cutoff + contact.measure(&m.nodes);
-        // Beads near the wall, inside and outside it, in a random order.
-        let beads: Vec<DVec3> = random_points(17, 2000, 1.0)
-            .into_iter()
-            .map(|d| {
-                let (th, rho) = (d.y * std::f64::consts::TAU, 0.6 + 0.8 * d.z);
-                DVec3::new(d.x * 8.0 - 0.2, rho * th.cos(), rho * th.sin())
-            })
-            .collect();
-        let list = brute_force_cross(&beads, &m.nodes, reach);
-        let (mut fb, mut fnodes) = (
-            vec![DVec3::ZERO; beads.len()],
-            vec![DVec3::ZERO; m.nodes.len()],
-        );
-        let e = contact.add::<true>(&wca(), &beads, &m.nodes, &list, reach, &mut fb, &mut fnodes);
-        let mut touching = 0;
-        for (q, &p) in beads.iter().enumerate() {
-            let want = brute_force_nearest(p, &m.nodes, &m.triangles).unwrap();
-            if want.d2 < wca().cutoff.powi(2) {
-                touching += 1;
-                assert_eq!(
-                    contact.nearest(p, &m.nodes, list.of(q), reach, wca().cutoff),
-                    Some(want),
-                    "bead {q}"
-                );
+        let mut spiked = crate::force::membrane::perturbed_cylinder(4, 0.3, false);
+        spiked.nodes[45] *= DVec3::new(1.0, 4.0, 4.0);
+        for m in [
+            crate::force::membrane::perturbed_cylinder(4, 0.3, false),
+            spiked,
+        ] {
+            let mut contact = FaceContact::new(&m.triangles, m.nodes.len());
+            let longest = contact.measure(&m.nodes);
+            for (i, &e) in contact.node_edges().iter().enumerate() {
+                let want = m
+                    .triangles
+                    .iter()
+                    .filter(|t| t.contains(&(i as u32)))
+                    .flat_map(|t| t.map(|j| m.nodes[j as usize].distance(m.nodes[i])))
+                    .fold(0.0, f64::max);
+                assert_eq!(e, want, "node {i}");
             }
-        }
-        assert!(touching > 200, "{touching}");
-        let (rb, rn, re) = forces(&beads, &m.nodes, &m.triangles);
-        assert_eq!(fb, rb);
-        assert_eq!(e, re);
-        for (a, b) in fnodes.iter().zip(&rn) {
-            assert!((*a - *b).length() <= 1e-12 * (1.0 + b.length()));
+            // Beads near the wall, inside and outside it, in a random order.
+            let beads: Vec<DVec3> = random_points(17, 2000, 1.0)
+                .into_iter()
+                .map(|d| {
+                    let (th, rho) = (d.y * std::f64::consts::TAU, 0.6 + 0.8 * d.z);
+                    DVec3::new(d.x * 8.0 - 0.2, rho * th.cos(), rho * th.sin())
+                })
+                .collect();
+            let cutoff = wca().cutoff;
+            let global = brute_force_cross(&beads, &m.nodes, cutoff + longest);
+            let own = per_node_cross(&beads, &m.nodes, cutoff, contact.node_edges());
+            println!(
+                "longest edge {longest:.3}: {} listed pairs within it, {} within each node's own",
+                global.pairs(),
+                own.pairs()
+            );
+            assert!(own.pairs() < global.pairs());
+            let (rb, rn, re) = forces(&beads, &m.nodes, &m.triangles);
+            for list in [&global, &own] {
+                let (mut fb, mut fnodes) = (
+                    vec![DVec3::ZERO; beads.len()],
+                    vec![DVec3::ZERO; m.nodes.len()],
+                );
+                let e = contact.add::<true>(&wca(), &beads, &m.nodes, list, &mut fb, &mut fnodes);
+                let mut touching = 0;
+                for (q, &p) in beads.iter().enumerate() {
+                    let want = brute_force_nearest(p, &m.nodes, &m.triangles).unwrap();
+                    if want.d2 < cutoff.powi(2) {
+                        touching += 1;
+                        assert_eq!(
+                            contact.nearest(p, &m.nodes, list.of(q), cutoff),
+                            Some(want),
+                            "bead {q}"
+                        );
+                    }
+                }
+                assert!(touching > 200, "{touching}");
+                assert_eq!(fb, rb);
+                assert_eq!(e, re);
+                for (a, b) in fnodes.iter().zip(&rn) {
+                    assert!((*a - *b).length() <= 1e-12 * (1.0 + b.length()));
+                }
+            }
         }
     }
 
@@ -575,7 +634,7 @@ mod tests {
         let dt = 1e-3;
         let run = |faces: bool, push: f64| {
             let mut contact = FaceContact::new(&m.triangles, m.nodes.len());
-            let reach = w.cutoff + contact.measure(&m.nodes);
+            contact.measure(&m.nodes);
             let all: Vec<u32> = (0..m.nodes.len() as u32).collect();
             let list = CrossList { lists: vec![all] };
             // Halfway between columns 1 and 2, at the angle halfway between two nodes of each.
@@ -588,7 +647,7 @@ mod tests {
                 let mut f = [DVec3::ZERO];
                 let mut fnodes = vec![DVec3::ZERO; m.nodes.len()];
                 if faces {
-                    contact.add::<false>(&w, &[p], &m.nodes, &list, reach, &mut f, &mut fnodes);
+                    contact.add::<false>(&w, &[p], &m.nodes, &list, &mut f, &mut fnodes);
                 } else {
                     crate::force::pair::add_cross::<false, _>(
                         &w,
