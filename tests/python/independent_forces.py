@@ -3,11 +3,14 @@
 
 Usage:
     independent_forces.py STATE.json BINARY [--shuffle SEED] [--no-structure] [--no-self-check]
-    independent_forces.py --make-test-state OUT.json [--seed N] [--from STATE.json]
+    independent_forces.py --make-test-state OUT.json [--seed N] [--from STATE.json] [--faces]
 
 --make-test-state writes a small hand-made state (perturbed 24 x 16 cylinder, five chains, some
 hinges with phi0 != 0); with --from, the beads and chains of STATE.json inside the full mesh of
-docs/design.md (201 x 48 nodes) built by this script, nodes perturbed by 0.01.
+docs/design.md (201 x 48 nodes) built by this script, nodes perturbed by 0.01; with --faces, the
+bead-membrane WCA on the faces (`"contact": "faces"`: on the distance to the nearest triangle, by
+brute force over every triangle; the nearest point found from the geometry, below, not from the
+program's region tests).
 
 The first form evaluates every term of STATE.json here (numpy, brute force over all pairs, no
 neighbour lists), runs `BINARY forces STATE.json`, and compares:
@@ -98,6 +101,9 @@ class State:
             self.hinge_phi0 = h[:, 5].copy()
         else:
             self.nodes = np.zeros((0, 3))
+        # `membrane.contact`: the bead-membrane WCA on each node ("nodes") or on the distance to
+        # the nearest triangle ("faces")
+        self.contact = d.get("contact", "nodes")
 
     def chain_bonds(self):
         """Consecutive (i, j) pairs of every chain."""
@@ -235,6 +241,84 @@ def wca(s, pos=None, nodes=None):
     return e, fb, fn
 
 
+def closest_on_triangles(p, a, b, c):
+    """The point of each triangle (a, b, c: arrays (T, 3)) nearest p, as barycentric weights
+    (T, 3), and its squared distance. The foot of the perpendicular on the triangle's plane when
+    it falls inside the triangle; otherwise the nearest point of its three sides (each side the
+    segment, its parameter clamped to [0, 1])."""
+    ab, ac, ap = b - a, c - a, p - a
+    d00 = np.einsum("ij,ij->i", ab, ab)
+    d01 = np.einsum("ij,ij->i", ab, ac)
+    d11 = np.einsum("ij,ij->i", ac, ac)
+    d20 = np.einsum("ij,ij->i", ap, ab)
+    d21 = np.einsum("ij,ij->i", ap, ac)
+    det = d00 * d11 - d01 * d01
+    ok = det > 1e-300 * np.maximum(d00 * d11, 1e-300)
+    safe = np.where(ok, det, 1.0)
+    v = (d11 * d20 - d01 * d21) / safe
+    w = (d00 * d21 - d01 * d20) / safe
+    inside = ok & (v >= 0) & (w >= 0) & (v + w <= 1)
+    best_w = np.stack([1 - v - w, v, w], axis=1)
+    q = a + v[:, None] * ab + w[:, None] * ac
+    best_d2 = np.where(inside, np.einsum("ij,ij->i", p - q, p - q), np.inf)
+    best_w = np.where(inside[:, None], best_w, 0.0)
+    for (i, j, u0, u1) in ((0, 1, a, b), (1, 2, b, c), (0, 2, a, c)):
+        e = u1 - u0
+        ee = np.einsum("ij,ij->i", e, e)
+        t = np.clip(np.einsum("ij,ij->i", p - u0, e) / np.where(ee > 0, ee, 1.0), 0.0, 1.0)
+        t = np.where(ee > 0, t, 0.0)
+        qq = u0 + t[:, None] * e
+        d2 = np.einsum("ij,ij->i", p - qq, p - qq)
+        better = ~inside & (d2 < best_d2)
+        ww = np.zeros((len(a), 3))
+        ww[:, i] = 1 - t
+        ww[:, j] = t
+        best_w = np.where(better[:, None], ww, best_w)
+        best_d2 = np.where(better, d2, best_d2)
+    return best_w, best_d2
+
+
+def faces(s, pos=None, nodes=None, beads_of=None):
+    """The faces contact (`"contact": "faces"`): per bead the WCA of its distance d to the nearest
+    membrane triangle (the lowest index among equal distances), on the bead along p - q (q the
+    nearest point), and minus that force on the triangle's three nodes weighted by q's barycentric
+    weights (d is the minimum over the triangle, so its gradient in a node is the weight times
+    minus its gradient in p). `beads_of`: only these beads (all by default). Returns (energy,
+    force on beads, force on nodes, per bead (d, second nearest distance of a different point))."""
+    pos = s.beads if pos is None else pos
+    nodes = s.nodes if nodes is None else nodes
+    nb, nn = len(pos), len(nodes)
+    fb = np.zeros((nb, 3))
+    fn = np.zeros((nn, 3))
+    near = {}
+    if nb == 0 or nn == 0 or len(s.tris) == 0:
+        return 0.0, fb, fn, near
+    rm, phi0 = s.p["r_m"], s.p["phi0"]
+    rc = 2.0 ** (1.0 / 6.0) * rm
+    t = s.tris
+    a, b, c = nodes[t[:, 0]], nodes[t[:, 1]], nodes[t[:, 2]]
+    e = 0.0
+    for bi in range(nb) if beads_of is None else beads_of:
+        p = pos[bi]
+        w, d2 = closest_on_triangles(p, a, b, c)
+        k = int(np.argmin(d2))
+        r = float(np.sqrt(d2[k]))
+        q = w[k] @ np.stack([a[k], b[k], c[k]])
+        qs = np.einsum("ij,ijk->ik", w, np.stack([a, b, c], axis=1))
+        other = norm(qs - q) > 1e-9
+        near[bi] = (r, float(np.sqrt(np.min(d2[other]))) if np.any(other) else np.inf)
+        if r >= rc or r == 0.0:
+            continue
+        x6 = (rm / r) ** 6
+        e += 4.0 * phi0 * (x6 * x6 - x6) + phi0
+        dudr = 4.0 * phi0 * (-12.0 * x6 * x6 + 6.0 * x6) / r
+        f = (-dudr / r) * (p - q)
+        fb[bi] += f
+        for m in range(3):
+            fn[t[k, m]] -= w[k, m] * f
+    return e, fb, fn, near
+
+
 def dihedral(x, h):
     """Signed dihedral of hinges h = (i, j, k, l) as in docs/design.md ("Forces"), and its gradient.
     n1 = (x_j - x_i) x (x_k - x_i), n2 = (x_i - x_j) x (x_l - x_j), e = x_j - x_i,
@@ -325,7 +409,10 @@ def reference(s):
         e, f = fn(s)
         out["beads"][name] = f
         out["energy"][name] = e
-    e, fb, fn_ = wca(s)
+    if s.contact == "faces":
+        e, fb, fn_, _ = faces(s)
+    else:
+        e, fb, fn_ = wca(s)
     out["beads"]["wca"] = fb
     out["energy"]["wca"] = e
     if s.has_membrane:
@@ -396,9 +483,22 @@ def self_check(s, ref, rng, h=1e-5, samples=60):
     def away_from_cutoff(p, others):
         return len(others) == 0 or not np.any(np.abs(norm(others - p) - rc) < 4 * h)
 
-    fd_rows("beads.wca", s.beads,
-            lambda a: (lambda x: wca(s, pos=x[a : a + 1])[0]), ref["beads"]["wca"],
-            lambda a: away_from_cutoff(s.beads[a], s.nodes))
+    if s.contact == "faces":
+        # The nearest distance has a kink where two different nearest points are equally near,
+        # and U'' jumps at the cutoff: samples within 4h of either are skipped.
+        _, _, _, near = faces(s)
+
+        def smooth(bi):
+            d, second = near.get(bi, (np.inf, np.inf))
+            return abs(d - rc) > 4 * h and second - d > 4 * h
+
+        fd_rows("beads.wca", s.beads,
+                lambda a: (lambda x: faces(s, pos=x, beads_of=[a])[0]), ref["beads"]["wca"],
+                smooth)
+    else:
+        fd_rows("beads.wca", s.beads,
+                lambda a: (lambda x: wca(s, pos=x[a : a + 1])[0]), ref["beads"]["wca"],
+                lambda a: away_from_cutoff(s.beads[a], s.nodes))
     if s.has_membrane:
         x = s.nodes
         hi, hj, hk, hl = (s.hinges[:, q] for q in range(4)) if len(s.hinges) else [np.zeros(0, int)] * 4
@@ -427,9 +527,22 @@ def self_check(s, ref, rng, h=1e-5, samples=60):
             fd_rows("membrane." + name, s.nodes,
                     lambda a, fn=fn: (lambda x, loc=local(a): fn(loc, x)[0]), ref["membrane"][name])
         fd_rows("membrane.area", s.nodes, lambda a: (lambda x: area(s, x)[0]), ref["membrane"]["area"])
-        fd_rows("membrane.wca", s.nodes,
-                lambda a: (lambda x: wca(s, nodes=x[a : a + 1])[0]), ref["membrane"]["wca"],
-                lambda a: away_from_cutoff(s.nodes[a], s.beads))
+        if s.contact == "faces":
+            t = s.tris
+            edge = max(float(np.max(norm(x[t[:, i]] - x[t[:, j]]))) for i, j in ((0, 1), (1, 2), (0, 2)))
+
+            def beads_near(a):
+                # a bead whose nearest triangle has node a is within the cutoff plus an edge of it
+                return [int(v) for v in np.nonzero(norm(s.beads - x[a]) < rc + edge + 1e-9)[0]]
+
+            fd_rows("membrane.wca", s.nodes,
+                    lambda a: (lambda xx, bs=beads_near(a): faces(s, nodes=xx, beads_of=bs)[0]),
+                    ref["membrane"]["wca"],
+                    lambda a: all(smooth(bi) for bi in beads_near(a)))
+        else:
+            fd_rows("membrane.wca", s.nodes,
+                    lambda a: (lambda x: wca(s, nodes=x[a : a + 1])[0]), ref["membrane"]["wca"],
+                    lambda a: away_from_cutoff(s.nodes[a], s.beads))
     return rows, skipped
 
 
@@ -787,6 +900,8 @@ def main(argv):
             st["membrane"] = design_mesh(np.random.default_rng(seed))
         else:
             st = make_test_state(seed)
+        if "--faces" in args:
+            st["contact"] = "faces"
         with open(args[1], "w") as f:
             json.dump(st, f)
         return 0
@@ -804,7 +919,7 @@ def main(argv):
     s = State(d)
     print(f"state {state_path}: {len(s.beads)} beads, {len(s.chains)} chains, "
           + (f"{len(s.nodes)} nodes, {len(s.tris)} triangles, {len(s.hinges)} hinges"
-             if s.has_membrane else "no membrane"))
+             if s.has_membrane else "no membrane") + f", contact {s.contact}")
     ref = reference(s)
     nonzero_report(ref)
     ok = True

@@ -144,3 +144,24 @@ fn deformable_example_state_matches_independent_forces() {
     let state = example_state(dir.path(), "deformable.json", &["--deformable"]);
     assert_paths(&check(&state, &["--shuffle", "4"]), "deformable.json");
 }
+
+/// The faces contact (`"contact": "faces"`): the hand-made membrane states and the deformed
+/// example state with the bead–membrane WCA on the distance to the nearest triangle.
+#[test]
+fn faces_contact_matches_independent_forces() {
+    if !python_has("numpy") {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let small = make_state(dir.path(), "small_faces.json", &["--seed", "7", "--faces"]);
+    let out = check(&small, &["--shuffle", "5"]);
+    assert!(out.contains("contact faces"), "{out}");
+    let state = example_state(dir.path(), "deformable.json", &["--deformable"]);
+    let text = std::fs::read_to_string(&state).unwrap();
+    let body = text.trim_end().strip_suffix('}').expect("a JSON object");
+    let faces = dir.path().join("deformable_faces.json");
+    std::fs::write(&faces, format!("{body},\"contact\":\"faces\"}}")).unwrap();
+    let out = check(&faces, &["--shuffle", "6"]);
+    assert!(out.contains("contact faces"), "{out}");
+    assert_paths(&out, "deformable_faces.json");
+}

@@ -503,11 +503,13 @@ pub struct VerletLists {
     /// Per-node reach ([`VerletLists::update_with_reach`]): how much farther than the uniform
     /// range each node is listed, as passed when the node grid was built (empty: uniform), the
     /// part of it every grid query covers, and the nodes that reach farther (scanned one by one).
-    #[serde(default)]
+    /// Not serialized: a restored state asked for a per-node reach builds its grid and lists
+    /// again (the faces contact's forces do not depend on which complete lists it is given).
+    #[serde(skip)]
     node_extra: Vec<f64>,
-    #[serde(default)]
+    #[serde(skip)]
     short_extra: f64,
-    #[serde(default)]
+    #[serde(skip)]
     long_nodes: Vec<u32>,
     pub builds: u64,
     pub node_list_builds: u64,
