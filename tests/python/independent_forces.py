@@ -295,11 +295,23 @@ def faces(s, pos=None, nodes=None, beads_of=None):
         return 0.0, fb, fn, near
     rm, phi0 = s.p["r_m"], s.p["phi0"]
     rc = 2.0 ** (1.0 / 6.0) * rm
-    t = s.tris
-    a, b, c = nodes[t[:, 0]], nodes[t[:, 1]], nodes[t[:, 2]]
+    t_all = s.tris
+    # Every point of a triangle lies within its longest side of each of its nodes, so a triangle
+    # within the cutoff (plus the margin of the self-check's kink test) has all its nodes within
+    # that plus the longest side of the mesh: only those triangles are tried (a sharp prefilter,
+    # the nearest one among them being the nearest of all whenever it is within the cutoff).
+    longest = max(float(np.max(norm(nodes[t_all[:, i]] - nodes[t_all[:, j]])))
+                  for i, j in ((0, 1), (1, 2), (0, 2)))
+    reach = rc + 1e-3 + longest
     e = 0.0
     for bi in range(nb) if beads_of is None else beads_of:
         p = pos[bi]
+        close = norm(nodes - p) <= reach
+        sel = np.nonzero(close[t_all[:, 0]])[0]
+        if len(sel) == 0:
+            continue
+        t = t_all[sel]
+        a, b, c = nodes[t[:, 0]], nodes[t[:, 1]], nodes[t[:, 2]]
         w, d2 = closest_on_triangles(p, a, b, c)
         k = int(np.argmin(d2))
         r = float(np.sqrt(d2[k]))
