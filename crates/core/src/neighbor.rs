@@ -758,7 +758,7 @@ impl VerletLists {
         self.short_extra = (2.0 * *median).max(0.0);
         let short = self.short_extra;
         self.long_nodes = (0..extra.len() as u32)
-            .filter(|&i| !(extra[i as usize] <= short))
+            .filter(|&i| extra[i as usize] > short || extra[i as usize].is_nan())
             .collect();
     }
 }

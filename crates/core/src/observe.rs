@@ -528,7 +528,10 @@ impl<'a> Enclosure<'a> {
 /// below it and the whole last ring above it, so it cuts the tube in closed curves). `None` (and nothing appended) for a mesh without columns.
 fn rim_fills(mesh: &Mesh, triangles: &mut Vec<[u32; 3]>) -> Option<([Vec<u32>; 2], [f64; 2])> {
     let cols = mesh.column_x.len();
-    if cols < 3 || mesh.column_of.len() != mesh.nodes.len() || mesh.nodes.len() % cols != 0 {
+    if cols < 3
+        || mesh.column_of.len() != mesh.nodes.len()
+        || !mesh.nodes.len().is_multiple_of(cols)
+    {
         return None;
     }
     let per = mesh.nodes.len() / cols;
