@@ -1,7 +1,8 @@
 //! Neighbour search: a sweep along x for bead pairs, a uniform cell grid and the regular lattice
 //! of a fixed cylinder for bead–node pairs, and Verlet lists built from them.
 //!
-//! Lists hold every pair within `cutoff + skin` and are rebuilt when the largest displacement since
+//! Lists hold every pair within `cutoff + skin` (the step's bead-pair list without the bonded
+//! pairs, [`VerletLists::update_excluding`]) and are rebuilt when the largest displacement since
 //! the last build could have brought an unlisted pair inside `cutoff`. Lists are kept sorted
 //! (pairs lexicographically, node lists ascending), so the forces summed over them do not depend on
 //! when the last rebuild happened: the contributing pairs, and their order, are the same.
@@ -476,6 +477,10 @@ pub struct VerletLists {
     /// Skin of the bead–node lists.
     pub node_skin: f64,
     pub bead_pairs: Vec<[u32; 2]>,
+    /// Whether `bead_pairs` leaves out the bonded pairs ([`VerletLists::update_excluding`]),
+    /// so that the steric loop need not test them.
+    #[serde(default)]
+    pub pairs_exclude_bonded: bool,
     pub bead_nodes: CrossList,
     built_beads: Vec<DVec3>,
     /// Position of each bead when its node list was built (NaN: never).
@@ -577,6 +582,35 @@ impl VerletLists {
         }
     }
 
+    /// Bonds changed from `old` to `new` (each bead's two bonded neighbours, an index past the
+    /// last bead for none, as `Mitochondria::bonded`; fission, fusion): a pair list that leaves out bonded pairs gets the pair of every
+    /// broken bond (at its sorted place, whatever its distance: a listed pair beyond the cutoff
+    /// adds nothing) and loses the pair of every new bond, so that it holds the pairs a rebuild
+    /// would hold, in the same order, plus at most some beyond the cutoff.
+    pub fn rebond(&mut self, old: &[[u32; 2]], new: &[[u32; 2]]) {
+        if !self.pairs_exclude_bonded || self.built_beads.len() != new.len() {
+            return;
+        }
+        let beads = new.len() as u32;
+        for (a, (o, n)) in old.iter().zip(new).enumerate() {
+            let a = a as u32;
+            for &b in o {
+                if b < beads && b > a && !n.contains(&b) {
+                    if let Err(at) = self.bead_pairs.binary_search(&[a, b]) {
+                        self.bead_pairs.insert(at, [a, b]);
+                    }
+                }
+            }
+            for &b in n {
+                if b < beads && b > a && !o.contains(&b) {
+                    if let Ok(at) = self.bead_pairs.binary_search(&[a, b]) {
+                        self.bead_pairs.remove(at);
+                    }
+                }
+            }
+        }
+    }
+
     /// Brings both lists up to date (see the type's docs); the bead-pair list is rebuilt when
     /// twice the largest bead displacement exceeds its skin. `node_motion`: `None` if the nodes
     /// never move; `Some(d)` if no node has moved farther than `d` since the previous call (the
@@ -590,12 +624,32 @@ impl VerletLists {
         bead_cutoff: f64,
         node_cutoff: f64,
     ) -> bool {
+        self.update_excluding(beads, nodes, node_motion, bead_cutoff, node_cutoff, None)
+    }
+
+    /// [`VerletLists::update`], the pair list built without the bonded pairs when `bonded`
+    /// gives each bead's two bonded neighbours (as for [`VerletLists::rebond`]); bonds that change later
+    /// go through [`VerletLists::rebond`].
+    pub fn update_excluding(
+        &mut self,
+        beads: &[DVec3],
+        nodes: &[DVec3],
+        node_motion: Option<f64>,
+        bead_cutoff: f64,
+        node_cutoff: f64,
+        bonded: Option<&[[u32; 2]]>,
+    ) -> bool {
         let mut rebuilt = false;
         if self.built_beads.len() != beads.len()
             || beads.is_empty()
             || 2.0 * max_displacement2(&self.built_beads, beads).sqrt() > self.skin
         {
             self.bead_pairs = pairs_within(beads, bead_cutoff + self.skin);
+            if let Some(bonded) = bonded {
+                self.bead_pairs
+                    .retain(|&[a, b]| !bonded[a as usize].contains(&b));
+            }
+            self.pairs_exclude_bonded = bonded.is_some();
             self.built_beads = beads.to_vec();
             self.builds += 1;
             rebuilt = true;
@@ -814,6 +868,64 @@ mod tests {
         assert_eq!(fixed.bead_nodes, moving.bead_nodes);
         assert_eq!(fixed.bead_nodes, brute_force_cross(&beads, &nodes, 0.30));
         assert!(fixed.bead_nodes.pairs() > 1000);
+    }
+
+    /// Chains along a line, their bonded neighbours (`u32::MAX` for none) as
+    /// `Mitochondria::bonded` gives them.
+    fn chain_bonds(chains: &[Vec<u32>], n: usize) -> Vec<[u32; 2]> {
+        let mut bonded = vec![[u32::MAX; 2]; n];
+        for c in chains {
+            for w in c.windows(2) {
+                bonded[w[0] as usize][1] = w[1];
+                bonded[w[1] as usize][0] = w[0];
+            }
+        }
+        bonded
+    }
+
+    proptest! {
+        /// A pair list without bonded pairs, patched after bonds break and form, holds the
+        /// pairs within range that a fresh build holds, in its order (sorted); the rest of it
+        /// lies beyond the range; with bonds, the build drops exactly the bonded pairs.
+        #[test]
+        fn rebond_gives_the_pairs_of_a_fresh_build(seed in 0u64..500) {
+            let pos = cloud(seed, 60, 2.0);
+            let n = pos.len() as u32;
+            let old: Vec<Vec<u32>> = (0..n).collect::<Vec<_>>().chunks(5).map(|c| c.to_vec()).collect();
+            // Every chain split in two, and the pieces joined into other chains.
+            let mut new: Vec<Vec<u32>> = Vec::new();
+            for c in &old {
+                new.push(c[..2].to_vec());
+                new.push(c[2..].to_vec());
+            }
+            let (a, b) = (new.remove(0), new.remove(0));
+            new[0].extend(a.iter().rev());
+            new[1].extend(b);
+            let (old_b, new_b) = (chain_bonds(&old, pos.len()), chain_bonds(&new, pos.len()));
+            let nodes: Vec<DVec3> = Vec::new();
+            let mut lists = VerletLists::new(0.1, 0.02);
+            lists.update_excluding(&pos, &nodes, None, 0.5, 0.28, Some(&old_b));
+            let all = pairs_within(&pos, 0.6);
+            let kept: Vec<[u32; 2]> = all
+                .iter()
+                .copied()
+                .filter(|&[i, j]| !old_b[i as usize].contains(&j))
+                .collect();
+            prop_assert_eq!(&lists.bead_pairs, &kept);
+            prop_assert!(lists.pairs_exclude_bonded);
+            lists.rebond(&old_b, &new_b);
+            let mut fresh = VerletLists::new(0.1, 0.02);
+            fresh.update_excluding(&pos, &nodes, None, 0.5, 0.28, Some(&new_b));
+            let within = |p: &[[u32; 2]]| -> Vec<[u32; 2]> {
+                p.iter()
+                    .copied()
+                    .filter(|&[i, j]| pos[i as usize].distance_squared(pos[j as usize]) <= 0.36)
+                    .collect()
+            };
+            prop_assert_eq!(within(&lists.bead_pairs), fresh.bead_pairs.clone());
+            prop_assert!(lists.bead_pairs.windows(2).all(|w| w[0] < w[1]));
+            prop_assert!(lists.bead_pairs.iter().all(|&[i, j]| !new_b[i as usize].contains(&j)));
+        }
     }
 
     /// A node off its lattice place, a cloud, a single ring of two: no lattice.

@@ -176,13 +176,24 @@ fn bead_terms<const ENERGY: bool>(
         &mut out.bend_scratch,
         bend::Isa::detect(),
     );
-    let steric = add_pairs::<ENERGY, _>(
-        &Steric::new(p),
-        &m.pos,
-        &lists.bead_pairs,
-        |i, j| m.are_bonded(i, j),
-        &mut out.steric,
-    );
+    // A pair list built without the bonded pairs needs no test per pair.
+    let steric = if lists.pairs_exclude_bonded {
+        add_pairs::<ENERGY, _>(
+            &Steric::new(p),
+            &m.pos,
+            &lists.bead_pairs,
+            |_, _| false,
+            &mut out.steric,
+        )
+    } else {
+        add_pairs::<ENERGY, _>(
+            &Steric::new(p),
+            &m.pos,
+            &lists.bead_pairs,
+            |i, j| m.are_bonded(i, j),
+            &mut out.steric,
+        )
+    };
     // Nodes that feel the reaction (a deformable axon): pair by pair. Otherwise in lanes.
     let wca = match (node_wca, faces) {
         (Some(node_wca), Some((faces, reach))) => faces.add::<ENERGY>(
@@ -438,6 +449,9 @@ pub struct Simulation {
     node_step: f64,
     /// The integrator's bead velocities, applied once no bead or node ran away.
     next_velocity: Vec<DVec3>,
+    /// The bonded neighbours before the lifecycle's events (scratch of [`Simulation::lifecycle`]).
+    #[serde(skip)]
+    bonded_before: Vec<[u32; 2]>,
 }
 
 impl Simulation {
@@ -472,6 +486,7 @@ impl Simulation {
             leave: Vec::new(),
             node_step: 0.0,
             next_velocity: Vec::new(),
+            bonded_before: Vec::new(),
             model,
         };
         match sim.model.protocol.initial {
@@ -574,12 +589,13 @@ impl Simulation {
         // The lists, then the bead terms, against the nodes' positions (WCA reactions into
         // `node_wca` when the membrane moves). Returns whether a list was rebuilt.
         let mut beads = |node_wca: Option<&mut [DVec3]>, faces: Option<&mut FaceContact>| {
-            let rebuilt = lists.update(
+            let rebuilt = lists.update_excluding(
                 &mito.pos,
                 &mesh.nodes,
                 node_motion,
                 2.0 * p.r_m,
                 node_cutoff,
+                Some(&mito.bonded),
             );
             let faces = faces.zip(faces_reach);
             bead_terms::<false>(model, mito, &mesh.nodes, lists, bead_out, node_wca, faces);
@@ -922,9 +938,15 @@ impl Simulation {
     }
 
     /// Fission, then fusion, each from its own stream. Bead indices do not change, so the
-    /// neighbour lists stay valid (bonded exclusion is checked when forces are evaluated).
+    /// neighbour lists stay valid once the pair list has the pairs of broken bonds back and
+    /// has lost those of new ones ([`VerletLists::rebond`]).
     fn lifecycle(&mut self, dt: f64) {
         let lc = &self.model.lifecycle;
+        if lc.fission_rate <= 0.0 && lc.fusion_rate <= 0.0 {
+            return;
+        }
+        let before = self.counters.fissions + self.counters.fusions;
+        self.bonded_before.clone_from(&self.mito.bonded);
         if lc.fission_rate > 0.0 {
             let n = crate::lifecycle::fission::step(
                 &mut self.mito,
@@ -943,6 +965,9 @@ impl Simulation {
             );
             self.counters.fusions += out.events as u64;
             self.counters.mixed_fusions += out.mixed_events as u64;
+        }
+        if self.counters.fissions + self.counters.fusions != before {
+            self.lists.rebond(&self.bonded_before, &self.mito.bonded);
         }
     }
 
