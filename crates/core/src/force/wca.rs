@@ -70,6 +70,34 @@ pub fn add_lanes<const ENERGY: bool>(
     scratch: &mut Vec<NodeChunk>,
     isa: Isa,
 ) -> f64 {
+    match isa {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `Isa::Avx512` comes from `Isa::detect` on this CPU (or a test that
+        // checked `Isa::available`).
+        Isa::Avx512 => unsafe {
+            beads_avx512::<ENERGY>(pot, beads, nodes, list, chunks, out, scratch)
+        },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as above, for AVX2.
+        Isa::Avx2 => unsafe { beads_avx2::<ENERGY>(pot, beads, nodes, list, chunks, out, scratch) },
+        _ => each_bead::<ENERGY>(pot, beads, nodes, list, chunks, out, scratch, lane_sum),
+    }
+}
+
+/// The beads one by one, in one call per instruction set (so that the constants and the
+/// loop stay in registers): each bead's lanes over its chunks, added with `sum`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn each_bead<const ENERGY: bool>(
+    pot: &Wca,
+    beads: &[DVec3],
+    nodes: &[DVec3],
+    list: &CrossList,
+    chunks: Option<&[Vec<NodeChunk>]>,
+    out: &mut [DVec3],
+    scratch: &mut Vec<NodeChunk>,
+    sum: impl Fn(&[f64; LANES]) -> f64,
+) -> f64 {
     let mut e = 0.0;
     for (q, (&p, o)) in beads.iter().zip(out.iter_mut()).enumerate() {
         let c = match chunks {
@@ -82,17 +110,9 @@ pub fn add_lanes<const ENERGY: bool>(
         if c.is_empty() {
             continue;
         }
-        let (f, eq) = match isa {
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: `Isa::Avx512` comes from `Isa::detect` on this CPU (or a test that
-            // checked `Isa::available`).
-            Isa::Avx512 => unsafe { bead_avx512::<ENERGY>(pot, p, c) },
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: as above, for AVX2.
-            Isa::Avx2 => unsafe { bead_avx2::<ENERGY>(pot, p, c) },
-            _ => bead_lanes::<ENERGY>(pot, p, c),
-        };
-        *o += f;
+        let [fx, fy, fz, u] = lanes::<ENERGY>(pot, p, c);
+        let eq = if ENERGY { sum(&u) } else { 0.0 };
+        *o += DVec3::new(sum(&fx), sum(&fy), sum(&fz));
         e += eq;
     }
     e
@@ -100,21 +120,34 @@ pub fn add_lanes<const ENERGY: bool>(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-fn bead_avx512<const ENERGY: bool>(pot: &Wca, p: DVec3, chunks: &[NodeChunk]) -> (DVec3, f64) {
-    let [fx, fy, fz, u] = lanes::<ENERGY>(pot, p, chunks);
-    let e = if ENERGY { sum_avx512(&u) } else { 0.0 };
-    (
-        DVec3::new(sum_avx512(&fx), sum_avx512(&fy), sum_avx512(&fz)),
-        e,
-    )
+fn beads_avx512<const ENERGY: bool>(
+    pot: &Wca,
+    beads: &[DVec3],
+    nodes: &[DVec3],
+    list: &CrossList,
+    chunks: Option<&[Vec<NodeChunk>]>,
+    out: &mut [DVec3],
+    scratch: &mut Vec<NodeChunk>,
+) -> f64 {
+    each_bead::<ENERGY>(pot, beads, nodes, list, chunks, out, scratch, |a| {
+        sum_avx512(a)
+    })
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn bead_avx2<const ENERGY: bool>(pot: &Wca, p: DVec3, chunks: &[NodeChunk]) -> (DVec3, f64) {
-    let [fx, fy, fz, u] = lanes::<ENERGY>(pot, p, chunks);
-    let e = if ENERGY { sum_avx2(&u) } else { 0.0 };
-    (DVec3::new(sum_avx2(&fx), sum_avx2(&fy), sum_avx2(&fz)), e)
+fn beads_avx2<const ENERGY: bool>(
+    pot: &Wca,
+    beads: &[DVec3],
+    nodes: &[DVec3],
+    list: &CrossList,
+    chunks: Option<&[Vec<NodeChunk>]>,
+    out: &mut [DVec3],
+    scratch: &mut Vec<NodeChunk>,
+) -> f64 {
+    each_bead::<ENERGY>(pot, beads, nodes, list, chunks, out, scratch, |a| {
+        sum_avx2(a)
+    })
 }
 
 /// [`lane_sum`]'s tree in AVX-512 registers: the 256-bit halves, then the 128-bit halves, then
@@ -149,16 +182,6 @@ fn sum_avx2(a: &[f64; LANES]) -> f64 {
     let s = _mm256_add_pd(lo, hi);
     let t = _mm_add_pd(_mm256_castpd256_pd128(s), _mm256_extractf128_pd::<1>(s));
     _mm_cvtsd_f64(_mm_add_sd(t, _mm_unpackhi_pd(t, t)))
-}
-
-/// One bead's force and energy over its chunks.
-#[inline(always)]
-fn bead_lanes<const ENERGY: bool>(pot: &Wca, p: DVec3, chunks: &[NodeChunk]) -> (DVec3, f64) {
-    let [fx, fy, fz, u] = lanes::<ENERGY>(pot, p, chunks);
-    (
-        DVec3::new(lane_sum(&fx), lane_sum(&fy), lane_sum(&fz)),
-        if ENERGY { lane_sum(&u) } else { 0.0 },
-    )
 }
 
 /// One bead's lanes of F_x, F_y, F_z and U (U only if `ENERGY`) over its chunks.
