@@ -152,7 +152,7 @@ pub fn bead_forces(
     bead_terms::<true>(model, m, nodes, lists, out, node_wca, None)
 }
 
-/// [`bead_forces`], with the energies only if `ENERGY` (else the pair terms' are 0: a step needs
+/// [`bead_forces`], with the energies only if `ENERGY` (else the pair terms' and the spring's are 0: a step needs
 /// the forces alone, and the energies' arithmetic compiles away). `faces`: the faces contact and
 /// its candidate reach ([`FaceContact::add`]), which replaces the bead–node WCA when the nodes
 /// feel the reaction.
@@ -167,7 +167,12 @@ fn bead_terms<const ENERGY: bool>(
 ) -> BeadEnergies {
     let p = &model.force;
     out.reset(m.n_beads());
-    let spring = spring::add(p, &m.pos, &m.bonds, &mut out.spring);
+    let spring = if ENERGY {
+        spring::add(p, &m.pos, &m.bonds, &mut out.spring)
+    } else {
+        spring::add_forces(p, &m.pos, &m.bonds, &mut out.spring);
+        0.0
+    };
     let bend = bend::add_with(
         p,
         &m.pos,
