@@ -33,34 +33,32 @@ pub fn add_pairs<const ENERGY: bool, P: PairPotential>(
 ) -> f64 {
     let rc2 = pot.cutoff() * pot.cutoff();
     let mut e = 0.0;
-    // The force on i is summed in a register over its run of pairs (i, ·), loaded from and
-    // stored back to `out` at the run's ends: the same additions in the same order as adding to
-    // `out[i]` pair by pair, without a store-to-load chain through memory.
-    let mut run = usize::MAX;
-    let mut f_run = DVec3::ZERO;
-    for &[i, j] in pairs {
-        let (i, j) = (i as usize, j as usize);
-        let rij = pos[i] - pos[j];
-        let r2 = rij.length_squared();
-        if r2 >= rc2 || excluded(i, j) {
-            continue;
-        }
-        let (u, f_over_r) = pot.eval(r2);
-        let f = rij * f_over_r;
-        if i != run {
-            if run != usize::MAX {
-                out[run] = f_run;
+    // The pairs run by run of one i (a sorted list has one run per i): r_i and the force on i
+    // stay in registers over the run, the force loaded from and stored back to `out` at the
+    // run's ends. The same additions in the same order as adding to `out[i]` pair by pair (no
+    // pair of the run touches out[i], as j ≠ i), without a store-to-load chain through memory.
+    let mut k = 0;
+    while let Some(&[i, _]) = pairs.get(k) {
+        let i = i as usize;
+        let pi = pos[i];
+        let mut f_run = out[i];
+        for &[_, j] in pairs[k..].iter().take_while(|p| p[0] as usize == i) {
+            k += 1;
+            let j = j as usize;
+            let rij = pi - pos[j];
+            let r2 = rij.length_squared();
+            if r2 >= rc2 || excluded(i, j) {
+                continue;
             }
-            (run, f_run) = (i, out[i]);
+            let (u, f_over_r) = pot.eval(r2);
+            let f = rij * f_over_r;
+            f_run += f;
+            out[j] -= f;
+            if ENERGY {
+                e += u;
+            }
         }
-        f_run += f;
-        out[j] -= f;
-        if ENERGY {
-            e += u;
-        }
-    }
-    if run != usize::MAX {
-        out[run] = f_run;
+        out[i] = f_run;
     }
     e
 }
@@ -105,4 +103,59 @@ pub fn add_cross<const ENERGY: bool, P: PairPotential>(
         }
     }
     e
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::force::steric::Steric;
+    use crate::force::testing::random_points;
+    use crate::model::ForceParams;
+    use crate::neighbor::brute_force_pairs;
+
+    /// The run-by-run loop gives the bits of adding each pair to `out` in list order, for a
+    /// sorted list and for one out of order (runs of one i split up, j < i), with exclusions.
+    #[test]
+    fn runs_give_the_bits_of_pair_by_pair() {
+        let pot = Steric::new(&ForceParams::paper());
+        let pos = random_points(11, 40, 0.9);
+        let sorted = brute_force_pairs(&pos, 0.7);
+        let mut shuffled = sorted.clone();
+        let n = shuffled.len();
+        for k in 0..n {
+            shuffled.swap(k, (k * 7919 + 13) % n);
+            if k % 5 == 0 {
+                shuffled[k].swap(0, 1);
+            }
+        }
+        let excluded = |i: usize, j: usize| (i + j) % 7 == 0;
+        assert!(sorted.len() > 100);
+        for pairs in [&sorted, &shuffled] {
+            let rc2 = pot.sigma * pot.sigma;
+            let mut want = vec![DVec3::ONE; pos.len()];
+            let mut e_want = 0.0;
+            for &[i, j] in pairs.iter() {
+                let (i, j) = (i as usize, j as usize);
+                let rij = pos[i] - pos[j];
+                let r2 = rij.length_squared();
+                if r2 >= rc2 || excluded(i, j) {
+                    continue;
+                }
+                let (u, f) = pot.eval(r2);
+                want[i] += rij * f;
+                want[j] -= rij * f;
+                e_want += u;
+            }
+            let mut got = vec![DVec3::ONE; pos.len()];
+            let e = add_pairs::<true, _>(&pot, &pos, pairs, excluded, &mut got);
+            let bits = |v: &[DVec3]| {
+                v.iter()
+                    .flat_map(|f| f.to_array())
+                    .map(f64::to_bits)
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(bits(&got), bits(&want));
+            assert_eq!(e.to_bits(), e_want.to_bits());
+        }
+    }
 }
