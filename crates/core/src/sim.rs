@@ -787,25 +787,36 @@ impl Simulation {
         let inv_gamma = 1.0 / self.model.force.gamma_m;
         let limit = RUNAWAY_DISPLACEMENT_IN_R_M * self.model.force.r_m;
         let n_beads = self.mito.n_beads();
-        self.next_velocity.clear();
         let f = &self.forces;
         let totals = f.spring.iter().zip(&f.bend).zip(&f.steric).zip(&f.wca);
         let (v_a, v_r) = (self.model.force.v_a, self.model.force.v_r);
         let limit2 = limit * limit;
-        let mut runaway = None;
-        for (i, ((((s, b), st), w), d)) in totals.zip(&self.mito.direction).enumerate() {
+        // Every bead's velocity in one branch-free loop; only if one ran away, the first that
+        // did (the one a loop stopping there would report).
+        self.next_velocity.resize(n_beads, DVec3::ZERO);
+        let mut ran_away = false;
+        let mut written = 0;
+        for (next, ((((s, b), st), w), d)) in self
+            .next_velocity
+            .iter_mut()
+            .zip(totals.zip(&self.mito.direction))
+        {
             // BeadForces::total and free_velocity, without the indexing.
             let v = (*s + *b + *st + *w) * inv_gamma + free_velocity(*d, v_a, v_r);
-            if runs_away((v * h).length_squared(), limit2) {
-                runaway = Some((i, v));
-                break;
-            }
-            self.next_velocity.push(v);
+            ran_away |= runs_away((v * h).length_squared(), limit2);
+            *next = v;
+            written += 1;
         }
-        if let Some((i, v)) = runaway {
-            return Err(self.runaway(i, v * h, h));
+        assert_eq!(written, n_beads, "a force array is short");
+        if ran_away {
+            let (i, v) = self
+                .next_velocity
+                .iter()
+                .enumerate()
+                .find(|(_, v)| runs_away((**v * h).length_squared(), limit2))
+                .expect("a bead ran away");
+            return Err(self.runaway(i, *v * h, h));
         }
-        assert_eq!(self.next_velocity.len(), n_beads, "a force array is short");
         let mut node_step = 0.0;
         // The nodes' step: the force's multiplier, the reaction, and h/γ_a.
         let node_move = match (self.membrane.as_deref_mut(), self.clock.as_ref()) {
