@@ -128,7 +128,7 @@ mod tests {
                 shuffled[k].swap(0, 1);
             }
         }
-        let excluded = |i: usize, j: usize| (i + j) % 7 == 0;
+        let excluded = |i: usize, j: usize| (i + j).is_multiple_of(7);
         assert!(sorted.len() > 100);
         for pairs in [&sorted, &shuffled] {
             let rc2 = pot.sigma * pot.sigma;
