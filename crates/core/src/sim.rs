@@ -502,7 +502,7 @@ impl Simulation {
     }
 
     /// Rebuilds what serialization leaves out (the membrane evaluator and its buffers, from the
-    /// mesh). The evaluator depends only on the mesh's topology and rest geometry, and every
+    /// mesh; the bead-pair list is marked for a rebuild). The evaluator depends only on the mesh's topology and rest geometry, and every
     /// buffer is overwritten before it is read, so the next step has the same bits as in the
     /// run that was serialized.
     pub fn restore_derived(&mut self) -> Result<(), SimError> {
@@ -516,6 +516,8 @@ impl Simulation {
         }
         mesh.nodes = std::mem::take(&mut self.mesh.nodes);
         self.mesh = mesh;
+        // Whether the saved pair list leaves out the bonded pairs is not saved: rebuild it.
+        self.lists.invalidate_pairs();
         self.membrane = self
             .model
             .axon
