@@ -1,7 +1,8 @@
 //! Neighbour search: a sweep along x for bead pairs, a uniform cell grid and the regular lattice
 //! of a fixed cylinder for bead–node pairs, and Verlet lists built from them.
 //!
-//! Lists hold every pair within `cutoff + skin` and are rebuilt when the largest displacement since
+//! Lists hold every pair within `cutoff + skin` (the step's bead-pair list without the bonded
+//! pairs, [`VerletLists::update_with`]) and are rebuilt when the largest displacement since
 //! the last build could have brought an unlisted pair inside `cutoff`. Lists are kept sorted
 //! (pairs lexicographically, node lists ascending), so the forces summed over them do not depend on
 //! when the last rebuild happened: the contributing pairs, and their order, are the same.
@@ -476,6 +477,11 @@ pub struct VerletLists {
     /// Skin of the bead–node lists.
     pub node_skin: f64,
     pub bead_pairs: Vec<[u32; 2]>,
+    /// Whether `bead_pairs` leaves out the bonded pairs ([`VerletLists::update_with`]),
+    /// so that the steric loop need not test them. Not serialized (saved states keep one
+    /// format): a restored list is rebuilt ([`VerletLists::invalidate_pairs`]).
+    #[serde(skip)]
+    pub pairs_exclude_bonded: bool,
     pub bead_nodes: CrossList,
     built_beads: Vec<DVec3>,
     /// Position of each bead when its node list was built (NaN: never).
@@ -500,7 +506,7 @@ pub struct VerletLists {
     #[serde(skip)]
     node_chunks: Vec<Vec<NodeChunk>>,
     rho_min: f64,
-    /// Per-node reach ([`VerletLists::update_with_reach`]): how much farther than the uniform
+    /// Per-node reach ([`VerletLists::update_with`]): how much farther than the uniform
     /// range each node is listed, as passed when the node grid was built (empty: uniform), the
     /// part of it every grid query covers, and the nodes that reach farther (scanned one by one).
     /// Not serialized: a restored state asked for a per-node reach builds its grid and lists
@@ -539,6 +545,12 @@ impl VerletLists {
         self.node_grid = None;
         self.lattice_checked = false;
         self.node_chunks.clear();
+    }
+
+    /// Marks the bead-pair list stale: the next update rebuilds it (the forces do not depend on
+    /// when it was built).
+    pub fn invalidate_pairs(&mut self) {
+        self.built_beads.clear();
     }
 
     /// Beads were removed (`leave[i]`): drop their pairs and node lists and renumber the rest.
@@ -588,6 +600,35 @@ impl VerletLists {
         }
     }
 
+    /// Bonds changed from `old` to `new` (each bead's two bonded neighbours, an index past the
+    /// last bead for none, as `Mitochondria::bonded`; fission, fusion): a pair list that leaves out bonded pairs gets the pair of every
+    /// broken bond (at its sorted place, whatever its distance: a listed pair beyond the cutoff
+    /// adds nothing) and loses the pair of every new bond, so that it holds the pairs a rebuild
+    /// would hold, in the same order, plus at most some beyond the cutoff.
+    pub fn rebond(&mut self, old: &[[u32; 2]], new: &[[u32; 2]]) {
+        if !self.pairs_exclude_bonded || self.built_beads.len() != new.len() {
+            return;
+        }
+        let beads = new.len() as u32;
+        for (a, (o, n)) in old.iter().zip(new).enumerate() {
+            let a = a as u32;
+            for &b in o {
+                if b < beads && b > a && !n.contains(&b) {
+                    if let Err(at) = self.bead_pairs.binary_search(&[a, b]) {
+                        self.bead_pairs.insert(at, [a, b]);
+                    }
+                }
+            }
+            for &b in n {
+                if b < beads && b > a && !o.contains(&b) {
+                    if let Ok(at) = self.bead_pairs.binary_search(&[a, b]) {
+                        self.bead_pairs.remove(at);
+                    }
+                }
+            }
+        }
+    }
+
     /// Brings both lists up to date (see the type's docs); the bead-pair list is rebuilt when
     /// twice the largest bead displacement exceeds its skin. `node_motion`: `None` if the nodes
     /// never move; `Some(d)` if no node has moved farther than `d` since the previous call (the
@@ -601,16 +642,28 @@ impl VerletLists {
         bead_cutoff: f64,
         node_cutoff: f64,
     ) -> bool {
-        self.update_with_reach(beads, nodes, node_motion, bead_cutoff, node_cutoff, None)
+        self.update_with(
+            beads,
+            nodes,
+            node_motion,
+            bead_cutoff,
+            node_cutoff,
+            None,
+            None,
+        )
     }
 
-    /// [`VerletLists::update`], with node i listed for a bead within `node_cutoff` +
-    /// `node_extra[i]` (plus the skin) if `node_extra` is given (one value per node, read when
-    /// the node grid is built: values that grow by at most a node skin until then keep every
-    /// list complete for the values of now). The grid query covers the extra of most nodes
-    /// (twice the median); the few nodes that reach farther are tried one by one, so one long
-    /// reach does not widen every bead's query.
-    pub fn update_with_reach(
+    /// [`VerletLists::update`], with two options:
+    /// - `node_extra`: node i is listed for a bead within `node_cutoff` + `node_extra[i]` (plus
+    ///   the skin), one value per node, read when the node grid is built (values that grow by at
+    ///   most a node skin until then keep every list complete for the values of now). The grid
+    ///   query covers the extra of most nodes (twice the median); the few nodes that reach
+    ///   farther are tried one by one, so one long reach does not widen every bead's query.
+    /// - `bonded`: the pair list is built without the bonded pairs, given each bead's two bonded
+    ///   neighbours (as for [`VerletLists::rebond`]); bonds that change later go through
+    ///   [`VerletLists::rebond`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn update_with(
         &mut self,
         beads: &[DVec3],
         nodes: &[DVec3],
@@ -618,6 +671,7 @@ impl VerletLists {
         bead_cutoff: f64,
         node_cutoff: f64,
         node_extra: Option<&[f64]>,
+        bonded: Option<&[[u32; 2]]>,
     ) -> bool {
         let mut rebuilt = false;
         if self.built_beads.len() != beads.len()
@@ -625,6 +679,11 @@ impl VerletLists {
             || 2.0 * max_displacement2(&self.built_beads, beads).sqrt() > self.skin
         {
             self.bead_pairs = pairs_within(beads, bead_cutoff + self.skin);
+            if let Some(bonded) = bonded {
+                self.bead_pairs
+                    .retain(|&[a, b]| !bonded[a as usize].contains(&b));
+            }
+            self.pairs_exclude_bonded = bonded.is_some();
             self.built_beads = beads.to_vec();
             self.builds += 1;
             rebuilt = true;
@@ -863,13 +922,14 @@ mod tests {
                 b.x += 0.03 * (r.uniform() - 0.5);
             }
             let with = round < 4;
-            lists.update_with_reach(
+            lists.update_with(
                 &beads,
                 &nodes,
                 Some(motion),
                 0.5,
                 cutoff,
                 with.then_some(&extra[..]),
+                None,
             );
             // Fresh lists hold the nodes within the reach plus the skin; lists kept since, at
             // least those within the reach.
@@ -958,6 +1018,64 @@ mod tests {
         assert_eq!(fixed.bead_nodes, moving.bead_nodes);
         assert_eq!(fixed.bead_nodes, brute_force_cross(&beads, &nodes, 0.30));
         assert!(fixed.bead_nodes.pairs() > 1000);
+    }
+
+    /// Chains along a line, their bonded neighbours (`u32::MAX` for none) as
+    /// `Mitochondria::bonded` gives them.
+    fn chain_bonds(chains: &[Vec<u32>], n: usize) -> Vec<[u32; 2]> {
+        let mut bonded = vec![[u32::MAX; 2]; n];
+        for c in chains {
+            for w in c.windows(2) {
+                bonded[w[0] as usize][1] = w[1];
+                bonded[w[1] as usize][0] = w[0];
+            }
+        }
+        bonded
+    }
+
+    proptest! {
+        /// A pair list without bonded pairs, patched after bonds break and form, holds the
+        /// pairs within range that a fresh build holds, in its order (sorted); the rest of it
+        /// lies beyond the range; with bonds, the build drops exactly the bonded pairs.
+        #[test]
+        fn rebond_gives_the_pairs_of_a_fresh_build(seed in 0u64..500) {
+            let pos = cloud(seed, 60, 2.0);
+            let n = pos.len() as u32;
+            let old: Vec<Vec<u32>> = (0..n).collect::<Vec<_>>().chunks(5).map(|c| c.to_vec()).collect();
+            // Every chain split in two, and the pieces joined into other chains.
+            let mut new: Vec<Vec<u32>> = Vec::new();
+            for c in &old {
+                new.push(c[..2].to_vec());
+                new.push(c[2..].to_vec());
+            }
+            let (a, b) = (new.remove(0), new.remove(0));
+            new[0].extend(a.iter().rev());
+            new[1].extend(b);
+            let (old_b, new_b) = (chain_bonds(&old, pos.len()), chain_bonds(&new, pos.len()));
+            let nodes: Vec<DVec3> = Vec::new();
+            let mut lists = VerletLists::new(0.1, 0.02);
+            lists.update_with(&pos, &nodes, None, 0.5, 0.28, None, Some(&old_b));
+            let all = pairs_within(&pos, 0.6);
+            let kept: Vec<[u32; 2]> = all
+                .iter()
+                .copied()
+                .filter(|&[i, j]| !old_b[i as usize].contains(&j))
+                .collect();
+            prop_assert_eq!(&lists.bead_pairs, &kept);
+            prop_assert!(lists.pairs_exclude_bonded);
+            lists.rebond(&old_b, &new_b);
+            let mut fresh = VerletLists::new(0.1, 0.02);
+            fresh.update_with(&pos, &nodes, None, 0.5, 0.28, None, Some(&new_b));
+            let within = |p: &[[u32; 2]]| -> Vec<[u32; 2]> {
+                p.iter()
+                    .copied()
+                    .filter(|&[i, j]| pos[i as usize].distance_squared(pos[j as usize]) <= 0.36)
+                    .collect()
+            };
+            prop_assert_eq!(within(&lists.bead_pairs), fresh.bead_pairs.clone());
+            prop_assert!(lists.bead_pairs.windows(2).all(|w| w[0] < w[1]));
+            prop_assert!(lists.bead_pairs.iter().all(|&[i, j]| !new_b[i as usize].contains(&j)));
+        }
     }
 
     /// A node off its lattice place, a cloud, a single ring of two: no lattice.

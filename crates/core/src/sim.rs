@@ -152,9 +152,10 @@ pub fn bead_forces(
     bead_terms::<true>(model, m, nodes, lists, out, node_wca, None)
 }
 
-/// [`bead_forces`], with the energies only if `ENERGY` (else the pair terms' are 0: a step needs
-/// the forces alone, and the energies' arithmetic compiles away). `faces`: the faces contact
-/// ([`FaceContact::add`]), which replaces the bead–node WCA when the nodes feel the reaction.
+/// [`bead_forces`], with the energies only if `ENERGY` (else the pair terms' and the spring's are
+/// 0: a step needs the forces alone, and the energies' arithmetic compiles away). `faces`: the
+/// faces contact ([`FaceContact::add`]), which replaces the bead–node WCA when the nodes feel the
+/// reaction.
 fn bead_terms<const ENERGY: bool>(
     model: &Model,
     m: &Mitochondria,
@@ -166,7 +167,12 @@ fn bead_terms<const ENERGY: bool>(
 ) -> BeadEnergies {
     let p = &model.force;
     out.reset(m.n_beads());
-    let spring = spring::add(p, &m.pos, &m.bonds, &mut out.spring);
+    let spring = if ENERGY {
+        spring::add(p, &m.pos, &m.bonds, &mut out.spring)
+    } else {
+        spring::add_forces(p, &m.pos, &m.bonds, &mut out.spring);
+        0.0
+    };
     let bend = bend::add_with(
         p,
         &m.pos,
@@ -175,13 +181,24 @@ fn bead_terms<const ENERGY: bool>(
         &mut out.bend_scratch,
         bend::Isa::detect(),
     );
-    let steric = add_pairs::<ENERGY, _>(
-        &Steric::new(p),
-        &m.pos,
-        &lists.bead_pairs,
-        |i, j| m.are_bonded(i, j),
-        &mut out.steric,
-    );
+    // A pair list built without the bonded pairs needs no test per pair.
+    let steric = if lists.pairs_exclude_bonded {
+        add_pairs::<ENERGY, _>(
+            &Steric::new(p),
+            &m.pos,
+            &lists.bead_pairs,
+            |_, _| false,
+            &mut out.steric,
+        )
+    } else {
+        add_pairs::<ENERGY, _>(
+            &Steric::new(p),
+            &m.pos,
+            &lists.bead_pairs,
+            |i, j| m.are_bonded(i, j),
+            &mut out.steric,
+        )
+    };
     // Nodes that feel the reaction (a deformable axon): pair by pair. Otherwise in lanes.
     let wca = match (node_wca, faces) {
         (Some(node_wca), Some(faces)) => faces.add::<ENERGY>(
@@ -436,6 +453,9 @@ pub struct Simulation {
     node_step: f64,
     /// The integrator's bead velocities, applied once no bead or node ran away.
     next_velocity: Vec<DVec3>,
+    /// The bonded neighbours before the lifecycle's events (scratch of [`Simulation::lifecycle`]).
+    #[serde(skip)]
+    bonded_before: Vec<[u32; 2]>,
 }
 
 impl Simulation {
@@ -470,6 +490,7 @@ impl Simulation {
             leave: Vec::new(),
             node_step: 0.0,
             next_velocity: Vec::new(),
+            bonded_before: Vec::new(),
             model,
         };
         match sim.model.protocol.initial {
@@ -480,7 +501,7 @@ impl Simulation {
     }
 
     /// Rebuilds what serialization leaves out (the membrane evaluator and its buffers, from the
-    /// mesh). The evaluator depends only on the mesh's topology and rest geometry, and every
+    /// mesh; the bead-pair list is marked for a rebuild). The evaluator depends only on the mesh's topology and rest geometry, and every
     /// buffer is overwritten before it is read, so the next step has the same bits as in the
     /// run that was serialized.
     pub fn restore_derived(&mut self) -> Result<(), SimError> {
@@ -494,6 +515,8 @@ impl Simulation {
         }
         mesh.nodes = std::mem::take(&mut self.mesh.nodes);
         self.mesh = mesh;
+        // Whether the saved pair list leaves out the bonded pairs is not saved: rebuild it.
+        self.lists.invalidate_pairs();
         self.membrane = self
             .model
             .axon
@@ -579,13 +602,14 @@ impl Simulation {
         // The lists, then the bead terms, against the nodes' positions (WCA reactions into
         // `node_wca` when the membrane moves). Returns whether a list was rebuilt.
         let mut beads = |node_wca: Option<&mut [DVec3]>, faces: Option<&mut FaceContact>| {
-            let rebuilt = lists.update_with_reach(
+            let rebuilt = lists.update_with(
                 &mito.pos,
                 &mesh.nodes,
                 node_motion,
                 2.0 * p.r_m,
                 node_cutoff,
                 faces.as_deref().map(FaceContact::node_edges),
+                Some(&mito.bonded),
             );
             bead_terms::<false>(model, mito, &mesh.nodes, lists, bead_out, node_wca, faces);
             rebuilt
@@ -771,25 +795,36 @@ impl Simulation {
         let inv_gamma = 1.0 / self.model.force.gamma_m;
         let limit = RUNAWAY_DISPLACEMENT_IN_R_M * self.model.force.r_m;
         let n_beads = self.mito.n_beads();
-        self.next_velocity.clear();
         let f = &self.forces;
         let totals = f.spring.iter().zip(&f.bend).zip(&f.steric).zip(&f.wca);
         let (v_a, v_r) = (self.model.force.v_a, self.model.force.v_r);
         let limit2 = limit * limit;
-        let mut runaway = None;
-        for (i, ((((s, b), st), w), d)) in totals.zip(&self.mito.direction).enumerate() {
+        // Every bead's velocity in one branch-free loop; only if one ran away, the first that
+        // did (the one a loop stopping there would report).
+        self.next_velocity.resize(n_beads, DVec3::ZERO);
+        let mut ran_away = false;
+        let mut written = 0;
+        for (next, ((((s, b), st), w), d)) in self
+            .next_velocity
+            .iter_mut()
+            .zip(totals.zip(&self.mito.direction))
+        {
             // BeadForces::total and free_velocity, without the indexing.
             let v = (*s + *b + *st + *w) * inv_gamma + free_velocity(*d, v_a, v_r);
-            if runs_away((v * h).length_squared(), limit2) {
-                runaway = Some((i, v));
-                break;
-            }
-            self.next_velocity.push(v);
+            ran_away |= runs_away((v * h).length_squared(), limit2);
+            *next = v;
+            written += 1;
         }
-        if let Some((i, v)) = runaway {
-            return Err(self.runaway(i, v * h, h));
+        assert_eq!(written, n_beads, "a force array is short");
+        if ran_away {
+            let (i, v) = self
+                .next_velocity
+                .iter()
+                .enumerate()
+                .find(|(_, v)| runs_away((**v * h).length_squared(), limit2))
+                .expect("a bead ran away");
+            return Err(self.runaway(i, *v * h, h));
         }
-        assert_eq!(self.next_velocity.len(), n_beads, "a force array is short");
         let mut node_step = 0.0;
         // The nodes' step: the force's multiplier, the reaction, and h/γ_a.
         let node_move = match (self.membrane.as_deref_mut(), self.clock.as_ref()) {
@@ -927,9 +962,15 @@ impl Simulation {
     }
 
     /// Fission, then fusion, each from its own stream. Bead indices do not change, so the
-    /// neighbour lists stay valid (bonded exclusion is checked when forces are evaluated).
+    /// neighbour lists stay valid once the pair list has the pairs of broken bonds back and
+    /// has lost those of new ones ([`VerletLists::rebond`]).
     fn lifecycle(&mut self, dt: f64) {
         let lc = &self.model.lifecycle;
+        if lc.fission_rate <= 0.0 && lc.fusion_rate <= 0.0 {
+            return;
+        }
+        let before = self.counters.fissions + self.counters.fusions;
+        self.bonded_before.clone_from(&self.mito.bonded);
         if lc.fission_rate > 0.0 {
             let n = crate::lifecycle::fission::step(
                 &mut self.mito,
@@ -948,6 +989,9 @@ impl Simulation {
             );
             self.counters.fusions += out.events as u64;
             self.counters.mixed_fusions += out.mixed_events as u64;
+        }
+        if self.counters.fissions + self.counters.fusions != before {
+            self.lists.rebond(&self.bonded_before, &self.mito.bonded);
         }
     }
 
