@@ -73,5 +73,7 @@ pub fn summarize(samples: &[Sample], sim: &Simulation, wall_s: f64, frames: u64)
         max_substep_halvings: sim.counters.max_substep_halvings,
         injection_waits: sim.injector.waited_chains,
         injection_wait_s: units::time_to_s(sim.injector.wait_steps as f64 * sim.model.run.dt),
+        // filled in by the caller from tracks.csv (crate::tracks::summarize_file)
+        tracks: Default::default(),
     }
 }

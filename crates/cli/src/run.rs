@@ -463,7 +463,7 @@ fn drive(
             crate::leaks::check(writer.samples(), &sim, out, &bar)?;
         }
         if sim.step.is_multiple_of(frame_every) || done {
-            writer.frame(&sim)?;
+            writer.frame(&mut sim)?;
         }
         if sim.step.is_multiple_of(membrane_every) || done {
             writer.membrane_frame(&sim)?;
@@ -511,7 +511,11 @@ fn drive(
     }
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
-    let summary = summarize(writer.samples(), &sim, wall, writer.frames());
+    let mut summary = summarize(writer.samples(), &sim, wall, writer.frames());
+    let tracks = writer.flush_tracks()?;
+    summary.tracks =
+        axonjam_analysis::tracks::summarize_file(&tracks, sim.model.run.pause_speed_um_per_s)
+            .map_err(|e| anyhow!("cannot summarize the tracks: {e}"))?;
     writer.finish(&summary)?;
     Ok(Outcome {
         summary,

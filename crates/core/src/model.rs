@@ -318,6 +318,9 @@ pub struct RunSpec {
     /// the membrane forces and the bead–node WCA reaction averaged over the k steps
     /// (`crate::sim` "membrane clock"); 1 moves them every step.
     pub membrane_interval: u64,
+    /// `tracks.csv`: a mitochondrion with |v_x| at or below this speed [µm/s] is paused
+    /// (output only: no effect on the dynamics).
+    pub pause_speed_um_per_s: f64,
 }
 
 impl RunSpec {
@@ -333,6 +336,7 @@ impl RunSpec {
             checkpoint_interval: 5.0,
             checkpoint_min_wall_s: 10.0,
             membrane_interval: 1,
+            pause_speed_um_per_s: 0.2,
         }
     }
 }

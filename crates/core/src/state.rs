@@ -55,6 +55,37 @@ pub struct Chain {
     pub beads: Vec<u32>,
 }
 
+/// What changed the identity of mitochondria (one entry of [`Mitochondria::events`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum LineageKind {
+    /// One chain split in two at a bond (`crate::lifecycle::fission`).
+    Fission,
+    /// Two chains joined end to end (`crate::lifecycle::fusion`).
+    Fusion,
+    /// A chain lost an interior bead through an end of the axon and fell into pieces
+    /// ([`Mitochondria::remove_beads`]).
+    ExitSplit,
+}
+
+impl LineageKind {
+    /// The name written in `lineage.csv`.
+    pub fn name(self) -> &'static str {
+        match self {
+            LineageKind::Fission => "fission",
+            LineageKind::Fusion => "fusion",
+            LineageKind::ExitSplit => "exit_split",
+        }
+    }
+}
+
+/// One identity change: the chain ids that ended and the ids that began.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct LineageEvent {
+    pub kind: LineageKind,
+    pub parents: Vec<u64>,
+    pub children: Vec<u64>,
+}
+
 /// "No bonded neighbour" marker in [`Mitochondria::bonded`].
 pub const NONE: u32 = u32::MAX;
 
@@ -78,6 +109,10 @@ pub struct Mitochondria {
     pub triples: Vec<[u32; 3]>,
     next_chain_id: u64,
     next_bead_id: u64,
+    /// Identity changes since the output last drained them ([`Mitochondria::drain_events`]):
+    /// appended by fission, fusion and exit splits, read by no force or rule, so they change
+    /// no result. Kept in checkpoints so that a continued run writes the same lineage.
+    pub events: Vec<LineageEvent>,
 }
 
 impl Mitochondria {
@@ -87,6 +122,11 @@ impl Mitochondria {
 
     pub fn n_beads(&self) -> usize {
         self.pos.len()
+    }
+
+    /// Takes the identity changes recorded so far, oldest first.
+    pub fn drain_events(&mut self) -> Vec<LineageEvent> {
+        std::mem::take(&mut self.events)
     }
 
     /// A fresh chain id.
@@ -237,12 +277,23 @@ impl Mitochondria {
                 .map(|p| p.iter().map(|&b| remap[b as usize]).collect())
                 .collect();
             let split = pieces.len() > 1;
+            let mut children = Vec::new();
             for beads in pieces {
                 let id = if split { self.new_chain_id() } else { chain.id };
+                if split {
+                    children.push(id);
+                }
                 self.chains.push(Chain {
                     id,
                     direction: chain.direction,
                     beads,
+                });
+            }
+            if split {
+                self.events.push(LineageEvent {
+                    kind: LineageKind::ExitSplit,
+                    parents: vec![chain.id],
+                    children,
                 });
             }
         }

@@ -3,7 +3,9 @@
 //!
 //! ```text
 //! run directory   timeseries.csv            TimeseriesRow, one per sample
-//!                 summary.json              Summary
+//!                 summary.json              Summary (its `tracks` field: TrackSummary)
+//!                 tracks.csv                TrackRow, one per mitochondrion per frame
+//!                 lineage.csv               LineageRow, one per fission, fusion or exit split
 //! sweep directory conditions.csv            PointRow<RunConditions>, one per complete run
 //!                 conditions_summary.csv    PointRow<PointConditions>, one per point
 //!                 aggregate/pPPP.csv        EnsembleRow, one per sample time of the point
@@ -31,6 +33,10 @@ pub const CONFIG_FILE: &str = "config.toml";
 pub const TIMESERIES_FILE: &str = "timeseries.csv";
 /// `summary.json` of a run directory (written last: its presence marks a complete run).
 pub const SUMMARY_FILE: &str = "summary.json";
+/// `tracks.csv` of a run directory: every mitochondrion at every trajectory frame.
+pub const TRACKS_FILE: &str = "tracks.csv";
+/// `lineage.csv` of a run directory: the identity changes (fission, fusion, exit splits).
+pub const LINEAGE_FILE: &str = "lineage.csv";
 /// `conditions.csv` of a sweep directory.
 pub const CONDITIONS_FILE: &str = "conditions.csv";
 /// `conditions_summary.csv` of a sweep directory.
@@ -333,6 +339,149 @@ impl TimeseriesRow {
     }
 }
 
+/// One row of `tracks.csv`: one mitochondrion (chain) at one trajectory frame. `x_um` is the
+/// mean x of its beads, from 0 (the anterograde entrance, the soma side) to the axon length;
+/// `v_x_um_per_s` the mean x velocity of its beads over the last step; `state` is `paused`
+/// when |v_x| ≤ `tracks.pause_speed_um_per_s`, else `moving`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrackRow {
+    #[serde(serialize_with = "cell::fixed6")]
+    pub t_s: f64,
+    /// The chain id (unique over the run; fission and fusion start new ids, `lineage.csv`).
+    pub id: u64,
+    /// `anterograde` or `retrograde`.
+    pub direction: String,
+    pub beads: usize,
+    #[serde(serialize_with = "cell::fixed6")]
+    pub x_um: f64,
+    #[serde(serialize_with = "cell::fixed6")]
+    pub v_x_um_per_s: f64,
+    /// `moving` or `paused`.
+    pub state: String,
+}
+
+/// The `state` of a moving mitochondrion in `tracks.csv`.
+pub const MOVING: &str = "moving";
+/// The `state` of a paused mitochondrion in `tracks.csv`.
+pub const PAUSED: &str = "paused";
+
+impl TrackRow {
+    /// The columns of `tracks.csv`.
+    pub fn columns() -> Vec<String> {
+        owned(field_names::<TrackRow>())
+    }
+
+    /// The rows of every chain of `sim` now, in chain order.
+    pub fn of(sim: &axonjam_core::sim::Simulation) -> Vec<TrackRow> {
+        let um = axonjam_core::units::length_to_um;
+        let t = axonjam_core::units::time_to_s(sim.time);
+        let pause = sim.model.run.pause_speed_um_per_s;
+        let m = &sim.mito;
+        m.chains
+            .iter()
+            .map(|c| {
+                let n = c.beads.len().max(1) as f64;
+                let x = c.beads.iter().map(|&b| m.pos[b as usize].x).sum::<f64>() / n;
+                let vx = c
+                    .beads
+                    .iter()
+                    .map(|&b| sim.velocity.get(b as usize).map_or(0.0, |v| v.x))
+                    .sum::<f64>()
+                    / n;
+                // reduced velocity (500 nm per 1 s) in µm/s
+                let v = um(vx);
+                TrackRow {
+                    t_s: t,
+                    id: c.id,
+                    direction: match c.direction {
+                        axonjam_core::state::Direction::Anterograde => "anterograde",
+                        axonjam_core::state::Direction::Retrograde => "retrograde",
+                    }
+                    .to_string(),
+                    beads: c.beads.len(),
+                    x_um: um(x),
+                    v_x_um_per_s: v,
+                    state: if v.abs() <= pause { PAUSED } else { MOVING }.to_string(),
+                }
+            })
+            .collect()
+    }
+}
+
+/// One row of `lineage.csv`: an identity change between the previous trajectory frame and the
+/// frame at `t_s` (the first frame at which the children can appear in `tracks.csv`). Ids are
+/// `;`-separated: fission one parent and two children (front, rear), fusion two parents and
+/// one child, exit split one parent and its pieces.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LineageRow {
+    #[serde(serialize_with = "cell::fixed6")]
+    pub t_s: f64,
+    /// `fission`, `fusion` or `exit_split`.
+    pub event: String,
+    pub parents: String,
+    pub children: String,
+}
+
+impl LineageRow {
+    /// The columns of `lineage.csv`.
+    pub fn columns() -> Vec<String> {
+        owned(field_names::<LineageRow>())
+    }
+
+    /// The row of an event recorded before the frame at `t_s`.
+    pub fn of(t_s: f64, e: &axonjam_core::state::LineageEvent) -> LineageRow {
+        let ids = |v: &[u64]| {
+            v.iter()
+                .map(|i| i.to_string())
+                .collect::<Vec<_>>()
+                .join(";")
+        };
+        LineageRow {
+            t_s,
+            event: e.kind.name().to_string(),
+            parents: ids(&e.parents),
+            children: ids(&e.children),
+        }
+    }
+
+    /// The ids of a `parents` or `children` cell.
+    pub fn ids(cell: &str) -> Result<Vec<u64>, String> {
+        cell.split(';')
+            .filter(|s| !s.is_empty())
+            .map(|s| s.parse().map_err(|_| format!("bad id {s:?}")))
+            .collect()
+    }
+}
+
+/// The kymograph metrics of a run (`summary.json` field `tracks`), over every track of
+/// `tracks.csv` (docs/traffic.md "Kymographs and tracks" defines each). Means over no value
+/// are NaN (null in the file).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[serde(default)]
+pub struct TrackSummary {
+    /// The pause threshold used (`tracks.pause_speed_um_per_s`).
+    #[serde(deserialize_with = "cell::null_as_nan", default = "cell::missing_nan")]
+    pub pause_speed_um_per_s: f64,
+    /// Tracks (chain ids) with at least two frames.
+    pub tracks: usize,
+    /// Time moving over time observed, summed over every track.
+    #[serde(deserialize_with = "cell::null_as_nan", default = "cell::missing_nan")]
+    pub fraction_moving: f64,
+    #[serde(deserialize_with = "cell::null_as_nan", default = "cell::missing_nan")]
+    pub mean_net_displacement_um: f64,
+    #[serde(deserialize_with = "cell::null_as_nan", default = "cell::missing_nan")]
+    pub mean_total_displacement_um: f64,
+    pub runs: usize,
+    #[serde(deserialize_with = "cell::null_as_nan", default = "cell::missing_nan")]
+    pub mean_run_length_um: f64,
+    #[serde(deserialize_with = "cell::null_as_nan", default = "cell::missing_nan")]
+    pub mean_run_speed_um_per_s: f64,
+    pub pauses: usize,
+    #[serde(deserialize_with = "cell::null_as_nan", default = "cell::missing_nan")]
+    pub mean_pause_s: f64,
+    pub reversals: usize,
+}
+
 /// Columns of `timeseries.csv` that are averages over the beads present: undefined, an empty
 /// cell, when the axon is empty (`n_beads` = 0, e.g. the last sample of a run that ended
 /// because every bead left). The ensemble mean (`aggregate/pPPP.csv`) leaves such samples out
@@ -414,6 +563,9 @@ pub struct Summary {
     /// Cleared-entrance rule: the time waited, summed over the waiting chains, in seconds.
     #[serde(default)]
     pub injection_wait_s: f64,
+    /// The kymograph metrics of `tracks.csv` (all zero / NaN for a run that wrote none).
+    #[serde(default)]
+    pub tracks: TrackSummary,
 }
 
 impl Summary {

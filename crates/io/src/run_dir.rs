@@ -22,7 +22,10 @@
 //! file.
 
 use crate::gsd::{GsdState, GsdWriter, TrajectoryFrame};
-use crate::results::{Summary, TimeseriesRow, CONFIG_FILE, SUMMARY_FILE, TIMESERIES_FILE};
+use crate::results::{
+    LineageRow, Summary, TimeseriesRow, TrackRow, CONFIG_FILE, LINEAGE_FILE, SUMMARY_FILE,
+    TIMESERIES_FILE, TRACKS_FILE,
+};
 use crate::sweep::FAILED_FILE;
 use crate::vtk::{MembraneFrames, MembraneFramesState};
 use axonjam_core::observe;
@@ -43,11 +46,13 @@ const PROFILE_FILE: &str = "radius_profile.csv";
 const TRAJECTORY_FILE: &str = "trajectory.gsd";
 
 /// Every file a run writes, without `.part` (each may also exist with it), lock file aside.
-const RUN_FILES: [&str; 10] = [
+const RUN_FILES: [&str; 12] = [
     CONFIG_FILE,
     SUMMARY_FILE,
     TIMESERIES_FILE,
     CHAINS_FILE,
+    TRACKS_FILE,
+    LINEAGE_FILE,
     PROFILE_FILE,
     TRAJECTORY_FILE,
     CHECKPOINT_FILE,
@@ -232,6 +237,8 @@ pub struct RunWriter {
     timeseries: CsvStream,
     chains: CsvStream,
     profile: Option<CsvStream>,
+    tracks: CsvStream,
+    lineage: CsvStream,
     gsd: Option<GsdWriter>,
     membrane: Option<MembraneFrames>,
     samples: Vec<Sample>,
@@ -290,6 +297,8 @@ impl RunWriter {
         write_config(dir, resolved_config)?;
         let timeseries = CsvStream::create(dir, TIMESERIES_FILE, &TimeseriesRow::columns())?;
         let chains = CsvStream::create(dir, CHAINS_FILE, &["t_s", "length", "count"])?;
+        let tracks = CsvStream::create(dir, TRACKS_FILE, &TrackRow::columns())?;
+        let lineage = CsvStream::create(dir, LINEAGE_FILE, &LineageRow::columns())?;
         let profile = if deformable {
             Some(CsvStream::create(
                 dir,
@@ -320,6 +329,8 @@ impl RunWriter {
             timeseries,
             chains,
             profile,
+            tracks,
+            lineage,
             gsd,
             membrane,
             samples: Vec::new(),
@@ -348,6 +359,8 @@ impl RunWriter {
         };
         let timeseries = stream(TIMESERIES_FILE)?;
         let chains = stream(CHAINS_FILE)?;
+        let tracks = stream(TRACKS_FILE)?;
+        let lineage = stream(LINEAGE_FILE)?;
         let profile = match offset(PROFILE_FILE) {
             Some(o) => Some(CsvStream::resume(dir, PROFILE_FILE, o)?),
             None => None,
@@ -373,6 +386,8 @@ impl RunWriter {
             timeseries,
             chains,
             profile,
+            tracks,
+            lineage,
             gsd,
             membrane,
             samples: state.samples,
@@ -387,7 +402,14 @@ impl RunWriter {
         if summary.exists() {
             fs::remove_file(&summary).map_err(|e| write_error(&summary, e))?;
         }
-        for name in [TIMESERIES_FILE, CHAINS_FILE, PROFILE_FILE, TRAJECTORY_FILE] {
+        for name in [
+            TIMESERIES_FILE,
+            CHAINS_FILE,
+            PROFILE_FILE,
+            TRACKS_FILE,
+            LINEAGE_FILE,
+            TRAJECTORY_FILE,
+        ] {
             let p = dir.join(name);
             if p.exists() {
                 fs::rename(&p, part(dir, name)).map_err(|e| write_error(&p, e))?;
@@ -404,6 +426,8 @@ impl RunWriter {
             Some(&mut self.timeseries),
             Some(&mut self.chains),
             self.profile.as_mut(),
+            Some(&mut self.tracks),
+            Some(&mut self.lineage),
         ]
         .into_iter()
         .flatten()
@@ -425,6 +449,13 @@ impl RunWriter {
             gsd: self.gsd.as_ref().map(GsdWriter::state),
             membrane: self.membrane.as_ref().map(MembraneFrames::state),
         })
+    }
+
+    /// Flushes `tracks.csv.part` and returns its path (to read the tracks back before the run
+    /// ends, for the summary).
+    pub fn flush_tracks(&mut self) -> io::Result<PathBuf> {
+        self.tracks.flush(false)?;
+        Ok(self.tracks.path.clone())
     }
 
     /// The run directory.
@@ -472,8 +503,17 @@ impl RunWriter {
         Ok(())
     }
 
-    /// Writes a trajectory frame.
-    pub fn frame(&mut self, sim: &Simulation) -> io::Result<()> {
+    /// Writes a trajectory frame, the tracks' rows of this frame (`tracks.csv`, written with or
+    /// without a trajectory file) and the identity changes since the last frame
+    /// (`lineage.csv`), draining them from `sim`.
+    pub fn frame(&mut self, sim: &mut Simulation) -> io::Result<()> {
+        let t = units::time_to_s(sim.time);
+        for e in sim.mito.drain_events() {
+            self.lineage.serialize(LineageRow::of(t, &e))?;
+        }
+        for row in TrackRow::of(sim) {
+            self.tracks.serialize(row)?;
+        }
         if let Some(gsd) = &mut self.gsd {
             let frame = TrajectoryBuffers::of(sim);
             gsd.write_frame(&frame.view(sim.step))

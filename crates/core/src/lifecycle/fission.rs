@@ -35,7 +35,7 @@
 //! [`Purpose::Fission`]: crate::rng::Purpose::Fission
 
 use crate::rng::Stream;
-use crate::state::{Chain, Mitochondria};
+use crate::state::{Chain, LineageEvent, LineageKind, Mitochondria};
 
 /// One fission pass. `p_split = k_fission·Δt` is the probability per mitochondrion per step (see
 /// the module docs for the rule, the order of the draws and the order of the resulting chains).
@@ -61,6 +61,11 @@ pub fn step(m: &mut Mitochondria, p_split: f64, rng: &mut Stream) -> usize {
         let direction = m.chains[ci].direction;
         let front_id = m.new_chain_id();
         let rear_id = m.new_chain_id();
+        m.events.push(LineageEvent {
+            kind: LineageKind::Fission,
+            parents: vec![m.chains[ci].id],
+            children: vec![front_id, rear_id],
+        });
         m.chains[ci].id = front_id;
         m.chains.push(Chain {
             id: rear_id,

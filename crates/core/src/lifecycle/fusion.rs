@@ -61,7 +61,7 @@
 
 use crate::model::Lifecycle;
 use crate::rng::Stream;
-use crate::state::{Chain, Direction, Mitochondria};
+use crate::state::{Chain, Direction, LineageEvent, LineageKind, Mitochondria};
 use glam::DVec3;
 
 /// What one fusion pass did.
@@ -259,8 +259,14 @@ pub fn step(
             owner[bead as usize] = keep;
         }
         debug_assert!(slots[gone].is_none());
+        let id = m.new_chain_id();
+        m.events.push(LineageEvent {
+            kind: LineageKind::Fusion,
+            parents: vec![ca.id, cb.id],
+            children: vec![id],
+        });
         slots[keep] = Some(Chain {
-            id: m.new_chain_id(),
+            id,
             direction,
             beads,
         });
@@ -314,6 +320,42 @@ mod tests {
         (0..n)
             .map(|i| start + dir * (2.0 * R_M * i as f64))
             .collect()
+    }
+
+    /// A scripted fission then fusion: the lineage records parent and child ids of each, and
+    /// the children are the chains present after.
+    #[test]
+    fn lineage_follows_a_scripted_fission_and_fusion() {
+        use crate::state::{LineageEvent, LineageKind};
+        let mut m = Mitochondria::new();
+        m.add_chain(
+            &chain_at(DVec3::new(-0.5, 0.0, 0.0), DVec3::X, 2),
+            Direction::Anterograde,
+        );
+        let parent = m.chains[0].id;
+        let mut frng = crate::rng::Stream::new(3, crate::rng::Purpose::Fission);
+        assert_eq!(crate::lifecycle::fission::step(&mut m, 1.0, &mut frng), 1);
+        let (front, rear) = (m.chains[0].id, m.chains[1].id);
+        assert_eq!(
+            m.drain_events(),
+            [LineageEvent {
+                kind: LineageKind::Fission,
+                parents: vec![parent],
+                children: vec![front, rear],
+            }]
+        );
+        assert!(m.events.is_empty(), "drained");
+        // The two halves are aligned and touching: they fuse back, under a new id.
+        let out = step(&mut m, &certain(), R_M, DT, &mut rng());
+        assert_eq!(out.events, 1);
+        let events = m.drain_events();
+        assert_eq!(events.len(), 1);
+        assert_eq!(events[0].kind, LineageKind::Fusion);
+        let mut parents = events[0].parents.clone();
+        parents.sort_unstable();
+        assert_eq!(parents, [front, rear]);
+        assert_eq!(events[0].children, [m.chains[0].id]);
+        assert_eq!(m.chains.len(), 1);
     }
 
     #[test]

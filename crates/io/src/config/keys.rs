@@ -232,6 +232,16 @@ config_keys! {
         cleared_entrance: bool = false, "", Any;
     }
 
+    /// Tracks of the mitochondria (tracks.csv, lineage.csv) and the kymograph metrics
+    /// (docs/traffic.md "Kymographs and tracks"); output only, no effect on the dynamics.
+    [tracks] pub struct TracksConfig {
+        /// A mitochondrion whose |v_x| is at or below this speed [µm/s] is paused, above it
+        /// moving: KymoAnalyzer's pause rule (Neumann et al. 2017, Traffic 18:71; a segment is
+        /// a pause when |Δx/Δt| ≤ 0.2/F µm/s, F = 10 s⁻¹ / frame rate) at the trajectory's
+        /// 10 frames per second. docs/traffic.md.
+        pause_speed_um_per_s: f64 = 0.2, "µm/s", Positive;
+    }
+
     /// Membrane mechanics (paper Module 3; only a deformable axon uses them, except the WCA energy,
     /// which always confines the beads).
     [membrane] pub struct MembraneConfig {

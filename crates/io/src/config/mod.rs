@@ -34,7 +34,7 @@ mod tests;
 
 pub use keys::{
     AxonConfig, Config, ExitKey, LifecycleConfig, MembraneConfig, MitochondriaConfig,
-    ProtocolConfig, RunConfig, StopGenerationKey, SCHEMA, SECTIONS,
+    ProtocolConfig, RunConfig, StopGenerationKey, TracksConfig, SCHEMA, SECTIONS,
 };
 pub use parse::{apply_override, parse_toml, set_value};
 pub use render::{commented_default_toml, resolved_toml};

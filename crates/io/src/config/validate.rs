@@ -306,6 +306,7 @@ impl Config {
             checkpoint_interval: units::time_from_s(r.checkpoint_interval_s),
             checkpoint_min_wall_s: r.checkpoint_min_wall_s,
             membrane_interval: 1,
+            pause_speed_um_per_s: self.tracks.pause_speed_um_per_s,
         };
         let mut model = Model {
             seed: self.seed,
