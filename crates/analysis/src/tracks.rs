@@ -262,7 +262,10 @@ mod tests {
         assert!(close(m.pauses_s[0], 0.6));
         assert!(close(m.moving_s, 0.5));
         // the creep still moves the track
-        assert!(close(m.total_displacement_um, 0.3 * 0.6 + 0.6 * 0.15 + 0.2 * 0.6));
+        assert!(close(
+            m.total_displacement_um,
+            0.3 * 0.6 + 0.6 * 0.15 + 0.2 * 0.6
+        ));
     }
 
     /// The summary over two tracks: time-weighted moving fraction, means over runs and pauses.

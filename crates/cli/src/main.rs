@@ -8,6 +8,7 @@ mod atlas;
 mod bench;
 mod collect;
 mod forces;
+mod kymograph;
 mod leaks;
 mod movies;
 mod plot;
@@ -52,6 +53,10 @@ enum Command {
     },
     /// Pictures of a run: PNG snapshots and a GIF or MP4 movie (default: RUN_DIR/render/movie.gif).
     Render(render::RenderArgs),
+    /// Kymograph of a run (x along the axon against time running down, anterograde green,
+    /// retrograde plum; for a deformable axon the dilation beside it), default
+    /// RUN_DIR/kymograph.png; --metrics adds the distributions of its runs and pauses.
+    Kymograph(kymograph::KymographArgs),
     /// Redraw the paper's figures (PNG + SVG) from the saved data of a sweep directory, or of a
     /// directory of sweep directories, into DIR/figures/: every figure whose axes match.
     Plot {
@@ -105,6 +110,7 @@ fn main() -> ExitCode {
             Err(e) => Err(e),
         },
         Command::Render(args) => render::render(args),
+        Command::Kymograph(args) => kymograph::kymograph(args),
         Command::Plot { dir, figure } => plot::plot(&dir, figure.as_deref()),
         Command::Reproduce(args) => reproduce::reproduce(args),
         Command::Bench(args) => bench::bench(&args),

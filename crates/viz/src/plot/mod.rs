@@ -19,6 +19,7 @@ pub mod chart;
 pub mod data;
 pub mod figures;
 pub mod fit;
+pub mod kymograph;
 pub mod membrane;
 pub mod style;
 

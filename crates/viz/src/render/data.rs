@@ -30,6 +30,9 @@ pub struct BeadFrame {
     pub diameter: Vec<f32>,
     /// Bonded particle index pairs (each `< positions.len()`).
     pub bonds: Vec<[u32; 2]>,
+    /// `log/particles/chain_id` of each bead (the low 32 bits of its mitochondrion's id);
+    /// empty if the file has none.
+    pub chain_id: Vec<u32>,
 }
 
 /// A GSD trajectory opened for frame-by-frame reading.
@@ -183,6 +186,10 @@ impl Trajectory {
                 .collect(),
             None => Vec::new(),
         };
+        let chain_id = match self.chunk(f, "log/particles/chain_id") {
+            Some(c) if c.n as usize == n => u32s(self.read(c, GsdType::U32, 1)?),
+            _ => Vec::new(),
+        };
         Ok(BeadFrame {
             step,
             time_s: step as f64 * dt_s,
@@ -190,6 +197,7 @@ impl Trajectory {
             typeid,
             diameter,
             bonds,
+            chain_id,
         })
     }
 }
