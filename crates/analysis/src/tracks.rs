@@ -29,7 +29,7 @@ pub struct Point {
 /// A run: consecutive moving intervals of one direction.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Run {
-    /// |x at its end − x at its start| [µm].
+    /// |x at its end − x at its start| (µm).
     pub length_um: f64,
     pub duration_s: f64,
     /// +1 towards +x (anterograde), −1 towards −x.
@@ -37,7 +37,7 @@ pub struct Run {
 }
 
 impl Run {
-    /// Length over duration [µm/s].
+    /// Length over duration (µm/s).
     pub fn speed_um_per_s(&self) -> f64 {
         self.length_um / self.duration_s
     }
@@ -46,16 +46,16 @@ impl Run {
 /// The metrics of one track.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TrackMetrics {
-    /// x at the last row − x at the first [µm].
+    /// x at the last row − x at the first (µm).
     pub net_displacement_um: f64,
-    /// Σ |Δx| over the intervals [µm].
+    /// Σ |Δx| over the intervals (µm).
     pub total_displacement_um: f64,
-    /// Time from the first row to the last [s].
+    /// Time from the first row to the last (s).
     pub duration_s: f64,
-    /// Time in moving intervals [s].
+    /// Time in moving intervals (s).
     pub moving_s: f64,
     pub runs: Vec<Run>,
-    /// Durations of the pauses [s].
+    /// Durations of the pauses (s).
     pub pauses_s: Vec<f64>,
     pub reversals: usize,
 }

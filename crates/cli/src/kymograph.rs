@@ -15,13 +15,13 @@ pub struct KymographArgs {
     /// Output file, .png or .svg (default RUN_DIR/kymograph.png).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Start of the time window [s] (default: the first frame).
+    /// Start of the time window (s) (default: the first frame).
     #[arg(long, value_name = "T_S")]
     pub from: Option<f64>,
-    /// End of the time window [s] (default: the last frame).
+    /// End of the time window (s) (default: the last frame).
     #[arg(long, value_name = "T_S")]
     pub to: Option<f64>,
-    /// Draw a density image with x bins of this width [µm] (time bins: the window / 300).
+    /// Draw a density image with x bins of this width (µm) (time bins: the window / 300).
     #[arg(long, value_name = "X_UM")]
     pub bin_um: Option<f64>,
     /// lines (one per mitochondrion), density, or auto (lines up to 400 mitochondria in the

@@ -318,7 +318,7 @@ pub struct RunSpec {
     /// the membrane forces and the bead–node WCA reaction averaged over the k steps
     /// (`crate::sim` "membrane clock"); 1 moves them every step.
     pub membrane_interval: u64,
-    /// `tracks.csv`: a mitochondrion with |v_x| at or below this speed [µm/s] is paused
+    /// `tracks.csv`: a mitochondrion with |v_x| at or below this speed (µm/s) is paused
     /// (output only: no effect on the dynamics).
     pub pause_speed_um_per_s: f64,
 }
