@@ -387,6 +387,15 @@ mod tests {
         assert!(m.chains[0].id > 1 && m.chains[1].id > 1 && m.chains[0].id != m.chains[1].id);
         assert_eq!(m.bonds.len(), 3);
         assert_eq!(m.triples.len(), 0);
+        // The split is in the lineage (the shortened chain, keeping its id, is not).
+        assert_eq!(
+            m.drain_events(),
+            [LineageEvent {
+                kind: LineageKind::ExitSplit,
+                parents: vec![0],
+                children: vec![m.chains[0].id, m.chains[1].id],
+            }]
+        );
     }
 
     #[test]
