@@ -479,6 +479,8 @@ impl Kymograph {
         if let Some(d) = &self.density {
             draw_density(root, &l, d)?;
         } else {
+            // thinner strokes once lines crowd (beyond 100 mitochondria)
+            let stroke = if self.lines.len() > 100 { 1 } else { 2 };
             for line in &self.lines {
                 let c = if line.anterograde {
                     ANTEROGRADE
@@ -496,7 +498,7 @@ impl Kymograph {
                 if pts.len() == 1 {
                     root.draw(&Circle::new(pts[0], 1, c.filled())).map_err(pe)?;
                 } else {
-                    root.draw(&PathElement::new(pts, c.stroke_width(2)))
+                    root.draw(&PathElement::new(pts, c.stroke_width(stroke)))
                         .map_err(pe)?;
                 }
             }
