@@ -20,6 +20,7 @@ pub mod protocol;
 pub mod rng;
 pub mod sim;
 pub mod state;
+pub mod traffic;
 pub mod units;
 
 pub use glam::DVec3;

@@ -216,6 +216,10 @@ pub struct Protocol {
     /// The cleared-entrance rule: a chain whose place is occupied (a bead within 2 r_m of one of
     /// its beads) waits until it is clear ([`crate::protocol::Injector`]). Off by default.
     pub cleared_entrance: bool,
+    /// Burst (the paper) or steady traffic.
+    pub mode: ProtocolMode,
+    /// Steady traffic's rates, warm-up and statistics (unused in burst mode).
+    pub steady: SteadySpec,
 }
 
 impl Protocol {
@@ -229,6 +233,8 @@ impl Protocol {
             injection_interval_per_bead: PAPER_INJECTION_INTERVAL,
             injection_disc_radius: Self::default_injection_disc_radius(force, axon),
             cleared_entrance: false,
+            mode: ProtocolMode::Burst,
+            steady: SteadySpec::paper(),
         }
     }
 
@@ -333,6 +339,51 @@ impl RunSpec {
             checkpoint_interval: 5.0,
             checkpoint_min_wall_s: 10.0,
             membrane_interval: 1,
+        }
+    }
+}
+
+/// How mitochondria enter the axon (`protocol.mode`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ProtocolMode {
+    /// Pairs on a schedule until the stop rule (default; the paper): [`crate::protocol::Injector`].
+    Burst,
+    /// Independent Poisson entries at each end for the whole run ([`crate::traffic`]).
+    Steady,
+}
+
+/// Steady traffic (`protocol.mode = "steady"`, [`crate::traffic`]), reduced units.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SteadySpec {
+    /// Entry rate of anterograde mitochondria at x = 0 (per unit time).
+    pub rate_antero: f64,
+    /// Entry rate of retrograde mitochondria at x = L.
+    pub rate_retro: f64,
+    /// Time left out of the statistics at the start.
+    pub warmup: f64,
+    /// Bin width of the density profile.
+    pub density_bin: f64,
+    /// A bead is slow when |v_x| < this × v0 (v0 the mean of v_a and v_r).
+    pub jam_speed_fraction: f64,
+    /// Slow beads closer than this × 2 r_m are connected.
+    pub jam_contact_factor: f64,
+    /// A jam holds beads of at least this many mitochondria.
+    pub jam_min_mitochondria: usize,
+    /// A jam lasts at least this long.
+    pub jam_min_duration: f64,
+}
+
+impl SteadySpec {
+    pub fn paper() -> Self {
+        Self {
+            rate_antero: 1.0,
+            rate_retro: 1.0,
+            warmup: 5.0,
+            density_bin: 0.2,
+            jam_speed_fraction: 0.1,
+            jam_contact_factor: 1.1,
+            jam_min_mitochondria: 2,
+            jam_min_duration: 0.5,
         }
     }
 }

@@ -221,20 +221,7 @@ impl Injector {
         rng: &mut Stream,
     ) -> Vec<DVec3> {
         let (u1, u2) = (rng.uniform(), rng.uniform());
-        let r = protocol.injection_disc_radius * u1.sqrt();
-        let phi = std::f64::consts::TAU * u2;
-        let (y, z) = (r * phi.cos(), r * phi.sin());
-        let n = protocol.beads_per_mitochondrion;
-        let (x0, step) = match direction {
-            Direction::Anterograde => (0.0, 2.0 * force.r_m),
-            Direction::Retrograde => (axon.length, -2.0 * force.r_m),
-        };
-        // Beads listed front first so that the chain order follows the motion (the rear bead,
-        // at the end, is the one that entered first).
-        (0..n)
-            .rev()
-            .map(|k| DVec3::new(x0 + step * k as f64, y, z))
-            .collect()
+        chain_from_draws(direction, u1, u2, protocol, force, axon)
     }
 
     fn add(&mut self, positions: &[DVec3], direction: Direction, m: &mut Mitochondria) {
@@ -242,6 +229,37 @@ impl Injector {
         self.generated_mitochondria += 1;
         self.generated_beads += positions.len();
     }
+}
+
+/// The positions of a new chain (front first) from the draws u1, u2: its rear bead at its
+/// entrance (x = 0 anterograde, x = L retrograde), (y, z) = r·(cos 2πu2, sin 2πu2) with
+/// r = R_inj·√u1.
+pub fn chain_at(direction: Direction, u1: f64, u2: f64, model: &Model) -> Vec<DVec3> {
+    chain_from_draws(direction, u1, u2, &model.protocol, &model.force, &model.axon)
+}
+
+fn chain_from_draws(
+    direction: Direction,
+    u1: f64,
+    u2: f64,
+    protocol: &Protocol,
+    force: &ForceParams,
+    axon: &AxonSpec,
+) -> Vec<DVec3> {
+    let r = protocol.injection_disc_radius * u1.sqrt();
+    let phi = std::f64::consts::TAU * u2;
+    let (y, z) = (r * phi.cos(), r * phi.sin());
+    let n = protocol.beads_per_mitochondrion;
+    let (x0, step) = match direction {
+        Direction::Anterograde => (0.0, 2.0 * force.r_m),
+        Direction::Retrograde => (axon.length, -2.0 * force.r_m),
+    };
+    // Beads listed front first so that the chain order follows the motion (the rear bead,
+    // at the end, is the one that entered first).
+    (0..n)
+        .rev()
+        .map(|k| DVec3::new(x0 + step * k as f64, y, z))
+        .collect()
 }
 
 /// Whether a new chain's place is clear: no bead of `present` closer than 2 r_m (the steric

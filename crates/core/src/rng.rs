@@ -20,6 +20,10 @@ pub enum Purpose {
     Fission = 2,
     /// Fusion: which candidate pairs fuse, the order they are tried in, the direction of mixed pairs.
     Fusion = 3,
+    /// Steady traffic: arrival times and (y, z) of the anterograde entries at x = 0.
+    EntryAnterograde = 4,
+    /// Steady traffic: arrival times and (y, z) of the retrograde entries at x = L.
+    EntryRetrograde = 5,
 }
 
 /// SplitMix64 step: a bijective 64-bit mixer (Steele, Lea & Flood 2014).
@@ -101,6 +105,15 @@ impl Stream {
                 return (m >> 64) as usize;
             }
         }
+    }
+
+    /// Exponential with the given rate (inversion of 1 − U, U in [0, 1): finite, > 0 unless U = 0
+    /// gives 0). A zero rate gives infinity.
+    pub fn exponential(&mut self, rate: f64) -> f64 {
+        if rate <= 0.0 {
+            return f64::INFINITY;
+        }
+        -(1.0 - self.uniform()).ln() / rate
     }
 
     /// Bernoulli trial with probability p.

@@ -27,6 +27,7 @@ use crate::observe;
 use crate::protocol::{mark_exits, Exits, Injector};
 use crate::rng::{Purpose, Stream};
 use crate::state::Mitochondria;
+use crate::traffic::Traffic;
 use glam::DVec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -427,6 +428,8 @@ pub struct Simulation {
     pub clock: Option<MembraneClock>,
     pub lists: VerletLists,
     pub injector: Injector,
+    /// Steady traffic (`protocol.mode = "steady"`): the entrances and the statistics.
+    pub traffic: Option<Box<Traffic>>,
     pub counters: Counters,
     pub step: u64,
     pub time: f64,
@@ -466,6 +469,7 @@ impl Simulation {
             membrane,
             lists: VerletLists::new(DEFAULT_SKIN, DEFAULT_NODE_SKIN),
             injector,
+            traffic: Traffic::of(&model).map(Box::new),
             counters: Counters::default(),
             step: 0,
             time: 0.0,
@@ -506,6 +510,12 @@ impl Simulation {
 
     fn inject(&mut self) {
         let before = self.mito.n_beads();
+        if let Some(traffic) = self.traffic.as_deref_mut() {
+            if traffic.enter_due(self.time, &self.model, &mut self.mito) > 0 {
+                self.added_beads(before);
+            }
+            return;
+        }
         let n = self.injector.inject_due(
             self.time,
             &self.model,
@@ -541,9 +551,10 @@ impl Simulation {
         self.lists.append_beads(self.mito.n_beads() - before);
     }
 
-    /// True when generation has ended and every generated bead has left.
+    /// True when generation has ended and every generated bead has left (never in steady
+    /// traffic, whose entries go on to t_max).
     pub fn emptied(&self) -> bool {
-        self.injector.done && self.mito.n_beads() == 0
+        self.traffic.is_none() && self.injector.done && self.mito.n_beads() == 0
     }
 
     fn free_velocity(&self, i: usize) -> DVec3 {
@@ -652,15 +663,26 @@ impl Simulation {
     /// state is the one the failing sub-step was evaluated at.
     pub fn step(&mut self) -> Result<(), SimError> {
         let dt = self.model.run.dt;
+        let length = self.model.axon.length;
+        if let Some(traffic) = self.traffic.as_deref_mut() {
+            traffic.before_move(&self.mito.pos, length);
+        }
         self.compute_forces();
         if let Err(runaway) = self.integrate(dt, true) {
             self.retry_in_substeps(dt, runaway)?;
         }
         self.step += 1;
         self.time = self.step as f64 * dt;
+        if let Some(traffic) = self.traffic.as_deref_mut() {
+            traffic.after_move(&self.mito.pos, &self.mito.direction, length);
+        }
         self.lifecycle(dt);
         self.remove_exits();
         self.inject();
+        if let Some(traffic) = self.traffic.as_deref_mut() {
+            let (m, v, e) = (&self.mito, &self.velocity, &self.counters.exits);
+            traffic.after_step(self.step, self.time, &self.model, m, v, e);
+        }
         Ok(())
     }
 
