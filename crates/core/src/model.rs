@@ -361,7 +361,7 @@ pub struct SteadySpec {
     pub rate_retro: f64,
     /// Time left out of the statistics at the start.
     pub warmup: f64,
-    /// Bin width of the density profile.
+    /// Bin width of the density profile (0.4 = 0.2 µm).
     pub density_bin: f64,
     /// A bead is slow when |v_x| < this × v0 (v0 the mean of v_a and v_r).
     pub jam_speed_fraction: f64,
@@ -379,7 +379,7 @@ impl SteadySpec {
             rate_antero: 1.0,
             rate_retro: 1.0,
             warmup: 5.0,
-            density_bin: 0.2,
+            density_bin: 0.4,
             jam_speed_fraction: 0.1,
             jam_contact_factor: 1.1,
             jam_min_mitochondria: 2,

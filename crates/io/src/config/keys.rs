@@ -3,7 +3,9 @@
 //! `name: type = default, "unit", range;` (see [`config_keys!`](super::schema)); the unit is the
 //! one written after a number in messages and the range is a [`Range`](super::Range).
 
-use axonjam_core::model::{ExitRule, InitialState, LeakPolicy, MembraneContact, StopGeneration};
+use axonjam_core::model::{
+    ExitRule, InitialState, LeakPolicy, MembraneContact, ProtocolMode, StopGeneration,
+};
 
 #[allow(clippy::enum_glob_use)]
 use super::schema::Range::*;
@@ -25,6 +27,16 @@ choice_key! {
         Empty = "empty" => InitialState::Empty,
         /// `"filled"`: every mitochondrion placed without overlap at t = 0.
         Filled = "filled" => InitialState::Filled,
+    }
+}
+
+choice_key! {
+    /// `protocol.mode`.
+    pub enum ModeKey -> ProtocolMode {
+        /// `"burst"`: pairs injected on a schedule until the stop rule (the paper).
+        Burst = "burst" => ProtocolMode::Burst,
+        /// `"steady"`: Poisson entries at both ends for the whole run.
+        Steady = "steady" => ProtocolMode::Steady,
     }
 }
 
@@ -230,6 +242,39 @@ config_keys! {
         /// one went in); false = inject on time, overlapping or not (the paper). docs/design.md
         /// "Protocol" (not in the paper).
         cleared_entrance: bool = false, "", Any;
+        /// How mitochondria enter: "burst" = pairs on the injection schedule until the stop rule
+        /// (the paper); "steady" = each end an independent Poisson process of its own rate for
+        /// the whole run, an arrival refused when its place is blocked (the rule of
+        /// protocol.cleared_entrance), statistics after protocol.warmup_s (docs/traffic.md
+        /// "Steady traffic"). The keys from protocol.anterograde_rate_per_s on are for "steady"
+        /// only and must keep their defaults in "burst"; "steady" refuses
+        /// protocol.stop_generation = "present", protocol.cleared_entrance = true and the
+        /// injection interval keys. Not in the paper.
+        mode: ModeKey = ModeKey::Burst, "", Any;
+        /// Steady traffic: entry rate of anterograde mitochondria at x = 0 [1/s], at most
+        /// 1/run.dt_s. Not in the paper.
+        anterograde_rate_per_s: f64 = 1.0, "1/s", NonNegative;
+        /// Steady traffic: entry rate of retrograde mitochondria at x = L [1/s], at most
+        /// 1/run.dt_s. Not in the paper.
+        retrograde_rate_per_s: f64 = 1.0, "1/s", NonNegative;
+        /// Steady traffic: time at the start left out of the statistics [s], below run.t_max_s.
+        /// Not in the paper.
+        warmup_s: f64 = 5.0, "s", NonNegative;
+        /// Steady traffic: bin width of density_profile.csv along x [µm]. Not in the paper.
+        density_bin_um: f64 = 0.2, "µm", Positive;
+        /// Steady traffic: a bead is slow when |v_x| is below this fraction of v0 (the mean of
+        /// the two propulsion speeds), in (0, 1]; jams are clusters of slow beads. Not in the
+        /// paper.
+        jam_speed_fraction: f64 = 0.1, "(a fraction of v0)", OpenClosed(0.0, 1.0);
+        /// Steady traffic: two slow beads belong to one cluster when their centres are within
+        /// this many times 2 r_m (1.1: the fusion distance). Not in the paper.
+        jam_contact_factor: f64 = 1.1, "(times 2 r_m)", Positive;
+        /// Steady traffic: a jam's cluster holds beads of at least this many mitochondria. Not
+        /// in the paper.
+        jam_min_mitochondria: usize = 2, "", AtLeast(1);
+        /// Steady traffic: a jam lasts at least this long [s] (its lifetime counts samples of
+        /// run.sample_interval_s). Not in the paper.
+        jam_min_duration_s: f64 = 0.5, "s", NonNegative;
     }
 
     /// Membrane mechanics (paper Module 3; only a deformable axon uses them, except the WCA energy,

@@ -3,6 +3,7 @@
 
 use axonjam_core::model::{
     AxonSpec, ForceParams, InitialState, Lifecycle, MembraneContact, Model, Protocol, RunSpec,
+    SteadySpec,
     PAPER_COLUMN_SPACING, PAPER_INJECTION_INTERVAL, PAPER_NODE_SPACING,
 };
 use axonjam_core::protocol::fill_slots;
@@ -10,6 +11,7 @@ use axonjam_core::units;
 
 use super::fmt::{fmt_float, fmt_sig};
 use super::schema::bad_float;
+use super::keys::{ModeKey, StopGenerationKey};
 use super::{err, Config, ConfigError};
 
 /// `x` rounded to three significant digits, in shortest form (`510`, `15.3`, `3.06e-5`).
@@ -92,11 +94,90 @@ impl Config {
     /// intervals per step).
     pub fn to_model(&self) -> Result<Model, ConfigError> {
         self.check_ranges()?;
+        self.check_mode()?;
         let mesh = self.mesh_counts()?;
         self.check_geometry(&mesh)?;
         let model = self.reduced(&mesh);
         self.check_against_model(&model, &mesh)?;
         Ok(model)
+    }
+
+    /// The keys of one protocol.mode against the other: steady-only keys keep their defaults in
+    /// burst mode; steady mode refuses the burst rules that do not apply to it; the warm-up
+    /// ends before run.t_max_s and the rates stay at most one arrival per step.
+    fn check_mode(&self) -> Result<(), ConfigError> {
+        let p = &self.protocol;
+        let d = super::ProtocolConfig::default();
+        match p.mode {
+            ModeKey::Burst => {
+                let floats = [
+                    ("anterograde_rate_per_s", p.anterograde_rate_per_s, d.anterograde_rate_per_s),
+                    ("retrograde_rate_per_s", p.retrograde_rate_per_s, d.retrograde_rate_per_s),
+                    ("warmup_s", p.warmup_s, d.warmup_s),
+                    ("density_bin_um", p.density_bin_um, d.density_bin_um),
+                    ("jam_speed_fraction", p.jam_speed_fraction, d.jam_speed_fraction),
+                    ("jam_contact_factor", p.jam_contact_factor, d.jam_contact_factor),
+                    ("jam_min_duration_s", p.jam_min_duration_s, d.jam_min_duration_s),
+                ];
+                let mut changed = floats
+                    .iter()
+                    .find(|(_, v, def)| v != def)
+                    .map(|(k, v, _)| (*k, fmt_float(*v)));
+                if changed.is_none() && p.jam_min_mitochondria != d.jam_min_mitochondria {
+                    changed = Some(("jam_min_mitochondria", p.jam_min_mitochondria.to_string()));
+                }
+                if let Some((key, value)) = changed {
+                    return err(format!(
+                        "protocol.{key} = {value}: only steady traffic uses it; set \
+                        protocol.mode = \"steady\" or leave it at its default (protocol.mode \
+                        is \"burst\")"
+                    ));
+                }
+            }
+            ModeKey::Steady => {
+                let burst_only = |key: &str, value: String| {
+                    err(format!(
+                        "{key} = {value}: burst mode only; protocol.mode = \"steady\" refuses a \
+                        blocked entry at once and never stops entries (remove it or set \
+                        protocol.mode = \"burst\")"
+                    ))
+                };
+                if p.cleared_entrance {
+                    return burst_only("protocol.cleared_entrance", "true".into());
+                }
+                if p.stop_generation == StopGenerationKey::Present {
+                    return burst_only("protocol.stop_generation", "\"present\"".into());
+                }
+                if let Some(s) = p.injection_interval_s_per_bead {
+                    return burst_only("protocol.injection_interval_s_per_bead", fmt_float(s));
+                }
+                if let Some(k) = p.injection_interval_steps_per_bead {
+                    return burst_only("protocol.injection_interval_steps_per_bead", k.to_string());
+                }
+                if p.warmup_s >= self.run.t_max_s {
+                    return err(format!(
+                        "protocol.warmup_s = {}: must be below run.t_max_s = {} s (the \
+                         statistics are taken after the warm-up)",
+                        fmt_float(p.warmup_s),
+                        fmt_float(self.run.t_max_s)
+                    ));
+                }
+                for (key, rate) in [
+                    ("anterograde_rate_per_s", p.anterograde_rate_per_s),
+                    ("retrograde_rate_per_s", p.retrograde_rate_per_s),
+                ] {
+                    if rate * self.run.dt_s > 1.0 {
+                        return err(format!(
+                            "protocol.{key} = {}: at most 1/run.dt_s = {} per s (one arrival \
+                             per step; more are refused at the blocked entrance anyway)",
+                            fmt_float(rate),
+                            fmt_sig(1.0 / self.run.dt_s)
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The injection interval per bead in seconds: protocol.injection_interval_s_per_bead, or
@@ -288,6 +369,17 @@ impl Config {
                 None => Protocol::default_injection_disc_radius(&force, &axon),
             },
             cleared_entrance: p.cleared_entrance,
+            mode: p.mode.into(),
+            steady: SteadySpec {
+                rate_antero: units::rate_from_per_s(p.anterograde_rate_per_s),
+                rate_retro: units::rate_from_per_s(p.retrograde_rate_per_s),
+                warmup: units::time_from_s(p.warmup_s),
+                density_bin: units::length_from_um(p.density_bin_um),
+                jam_speed_fraction: p.jam_speed_fraction,
+                jam_contact_factor: p.jam_contact_factor,
+                jam_min_mitochondria: p.jam_min_mitochondria,
+                jam_min_duration: units::time_from_s(p.jam_min_duration_s),
+            },
         };
         let lifecycle = Lifecycle {
             fission_rate: units::rate_from_per_s(l.fission_rate_per_s),
