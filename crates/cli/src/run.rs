@@ -512,6 +512,16 @@ fn drive(
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
     let summary = summarize(writer.samples(), &sim, wall, writer.frames());
+    if sim.traffic.is_some() {
+        use axonjam_analysis::summary::{density_rows, jam_rows};
+        use axonjam_io::results::{write_csv, DensityRow, JamRow, DENSITY_PROFILE_FILE, JAMS_FILE};
+        let path = out.join(DENSITY_PROFILE_FILE);
+        write_csv(&path, &DensityRow::columns(), &density_rows(&sim))
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        let path = out.join(JAMS_FILE);
+        write_csv(&path, &JamRow::columns(), &jam_rows(&sim))
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
     writer.finish(&summary)?;
     Ok(Outcome {
         summary,

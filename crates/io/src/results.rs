@@ -3,7 +3,10 @@
 //!
 //! ```text
 //! run directory   timeseries.csv            TimeseriesRow, one per sample
-//!                 summary.json              Summary
+//!                 summary.json              Summary (steady traffic: its `steady` object,
+//!                                           SteadySummary)
+//!                 density_profile.csv       DensityRow, one per bin (steady traffic)
+//!                 jams.csv                  JamRow, one per jam (steady traffic)
 //! sweep directory conditions.csv            PointRow<RunConditions>, one per complete run
 //!                 conditions_summary.csv    PointRow<PointConditions>, one per point
 //!                 aggregate/pPPP.csv        EnsembleRow, one per sample time of the point
@@ -31,6 +34,10 @@ pub const CONFIG_FILE: &str = "config.toml";
 pub const TIMESERIES_FILE: &str = "timeseries.csv";
 /// `summary.json` of a run directory (written last: its presence marks a complete run).
 pub const SUMMARY_FILE: &str = "summary.json";
+/// `density_profile.csv` of a steady run's directory.
+pub const DENSITY_PROFILE_FILE: &str = "density_profile.csv";
+/// `jams.csv` of a steady run's directory.
+pub const JAMS_FILE: &str = "jams.csv";
 /// `conditions.csv` of a sweep directory.
 pub const CONDITIONS_FILE: &str = "conditions.csv";
 /// `conditions_summary.csv` of a sweep directory.
@@ -414,6 +421,116 @@ pub struct Summary {
     /// Cleared-entrance rule: the time waited, summed over the waiting chains, in seconds.
     #[serde(default)]
     pub injection_wait_s: f64,
+    /// Steady traffic (`protocol.mode = "steady"`) only: fluxes, densities and jams after the
+    /// warm-up.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub steady: Option<SteadySummary>,
+}
+
+/// The `steady` object of `summary.json` (docs/traffic.md "Steady traffic"): everything over
+/// the statistics window, from `statistics_from_s` to the end of the run. Counts are beads
+/// unless named mitochondria; rates are per second; densities beads per µm, time-averaged over
+/// the step ends of the window.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[serde(default)]
+pub struct SteadySummary {
+    pub statistics_from_s: f64,
+    pub statistics_s: f64,
+    /// Poisson arrivals at each end, the mitochondria that went in, and those refused at a
+    /// blocked entrance.
+    pub arrivals_antero: u64,
+    pub arrivals_retro: u64,
+    pub entered_antero: u64,
+    pub entered_retro: u64,
+    pub refused_antero: u64,
+    pub refused_retro: u64,
+    /// Beads entering at each end per second (anterograde at x = 0, retrograde at x = L).
+    pub inflow_antero_per_s: f64,
+    pub inflow_retro_per_s: f64,
+    /// Beads leaving through the far end per second (anterograde at x = L, retrograde at 0).
+    pub outflow_antero_per_s: f64,
+    pub outflow_retro_per_s: f64,
+    /// Beads leaving back through their own entrance per second.
+    pub backflow_antero_per_s: f64,
+    pub backflow_retro_per_s: f64,
+    /// Crossings of the middle cross-section x = L/2 per direction of the bead: forward (its
+    /// own way) and backward.
+    pub middle_antero_forward: u64,
+    pub middle_antero_backward: u64,
+    pub middle_retro_forward: u64,
+    pub middle_retro_backward: u64,
+    /// Net flux through x = L/2 in each bead's own direction (forward − backward) per second.
+    pub flux_middle_antero_per_s: f64,
+    pub flux_middle_retro_per_s: f64,
+    /// Mean density over the whole axon and over its central half (L/4 ≤ x < 3L/4).
+    pub density_antero_per_um: f64,
+    pub density_retro_per_um: f64,
+    pub central_density_antero_per_um: f64,
+    pub central_density_retro_per_um: f64,
+    /// Jams (jams.csv) per second of the window, their number, how many were still present at
+    /// the end (censored), their lifetimes, and the fraction of the window with a jam present.
+    pub jam_count: u64,
+    pub jams_censored: u64,
+    pub jam_rate_per_s: f64,
+    pub jam_mean_lifetime_s: Option<f64>,
+    pub jam_median_lifetime_s: Option<f64>,
+    pub jam_max_lifetime_s: Option<f64>,
+    pub jam_mean_beads: Option<f64>,
+    pub jam_time_fraction: f64,
+}
+
+/// One bin of `density_profile.csv`: its range along x, the time-averaged beads per µm in it
+/// (both directions, then each).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct DensityRow {
+    #[serde(serialize_with = "cell::shortest")]
+    pub x_start_um: f64,
+    #[serde(serialize_with = "cell::shortest")]
+    pub x_end_um: f64,
+    #[serde(serialize_with = "cell::fixed6")]
+    pub density_per_um: f64,
+    #[serde(serialize_with = "cell::fixed6")]
+    pub density_antero_per_um: f64,
+    #[serde(serialize_with = "cell::fixed6")]
+    pub density_retro_per_um: f64,
+}
+
+impl DensityRow {
+    pub fn columns() -> Vec<String> {
+        owned(field_names::<DensityRow>())
+    }
+}
+
+/// One jam of `jams.csv` (docs/traffic.md "Steady traffic"): a cluster of slow beads followed
+/// over the samples from `start_s` (first present) to `end_s` (first gone, or the end of the run
+/// when `censored` = 1); its length is the extent of its beads along x.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct JamRow {
+    pub id: u64,
+    #[serde(serialize_with = "cell::fixed6")]
+    pub start_s: f64,
+    #[serde(serialize_with = "cell::fixed6")]
+    pub end_s: f64,
+    #[serde(serialize_with = "cell::fixed6")]
+    pub lifetime_s: f64,
+    pub censored: u8,
+    pub samples: u64,
+    pub peak_beads: usize,
+    pub peak_mitochondria: usize,
+    #[serde(serialize_with = "cell::fixed6")]
+    pub mean_beads: f64,
+    #[serde(serialize_with = "cell::fixed6")]
+    pub mean_length_um: f64,
+    #[serde(serialize_with = "cell::fixed6")]
+    pub max_length_um: f64,
+    #[serde(serialize_with = "cell::fixed6")]
+    pub position_um: f64,
+}
+
+impl JamRow {
+    pub fn columns() -> Vec<String> {
+        owned(field_names::<JamRow>())
+    }
 }
 
 impl Summary {
@@ -577,6 +694,35 @@ pub struct RunConditions {
     /// Steps redone in sub-steps because they ran away at dt.
     #[serde(deserialize_with = "csv::invalid_option")]
     pub retried_steps: Option<u64>,
+    /// Steady traffic (summary.json `steady`; empty for a burst run): the net fluxes through
+    /// the middle, the inflows and far-end outflows, the densities of the central half, the
+    /// refused entries and the jams.
+    #[serde(with = "cell::opt_f64")]
+    pub flux_middle_antero_per_s: Option<f64>,
+    #[serde(with = "cell::opt_f64")]
+    pub flux_middle_retro_per_s: Option<f64>,
+    #[serde(with = "cell::opt_f64")]
+    pub inflow_antero_per_s: Option<f64>,
+    #[serde(with = "cell::opt_f64")]
+    pub inflow_retro_per_s: Option<f64>,
+    #[serde(with = "cell::opt_f64")]
+    pub outflow_antero_per_s: Option<f64>,
+    #[serde(with = "cell::opt_f64")]
+    pub outflow_retro_per_s: Option<f64>,
+    #[serde(with = "cell::opt_f64")]
+    pub central_density_antero_per_um: Option<f64>,
+    #[serde(with = "cell::opt_f64")]
+    pub central_density_retro_per_um: Option<f64>,
+    #[serde(deserialize_with = "csv::invalid_option")]
+    pub refused_antero: Option<u64>,
+    #[serde(deserialize_with = "csv::invalid_option")]
+    pub refused_retro: Option<u64>,
+    #[serde(deserialize_with = "csv::invalid_option")]
+    pub jam_count: Option<u64>,
+    #[serde(with = "cell::opt_f64")]
+    pub jam_mean_lifetime_s: Option<f64>,
+    #[serde(with = "cell::opt_f64")]
+    pub jam_time_fraction: Option<f64>,
     /// The only column that differs between two sweeps of the same plan.
     #[serde(with = "cell::opt_f64")]
     pub wall_s: Option<f64>,
@@ -656,10 +802,17 @@ pub mod stat {
     pub const T_PEAK_DILATION_S: Stat = stat!(t_peak_dilation_s);
     pub const DILATION_END: Stat = stat!(dilation_end);
     pub const MIN_MEAN_ABS_VX: Stat = stat!(min_mean_abs_vx);
+    /// Steady traffic: flux through the middle and density of the central half per direction,
+    /// and the fraction of time a jam is present (the fundamental diagram).
+    pub const FLUX_MIDDLE_ANTERO: Stat = stat!(flux_middle_antero_per_s);
+    pub const FLUX_MIDDLE_RETRO: Stat = stat!(flux_middle_retro_per_s);
+    pub const CENTRAL_DENSITY_ANTERO: Stat = stat!(central_density_antero_per_um);
+    pub const CENTRAL_DENSITY_RETRO: Stat = stat!(central_density_retro_per_um);
+    pub const JAM_TIME_FRACTION: Stat = stat!(jam_time_fraction);
 }
 
 /// The statistics of `conditions_summary.csv`, in file order.
-pub const SUMMARY_STATS: [Stat; 13] = [
+pub const SUMMARY_STATS: [Stat; 18] = [
     stat::MIN_NEMATIC_ORDER,
     stat::MIN_NEMATIC_ORDER_LOADED,
     stat::SHAPE_FACTOR_AT_MIN_NEMATIC,
@@ -673,6 +826,11 @@ pub const SUMMARY_STATS: [Stat; 13] = [
     stat::MIN_MEAN_ABS_VX,
     stat::T_PEAK_DILATION_S,
     stat::DILATION_END,
+    stat::FLUX_MIDDLE_ANTERO,
+    stat::FLUX_MIDDLE_RETRO,
+    stat::CENTRAL_DENSITY_ANTERO,
+    stat::CENTRAL_DENSITY_RETRO,
+    stat::JAM_TIME_FRACTION,
 ];
 
 /// The relief columns of `conditions_summary.csv`, after `point` and the axes.

@@ -22,7 +22,10 @@
 //! file.
 
 use crate::gsd::{GsdState, GsdWriter, TrajectoryFrame};
-use crate::results::{Summary, TimeseriesRow, CONFIG_FILE, SUMMARY_FILE, TIMESERIES_FILE};
+use crate::results::{
+    Summary, TimeseriesRow, CONFIG_FILE, DENSITY_PROFILE_FILE, JAMS_FILE, SUMMARY_FILE,
+    TIMESERIES_FILE,
+};
 use crate::sweep::FAILED_FILE;
 use crate::vtk::{MembraneFrames, MembraneFramesState};
 use axonjam_core::observe;
@@ -43,8 +46,10 @@ const PROFILE_FILE: &str = "radius_profile.csv";
 const TRAJECTORY_FILE: &str = "trajectory.gsd";
 
 /// Every file a run writes, without `.part` (each may also exist with it), lock file aside.
-const RUN_FILES: [&str; 10] = [
+const RUN_FILES: [&str; 12] = [
     CONFIG_FILE,
+    DENSITY_PROFILE_FILE,
+    JAMS_FILE,
     SUMMARY_FILE,
     TIMESERIES_FILE,
     CHAINS_FILE,
