@@ -171,11 +171,13 @@ pub fn density_rows(sim: &Simulation) -> Vec<DensityRow> {
         .map(|k| {
             let (lo, hi) = (k as f64 * bin, ((k + 1) as f64 * bin).min(length));
             let width = units::length_to_um(hi - lo);
+            // The edges in µm to 1e-9 µm (k·bin in binary leaves 0.6000000000000001).
+            let um = |x: f64| (units::length_to_um(x) * 1e9).round() / 1e9;
             let [a, r] = t.density_sums[k];
             let per_um = |c: u64| c as f64 / steps / width;
             DensityRow {
-                x_start_um: units::length_to_um(lo),
-                x_end_um: units::length_to_um(hi),
+                x_start_um: um(lo),
+                x_end_um: um(hi),
                 density_per_um: per_um(a + r),
                 density_antero_per_um: per_um(a),
                 density_retro_per_um: per_um(r),

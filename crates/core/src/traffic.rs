@@ -579,3 +579,206 @@ pub fn jammed_time(jams: &[Jam], start: f64, end: f64) -> f64 {
     }
     total
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{Model, ProtocolMode};
+    use crate::sim::Simulation;
+
+    fn steady_model(rate_antero: f64, rate_retro: f64) -> Model {
+        let mut model = Model::paper();
+        model.protocol.mode = ProtocolMode::Steady;
+        model.protocol.steady.rate_antero = rate_antero;
+        model.protocol.steady.rate_retro = rate_retro;
+        model
+    }
+
+    /// Arrivals of one end into an empty axon at every step (never blocked) for `steps` steps;
+    /// returns the entrance and the arrivals per window of `window` steps.
+    fn arrivals(model: &Model, direction: Direction, steps: u64, window: u64) -> (Entrance, Vec<u64>) {
+        let rate = match direction {
+            Direction::Anterograde => model.protocol.steady.rate_antero,
+            Direction::Retrograde => model.protocol.steady.rate_retro,
+        };
+        let mut e = Entrance::new(model.seed, direction, rate);
+        let mut per_window = vec![0u64; (steps / window) as usize];
+        for step in 1..=steps {
+            let mut m = Mitochondria::new();
+            let before = e.counts.arrivals;
+            e.enter_due(step as f64 * model.run.dt, model, &mut m);
+            if let Some(w) = per_window.get_mut(((step - 1) / window) as usize) {
+                *w += e.counts.arrivals - before;
+            }
+        }
+        (e, per_window)
+    }
+
+    /// Poisson entries: over 1000 s at 2/s (anterograde) and 0.5/s (retrograde), seed 1, the
+    /// counts are within 4σ = 4√(λT) of λT, nearly none refused (the axon is emptied before each
+    /// step), and the counts in 100 windows of 10 s have the Poisson dispersion (variance /
+    /// mean within 1 ± 0.4, about 3σ of the index of dispersion's sampling error √(2/99)).
+    #[test]
+    fn entries_match_their_poisson_rates() {
+        let model = steady_model(2.0, 0.5);
+        for (direction, rate) in [(Direction::Anterograde, 2.0), (Direction::Retrograde, 0.5)] {
+            let (e, windows) = arrivals(&model, direction, 1_000_000, 10_000);
+            let expected = rate * 1000.0;
+            let n = e.counts.arrivals as f64;
+            assert!((n - expected).abs() < 4.0 * expected.sqrt(), "{direction:?}: {n} vs {expected}");
+            // Only two arrivals within one step can collide (the second finds the first in its
+            // place): about λ²·dt·T/2 = 2 of them at 2/s.
+            assert_eq!(e.counts.entered + e.counts.refused, e.counts.arrivals);
+            assert!(e.counts.refused <= 10, "{:?}", e.counts);
+            let mean = windows.iter().sum::<u64>() as f64 / windows.len() as f64;
+            let var = windows.iter().map(|&w| (w as f64 - mean).powi(2)).sum::<f64>()
+                / (windows.len() - 1) as f64;
+            assert!((var / mean - 1.0).abs() < 0.4, "{direction:?}: dispersion {}", var / mean);
+        }
+        // The two ends draw from their own streams: the anterograde arrivals do not depend on
+        // the retrograde rate.
+        let other = steady_model(2.0, 1.5);
+        let a = arrivals(&model, Direction::Anterograde, 20_000, 20_000).0;
+        let b = arrivals(&other, Direction::Anterograde, 20_000, 20_000).0;
+        assert_eq!((a.counts, a.next), (b.counts, b.next));
+    }
+
+    /// A bead at the anterograde entrance refuses every anterograde arrival (each counted);
+    /// the retrograde end, 3.8 µm away, takes every one of its own.
+    #[test]
+    fn a_blocked_entrance_refuses_and_counts() {
+        let mut model = steady_model(5.0, 5.0);
+        model.protocol.injection_disc_radius = 0.0;
+        let mut m = Mitochondria::new();
+        m.add_chain(&[DVec3::new(0.3, 0.0, 0.0)], Direction::Retrograde);
+        let mut traffic = Traffic::of(&model).unwrap();
+        for step in 1..=10_000u64 {
+            // Keep only the blocker: the retrograde chains leave at once.
+            m.pos.truncate(1);
+            let mut fresh = Mitochondria::new();
+            fresh.add_chain(&m.pos.clone(), Direction::Retrograde);
+            m = fresh;
+            traffic.enter_due(step as f64 * model.run.dt, &model, &mut m);
+        }
+        let (a, r) = (traffic.antero.counts, traffic.retro.counts);
+        assert!(a.arrivals > 30 && r.arrivals > 30, "{a:?} {r:?}");
+        assert_eq!((a.entered, a.refused), (0, a.arrivals));
+        assert_eq!((r.entered, r.refused), (r.arrivals, 0));
+    }
+
+    /// Three touching chains of two beads at rest around x = 4 reduced (2 µm) from t = 1.0 to
+    /// t = 2.0 (absent from the sample at 2.0 on), a moving chain beside them, a lone resting
+    /// chain far off (one mitochondrion: no jam), and a second cluster present only at 2.1 (too
+    /// short for the 0.5 minimum) and from 2.4 to the end at 3.0 (censored).
+    #[test]
+    fn a_constructed_cluster_is_one_jam_with_its_start_end_length_and_count() {
+        let r_m = 0.25;
+        let d = 2.0 * r_m;
+        let mut m = Mitochondria::new();
+        for c in 0..3 {
+            let x = 4.0 + 2.0 * d * c as f64;
+            m.add_chain(&[DVec3::new(x + d, 0.0, 0.0), DVec3::new(x, 0.0, 0.0)], Direction::Anterograde);
+        }
+        m.add_chain(&[DVec3::new(4.5, 0.4, 0.0)], Direction::Retrograde); // moving
+        m.add_chain(&[DVec3::new(12.0, 0.0, 0.0), DVec3::new(12.5, 0.0, 0.0)], Direction::Retrograde); // alone
+        let n = m.n_beads();
+        let rest = |jammed: bool| -> Vec<DVec3> {
+            (0..n)
+                .map(|i| match i {
+                    0..=5 if jammed => DVec3::new(0.01, 0.0, 0.0),
+                    6 => DVec3::new(-1.0, 0.0, 0.0),
+                    7 | 8 => DVec3::ZERO,
+                    _ => DVec3::X,
+                })
+                .collect()
+        };
+        let spec = SteadySpec::paper();
+        let mut tracker = JamTracker::new(&spec, 0.05);
+        let mut t = 0.0;
+        for k in 0..=60 {
+            t = 0.05 * k as f64;
+            let jammed = (20..40).contains(&k);
+            let mut v = rest(jammed);
+            let mut mm = m.clone();
+            if k == 42 || k >= 48 {
+                // Another cluster: the lone chain and a second resting chain beside it.
+                mm.add_chain(&[DVec3::new(13.0, 0.0, 0.0)], Direction::Anterograde);
+                v.push(DVec3::ZERO);
+            }
+            let clusters = slow_clusters(&mm, &v, spec.jam_speed_fraction, spec.jam_contact_factor * d, spec.jam_min_mitochondria, r_m);
+            tracker.observe(t, clusters);
+        }
+        let jams = tracker.jams_at(t);
+        assert_eq!(jams.len(), 2, "{jams:?}");
+        assert_eq!(tracker.short, 1);
+        let j = &jams[0];
+        assert!((j.start - 1.0).abs() < 1e-12 && (j.end - 2.0).abs() < 1e-12, "{j:?}");
+        assert!((j.lifetime() - 1.0).abs() < 1e-12 && !j.censored);
+        assert_eq!((j.samples, j.peak_beads, j.peak_mitochondria), (20, 6, 3));
+        assert!((j.mean_beads - 6.0).abs() < 1e-12);
+        // Centres from 4.0 to 4.0 + 5d: length 5d + 2 r_m = 3.0 reduced (1.5 µm), centre 5.25.
+        assert!((j.mean_length - 3.0).abs() < 1e-12 && (j.max_length - 3.0).abs() < 1e-12);
+        assert!((j.mean_position - 5.25).abs() < 1e-12, "{}", j.mean_position);
+        let c = &jams[1];
+        assert!(c.censored && (c.start - 2.4).abs() < 1e-12 && (c.end - 3.0).abs() < 1e-12);
+        assert_eq!((c.peak_beads, c.peak_mitochondria), (3, 2));
+        // Jammed time: [1, 2) and [2.4, 3.0].
+        assert!((jammed_time(&jams, 0.0, 3.0) - 1.6).abs() < 1e-12);
+        assert!((jammed_time(&jams, 1.5, 3.0) - 1.1).abs() < 1e-12);
+    }
+
+    /// A sparse steady run (0.3 mitochondria per second at each end of the paper's axon, 120 s,
+    /// warm-up 20 s, seed 1; an arrival within ~2.5 s of the last at its end is often refused,
+    /// since a chain needs that long to clear its 1.25 µm): no jam forms; in the window every bead
+    /// is accounted for (entered − left = the change of the beads present, exactly), the
+    /// inflow equals the far-end outflow per direction within 0.3 beads/s (the at most ~20
+    /// beads of one direction present at once, spread over 100 s), and the net flux through
+    /// the middle lies between them within the same tolerance.
+    #[test]
+    fn a_sparse_steady_run_conserves_its_flux() {
+        let mut model = steady_model(0.3, 0.3);
+        model.run.t_max = 120.0;
+        model.protocol.steady.warmup = 20.0;
+        let mut sim = Simulation::new(model).unwrap();
+        let mut at_start = None;
+        while !sim.finished() {
+            sim.step().unwrap();
+            if at_start.is_none() && sim.traffic.as_ref().unwrap().start.is_some() {
+                at_start = Some(sim.mito.n_beads() as i64);
+            }
+        }
+        let t = sim.traffic.as_deref().unwrap();
+        let (a, r) = t.entries_since_start();
+        for c in [a, r] {
+            assert_eq!(c.entered + c.refused, c.arrivals);
+        }
+        assert!(a.entered > 15 && r.entered > 15, "{a:?} {r:?}");
+        let e = sim.counters.exits;
+        let e0 = t.exits_at_start;
+        let left = (e.total() - e0.total()) as i64;
+        let entered = (a.entered_beads + r.entered_beads) as i64;
+        assert_eq!(entered - left, sim.mito.n_beads() as i64 - at_start.unwrap());
+        let window = sim.time - t.start.unwrap();
+        let rate = |n: u64| n as f64 / window;
+        let (in_a, out_a) = (rate(a.entered_beads), rate(e.far_antero - e0.far_antero));
+        let (in_r, out_r) = (rate(r.entered_beads), rate(e.far_retro - e0.far_retro));
+        assert!((in_a - out_a).abs() < 0.3 && (in_r - out_r).abs() < 0.3, "{in_a} {out_a} {in_r} {out_r}");
+        assert_eq!(e.back() - e0.back(), 0);
+        let mid_a = t.middle.net_antero() as f64 / window;
+        let mid_r = t.middle.net_retro() as f64 / window;
+        assert!((mid_a - in_a).abs() < 0.3 && (mid_r - in_r).abs() < 0.3, "{mid_a} {mid_r}");
+        assert!(t.jams.jams_at(sim.time).is_empty());
+        // The density profile sums every bead at every step end of the window.
+        assert!(t.density_steps as f64 >= window / sim.model.run.dt - 1.0);
+    }
+
+    #[test]
+    fn burst_mode_has_no_traffic_and_a_zero_warm_up_starts_at_once() {
+        assert!(Traffic::of(&Model::paper()).is_none());
+        let mut model = steady_model(1.0, 1.0);
+        model.protocol.steady.warmup = 0.0;
+        assert_eq!(Traffic::of(&model).unwrap().start, Some(0.0));
+        assert_eq!(density_bins(7.6, 0.4), 19);
+        assert_eq!(density_bins(7.7, 0.4), 20);
+    }
+}
