@@ -106,7 +106,7 @@ pub fn steady_summary(sim: &Simulation) -> Option<SteadySummary> {
         e
     };
     let length_um = units::length_to_um(sim.model.axon.length);
-    let steps = t.density_steps.max(1) as f64;
+    let steps = t.density_samples.max(1) as f64;
     let total = |j: usize| t.density_sums.iter().map(|b| b[j]).sum::<u64>() as f64;
     let jams = steady_jams(sim);
     let lifetimes: Vec<f64> = jams.iter().map(|j| units::time_to_s(j.lifetime())).collect();
@@ -166,7 +166,7 @@ pub fn density_rows(sim: &Simulation) -> Vec<DensityRow> {
     };
     let (length, bin) = (sim.model.axon.length, sim.model.protocol.steady.density_bin);
     let n = density_bins(length, bin);
-    let steps = t.density_steps.max(1) as f64;
+    let steps = t.density_samples.max(1) as f64;
     (0..n)
         .map(|k| {
             let (lo, hi) = (k as f64 * bin, ((k + 1) as f64 * bin).min(length));

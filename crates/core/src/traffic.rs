@@ -14,9 +14,8 @@
 //! Statistics start at the first step end at or after the warm-up (t ≥ warmup − dt/2). From
 //! then on: crossings of the middle cross-section x = L/2 are counted per step from the sides
 //! before and after the move (per direction of the bead and of the crossing); entries, refusals
-//! and exits are the counts since the start; the density profile sums the beads per bin at every
-//! step end; jams ([`JamTracker`]) are looked for at every sample step
-//! (`run.sample_interval`).
+//! and exits are the counts since the start; at every sample step (`run.sample_interval`) the
+//! density profile adds the beads per bin and jams ([`JamTracker`]) are looked for.
 
 use crate::model::{Model, ProtocolMode, SteadySpec};
 use crate::protocol::{place_is_clear, Exits};
@@ -133,12 +132,12 @@ pub struct Traffic {
     pub exits_at_start: Exits,
     /// Crossings of x = L/2 since the start.
     pub middle: Crossings,
-    /// Per bin: beads summed over the step ends since the start, anterograde and retrograde.
+    /// Per bin: beads summed over the sample steps since the start, anterograde and retrograde.
     pub density_sums: Vec<[u64; 2]>,
     /// Beads in the central half (L/4 ≤ x < 3L/4), summed the same way.
     pub central_sums: [u64; 2],
-    /// Step ends summed.
-    pub density_steps: u64,
+    /// Sample steps summed.
+    pub density_samples: u64,
     pub jams: JamTracker,
     /// Each bead's side of x = L/2 before the step (scratch: rewritten every step).
     #[serde(skip)]
@@ -163,7 +162,7 @@ impl Traffic {
             middle: Crossings::default(),
             density_sums: vec![[0, 0]; bins],
             central_sums: [0, 0],
-            density_steps: 0,
+            density_samples: 0,
             jams: JamTracker::new(s, model.run.sample_interval),
             side: Vec::new(),
         };
@@ -208,7 +207,8 @@ impl Traffic {
     }
 
     /// At the end of step `step` (time `t`, after exits and entries): starts the statistics
-    /// at the warm-up, adds the beads to the density sums, and on a sample step looks for jams.
+    /// at the warm-up, and on a sample step adds the beads to the density sums and looks for
+    /// jams.
     pub fn after_step(
         &mut self,
         step: u64,
@@ -228,20 +228,9 @@ impl Traffic {
             self.retro_at_start = self.retro.counts;
             self.exits_at_start = *exits;
         }
-        let length = model.axon.length;
-        let bins = self.density_sums.len();
-        let (lo, hi) = (0.25 * length, 0.75 * length);
-        for (p, d) in m.pos.iter().zip(&m.direction) {
-            let k = ((p.x / s.density_bin).floor().max(0.0) as usize).min(bins - 1);
-            let j = usize::from(*d == Direction::Retrograde);
-            self.density_sums[k][j] += 1;
-            if p.x >= lo && p.x < hi {
-                self.central_sums[j] += 1;
-            }
-        }
-        self.density_steps += 1;
         let every = ((model.run.sample_interval / model.run.dt).round() as u64).max(1);
         if step.is_multiple_of(every) {
+            self.add_density(model, m);
             let v0 = 0.5 * (model.force.v_a + model.force.v_r);
             let clusters = slow_clusters(
                 m,
@@ -253,6 +242,23 @@ impl Traffic {
             );
             self.jams.observe(t, clusters);
         }
+    }
+
+    /// Adds the beads present to the density sums.
+    fn add_density(&mut self, model: &Model, m: &Mitochondria) {
+        let bin = model.protocol.steady.density_bin;
+        let length = model.axon.length;
+        let bins = self.density_sums.len();
+        let (lo, hi) = (0.25 * length, 0.75 * length);
+        for (p, d) in m.pos.iter().zip(&m.direction) {
+            let k = ((p.x / bin).floor().max(0.0) as usize).min(bins - 1);
+            let j = usize::from(*d == Direction::Retrograde);
+            self.density_sums[k][j] += 1;
+            if p.x >= lo && p.x < hi {
+                self.central_sums[j] += 1;
+            }
+        }
+        self.density_samples += 1;
     }
 
     /// Entry counts since the start of the statistics (all zero before it).
@@ -768,8 +774,9 @@ mod tests {
         let mid_r = t.middle.net_retro() as f64 / window;
         assert!((mid_a - in_a).abs() < 0.3 && (mid_r - in_r).abs() < 0.3, "{mid_a} {mid_r}");
         assert!(t.jams.jams_at(sim.time).is_empty());
-        // The density profile sums every bead at every step end of the window.
-        assert!(t.density_steps as f64 >= window / sim.model.run.dt - 1.0);
+        // The density profile sums the beads at every sample of the window.
+        let samples = window / sim.model.run.sample_interval;
+        assert!((t.density_samples as f64 - samples).abs() <= 1.0, "{}", t.density_samples);
     }
 
     #[test]

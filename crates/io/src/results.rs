@@ -430,7 +430,7 @@ pub struct Summary {
 /// The `steady` object of `summary.json` (docs/traffic.md "Steady traffic"): everything over
 /// the statistics window, from `statistics_from_s` to the end of the run. Counts are beads
 /// unless named mitochondria; rates are per second; densities beads per µm, time-averaged over
-/// the step ends of the window.
+/// the samples (`run.sample_interval_s`) of the window.
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 #[serde(default)]
 pub struct SteadySummary {
