@@ -2,8 +2,8 @@
 
 use axonjam_core::observe::{self, RELIEF_FRACTION};
 use axonjam_core::sim::{Sample, Simulation};
-use axonjam_core::units;
 use axonjam_core::traffic::{density_bins, jammed_time, Jam};
+use axonjam_core::units;
 use axonjam_io::results::{DensityRow, JamRow, SteadySummary, Summary};
 
 /// The summary of a run from its samples. `wall_s`: the run's wall time; `frames`: the
@@ -109,7 +109,10 @@ pub fn steady_summary(sim: &Simulation) -> Option<SteadySummary> {
     let steps = t.density_samples.max(1) as f64;
     let total = |j: usize| t.density_sums.iter().map(|b| b[j]).sum::<u64>() as f64;
     let jams = steady_jams(sim);
-    let lifetimes: Vec<f64> = jams.iter().map(|j| units::time_to_s(j.lifetime())).collect();
+    let lifetimes: Vec<f64> = jams
+        .iter()
+        .map(|j| units::time_to_s(j.lifetime()))
+        .collect();
     let mean = |xs: &[f64]| (!xs.is_empty()).then(|| xs.iter().sum::<f64>() / xs.len() as f64);
     let mut sorted = lifetimes.clone();
     sorted.sort_by(f64::total_cmp);

@@ -235,7 +235,14 @@ impl Injector {
 /// entrance (x = 0 anterograde, x = L retrograde), (y, z) = r·(cos 2πu2, sin 2πu2) with
 /// r = R_inj·√u1.
 pub fn chain_at(direction: Direction, u1: f64, u2: f64, model: &Model) -> Vec<DVec3> {
-    chain_from_draws(direction, u1, u2, &model.protocol, &model.force, &model.axon)
+    chain_from_draws(
+        direction,
+        u1,
+        u2,
+        &model.protocol,
+        &model.force,
+        &model.axon,
+    )
 }
 
 fn chain_from_draws(

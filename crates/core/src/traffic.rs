@@ -602,7 +602,12 @@ mod tests {
 
     /// Arrivals of one end into an empty axon at every step (never blocked) for `steps` steps;
     /// returns the entrance and the arrivals per window of `window` steps.
-    fn arrivals(model: &Model, direction: Direction, steps: u64, window: u64) -> (Entrance, Vec<u64>) {
+    fn arrivals(
+        model: &Model,
+        direction: Direction,
+        steps: u64,
+        window: u64,
+    ) -> (Entrance, Vec<u64>) {
         let rate = match direction {
             Direction::Anterograde => model.protocol.steady.rate_antero,
             Direction::Retrograde => model.protocol.steady.rate_retro,
@@ -631,15 +636,25 @@ mod tests {
             let (e, windows) = arrivals(&model, direction, 1_000_000, 10_000);
             let expected = rate * 1000.0;
             let n = e.counts.arrivals as f64;
-            assert!((n - expected).abs() < 4.0 * expected.sqrt(), "{direction:?}: {n} vs {expected}");
+            assert!(
+                (n - expected).abs() < 4.0 * expected.sqrt(),
+                "{direction:?}: {n} vs {expected}"
+            );
             // Only two arrivals within one step can collide (the second finds the first in its
             // place): about λ²·dt·T/2 = 2 of them at 2/s.
             assert_eq!(e.counts.entered + e.counts.refused, e.counts.arrivals);
             assert!(e.counts.refused <= 10, "{:?}", e.counts);
             let mean = windows.iter().sum::<u64>() as f64 / windows.len() as f64;
-            let var = windows.iter().map(|&w| (w as f64 - mean).powi(2)).sum::<f64>()
+            let var = windows
+                .iter()
+                .map(|&w| (w as f64 - mean).powi(2))
+                .sum::<f64>()
                 / (windows.len() - 1) as f64;
-            assert!((var / mean - 1.0).abs() < 0.4, "{direction:?}: dispersion {}", var / mean);
+            assert!(
+                (var / mean - 1.0).abs() < 0.4,
+                "{direction:?}: dispersion {}",
+                var / mean
+            );
         }
         // The two ends draw from their own streams: the anterograde arrivals do not depend on
         // the retrograde rate.
@@ -683,10 +698,16 @@ mod tests {
         let mut m = Mitochondria::new();
         for c in 0..3 {
             let x = 4.0 + 2.0 * d * c as f64;
-            m.add_chain(&[DVec3::new(x + d, 0.0, 0.0), DVec3::new(x, 0.0, 0.0)], Direction::Anterograde);
+            m.add_chain(
+                &[DVec3::new(x + d, 0.0, 0.0), DVec3::new(x, 0.0, 0.0)],
+                Direction::Anterograde,
+            );
         }
         m.add_chain(&[DVec3::new(4.5, 0.4, 0.0)], Direction::Retrograde); // moving
-        m.add_chain(&[DVec3::new(12.0, 0.0, 0.0), DVec3::new(12.5, 0.0, 0.0)], Direction::Retrograde); // alone
+        m.add_chain(
+            &[DVec3::new(12.0, 0.0, 0.0), DVec3::new(12.5, 0.0, 0.0)],
+            Direction::Retrograde,
+        ); // alone
         let n = m.n_beads();
         let rest = |jammed: bool| -> Vec<DVec3> {
             (0..n)
@@ -711,20 +732,34 @@ mod tests {
                 mm.add_chain(&[DVec3::new(13.0, 0.0, 0.0)], Direction::Anterograde);
                 v.push(DVec3::ZERO);
             }
-            let clusters = slow_clusters(&mm, &v, spec.jam_speed_fraction, spec.jam_contact_factor * d, spec.jam_min_mitochondria, r_m);
+            let clusters = slow_clusters(
+                &mm,
+                &v,
+                spec.jam_speed_fraction,
+                spec.jam_contact_factor * d,
+                spec.jam_min_mitochondria,
+                r_m,
+            );
             tracker.observe(t, clusters);
         }
         let jams = tracker.jams_at(t);
         assert_eq!(jams.len(), 2, "{jams:?}");
         assert_eq!(tracker.short, 1);
         let j = &jams[0];
-        assert!((j.start - 1.0).abs() < 1e-12 && (j.end - 2.0).abs() < 1e-12, "{j:?}");
+        assert!(
+            (j.start - 1.0).abs() < 1e-12 && (j.end - 2.0).abs() < 1e-12,
+            "{j:?}"
+        );
         assert!((j.lifetime() - 1.0).abs() < 1e-12 && !j.censored);
         assert_eq!((j.samples, j.peak_beads, j.peak_mitochondria), (20, 6, 3));
         assert!((j.mean_beads - 6.0).abs() < 1e-12);
         // Centres from 4.0 to 4.0 + 5d: length 5d + 2 r_m = 3.0 reduced (1.5 µm), centre 5.25.
         assert!((j.mean_length - 3.0).abs() < 1e-12 && (j.max_length - 3.0).abs() < 1e-12);
-        assert!((j.mean_position - 5.25).abs() < 1e-12, "{}", j.mean_position);
+        assert!(
+            (j.mean_position - 5.25).abs() < 1e-12,
+            "{}",
+            j.mean_position
+        );
         let c = &jams[1];
         assert!(c.censored && (c.start - 2.4).abs() < 1e-12 && (c.end - 3.0).abs() < 1e-12);
         assert_eq!((c.peak_beads, c.peak_mitochondria), (3, 2));
@@ -763,20 +798,33 @@ mod tests {
         let e0 = t.exits_at_start;
         let left = (e.total() - e0.total()) as i64;
         let entered = (a.entered_beads + r.entered_beads) as i64;
-        assert_eq!(entered - left, sim.mito.n_beads() as i64 - at_start.unwrap());
+        assert_eq!(
+            entered - left,
+            sim.mito.n_beads() as i64 - at_start.unwrap()
+        );
         let window = sim.time - t.start.unwrap();
         let rate = |n: u64| n as f64 / window;
         let (in_a, out_a) = (rate(a.entered_beads), rate(e.far_antero - e0.far_antero));
         let (in_r, out_r) = (rate(r.entered_beads), rate(e.far_retro - e0.far_retro));
-        assert!((in_a - out_a).abs() < 0.3 && (in_r - out_r).abs() < 0.3, "{in_a} {out_a} {in_r} {out_r}");
+        assert!(
+            (in_a - out_a).abs() < 0.3 && (in_r - out_r).abs() < 0.3,
+            "{in_a} {out_a} {in_r} {out_r}"
+        );
         assert_eq!(e.back() - e0.back(), 0);
         let mid_a = t.middle.net_antero() as f64 / window;
         let mid_r = t.middle.net_retro() as f64 / window;
-        assert!((mid_a - in_a).abs() < 0.3 && (mid_r - in_r).abs() < 0.3, "{mid_a} {mid_r}");
+        assert!(
+            (mid_a - in_a).abs() < 0.3 && (mid_r - in_r).abs() < 0.3,
+            "{mid_a} {mid_r}"
+        );
         assert!(t.jams.jams_at(sim.time).is_empty());
         // The density profile sums the beads at every sample of the window.
         let samples = window / sim.model.run.sample_interval;
-        assert!((t.density_samples as f64 - samples).abs() <= 1.0, "{}", t.density_samples);
+        assert!(
+            (t.density_samples as f64 - samples).abs() <= 1.0,
+            "{}",
+            t.density_samples
+        );
     }
 
     #[test]

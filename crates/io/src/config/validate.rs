@@ -3,15 +3,14 @@
 
 use axonjam_core::model::{
     AxonSpec, ForceParams, InitialState, Lifecycle, MembraneContact, Model, Protocol, RunSpec,
-    SteadySpec,
-    PAPER_COLUMN_SPACING, PAPER_INJECTION_INTERVAL, PAPER_NODE_SPACING,
+    SteadySpec, PAPER_COLUMN_SPACING, PAPER_INJECTION_INTERVAL, PAPER_NODE_SPACING,
 };
 use axonjam_core::protocol::fill_slots;
 use axonjam_core::units;
 
 use super::fmt::{fmt_float, fmt_sig};
-use super::schema::bad_float;
 use super::keys::{ModeKey, StopGenerationKey};
+use super::schema::bad_float;
 use super::{err, Config, ConfigError};
 
 /// `x` rounded to three significant digits, in shortest form (`510`, `15.3`, `3.06e-5`).
@@ -111,13 +110,33 @@ impl Config {
         match p.mode {
             ModeKey::Burst => {
                 let floats = [
-                    ("anterograde_rate_per_s", p.anterograde_rate_per_s, d.anterograde_rate_per_s),
-                    ("retrograde_rate_per_s", p.retrograde_rate_per_s, d.retrograde_rate_per_s),
+                    (
+                        "anterograde_rate_per_s",
+                        p.anterograde_rate_per_s,
+                        d.anterograde_rate_per_s,
+                    ),
+                    (
+                        "retrograde_rate_per_s",
+                        p.retrograde_rate_per_s,
+                        d.retrograde_rate_per_s,
+                    ),
                     ("warmup_s", p.warmup_s, d.warmup_s),
                     ("density_bin_um", p.density_bin_um, d.density_bin_um),
-                    ("jam_speed_fraction", p.jam_speed_fraction, d.jam_speed_fraction),
-                    ("jam_contact_factor", p.jam_contact_factor, d.jam_contact_factor),
-                    ("jam_min_duration_s", p.jam_min_duration_s, d.jam_min_duration_s),
+                    (
+                        "jam_speed_fraction",
+                        p.jam_speed_fraction,
+                        d.jam_speed_fraction,
+                    ),
+                    (
+                        "jam_contact_factor",
+                        p.jam_contact_factor,
+                        d.jam_contact_factor,
+                    ),
+                    (
+                        "jam_min_duration_s",
+                        p.jam_min_duration_s,
+                        d.jam_min_duration_s,
+                    ),
                 ];
                 let mut changed = floats
                     .iter()
