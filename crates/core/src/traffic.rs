@@ -316,10 +316,10 @@ pub fn slow_clusters(
         i
     }
     let c2 = contact * contact;
-    for a in 0..idx.len() {
-        let pa = m.pos[idx[a]];
-        for b in a + 1..idx.len() {
-            let pb = m.pos[idx[b]];
+    for (a, &ia) in idx.iter().enumerate() {
+        let pa = m.pos[ia];
+        for (b, &ib) in idx.iter().enumerate().skip(a + 1) {
+            let pb = m.pos[ib];
             if pb.x - pa.x > contact {
                 break;
             }
@@ -332,9 +332,9 @@ pub fn slow_clusters(
         }
     }
     let mut groups: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
-    for a in 0..idx.len() {
+    for (a, &ia) in idx.iter().enumerate() {
         let r = root(&mut parent, a);
-        groups.entry(r).or_default().push(idx[a]);
+        groups.entry(r).or_default().push(ia);
     }
     let mut out: Vec<(usize, Cluster)> = groups
         .into_values()
