@@ -138,9 +138,25 @@ fn aggregation_of_known_series() {
         "max_leaked_beads",
         "steps",
         "retried_steps",
+        "flux_middle_antero_per_s",
+        "flux_middle_retro_per_s",
+        "inflow_antero_per_s",
+        "inflow_retro_per_s",
+        "outflow_antero_per_s",
+        "outflow_retro_per_s",
+        "central_density_antero_per_um",
+        "central_density_retro_per_um",
+        "refused_antero",
+        "refused_retro",
+        "jam_count",
+        "jam_mean_lifetime_s",
+        "jam_time_fraction",
         "wall_s",
     ];
     assert_eq!(h, expected_header);
+    // A burst run has no steady traffic: its steady columns are empty.
+    assert_eq!(rows[0][col(&h, "flux_middle_antero_per_s")], "");
+    assert_eq!(rows[0][col(&h, "jam_count")], "");
     assert_eq!(rows.len(), 4);
     assert_eq!(
         rows[0][..6],
