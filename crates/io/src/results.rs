@@ -1110,7 +1110,9 @@ mod tests {
         let line = text.lines().nth(1).unwrap();
         assert_eq!(
             line,
-            "1,0.3,far,2,7,30.0,1,0,nan,,,81,1e-19,,,,,,,,,,,,,4,,,,,"
+            // ... exits_back = 4, then exits_far to retried_steps, the 13 steady columns and
+            // wall_s, all empty.
+            "1,0.3,far,2,7,30.0,1,0,nan,,,81,1e-19,,,,,,,,,,,,,4,,,,,,,,,,,,,,,,,,"
         );
         let back = RunConditions::read_from(&path);
         assert_eq!(back.axes, axes);
@@ -1181,7 +1183,9 @@ mod tests {
         assert_eq!(cols[15], "max_dilation_std");
         assert_eq!(cols[16], "nematic_order_end_loaded_mean");
         assert_eq!(cols[27], "min_mean_abs_vx_std");
-        assert_eq!(cols.last().unwrap(), "dilation_end_std");
-        assert_eq!(cols.len(), 32);
+        assert_eq!(cols[31], "dilation_end_std");
+        assert_eq!(cols[32], "flux_middle_antero_per_s_mean");
+        assert_eq!(cols.last().unwrap(), "jam_time_fraction_std");
+        assert_eq!(cols.len(), 42);
     }
 }
