@@ -215,6 +215,35 @@ fn killed_run_with_waiting_chains_resumes() {
     assert!(!summary.contains("\"injection_waits\": 0,"), "{summary}");
 }
 
+/// Steady traffic: the entrances' streams, the crossings, the density sums and the open jams
+/// resume with the run; the steady files are written once it is complete.
+#[test]
+fn killed_steady_run_resumes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let steady = args(
+        &FIXED,
+        &[
+            "--set",
+            "protocol.mode=\"steady\"",
+            "--set",
+            "protocol.anterograde_rate_per_s=20",
+            "--set",
+            "protocol.retrograde_rate_per_s=10",
+            "--set",
+            "protocol.warmup_s=0.5",
+            "--set",
+            "protocol.jam_min_duration_s=0.05",
+        ],
+    );
+    let reference = killed_run_resumes(tmp.path(), &steady, &[3, 11, 20, 30], 2);
+    let summary = std::fs::read_to_string(reference.join("summary.json")).unwrap();
+    assert!(summary.contains("\"steady\": {"), "{summary}");
+    let profile = std::fs::read_to_string(reference.join("density_profile.csv")).unwrap();
+    // 3.8 µm in bins of 0.2 µm: 19 rows after the header.
+    assert_eq!(profile.lines().count(), 20, "{profile}");
+    assert!(reference.join("jams.csv").is_file());
+}
+
 #[test]
 fn killed_deformable_run_resumes_with_its_membrane_frames() {
     let tmp = tempfile::tempdir().unwrap();
