@@ -516,6 +516,16 @@ fn drive(
     summary.tracks =
         axonjam_analysis::tracks::summarize_file(&tracks, sim.model.run.pause_speed_um_per_s)
             .map_err(|e| anyhow!("cannot summarize the tracks: {e}"))?;
+    if sim.traffic.is_some() {
+        use axonjam_analysis::summary::{density_rows, jam_rows};
+        use axonjam_io::results::{write_csv, DensityRow, JamRow, DENSITY_PROFILE_FILE, JAMS_FILE};
+        let path = out.join(DENSITY_PROFILE_FILE);
+        write_csv(&path, &DensityRow::columns(), &density_rows(&sim))
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        let path = out.join(JAMS_FILE);
+        write_csv(&path, &JamRow::columns(), &jam_rows(&sim))
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
     writer.finish(&summary)?;
     Ok(Outcome {
         summary,

@@ -23,8 +23,8 @@
 
 use crate::gsd::{GsdState, GsdWriter, TrajectoryFrame};
 use crate::results::{
-    LineageRow, Summary, TimeseriesRow, TrackRow, CONFIG_FILE, LINEAGE_FILE, SUMMARY_FILE,
-    TIMESERIES_FILE, TRACKS_FILE,
+    LineageRow, Summary, TimeseriesRow, TrackRow, CONFIG_FILE, DENSITY_PROFILE_FILE, JAMS_FILE,
+    LINEAGE_FILE, SUMMARY_FILE, TIMESERIES_FILE, TRACKS_FILE,
 };
 use crate::sweep::FAILED_FILE;
 use crate::vtk::{MembraneFrames, MembraneFramesState};
@@ -46,8 +46,10 @@ const PROFILE_FILE: &str = "radius_profile.csv";
 const TRAJECTORY_FILE: &str = "trajectory.gsd";
 
 /// Every file a run writes, without `.part` (each may also exist with it), lock file aside.
-const RUN_FILES: [&str; 12] = [
+const RUN_FILES: [&str; 14] = [
     CONFIG_FILE,
+    DENSITY_PROFILE_FILE,
+    JAMS_FILE,
     SUMMARY_FILE,
     TIMESERIES_FILE,
     CHAINS_FILE,
