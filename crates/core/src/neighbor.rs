@@ -478,9 +478,7 @@ pub struct VerletLists {
     pub node_skin: f64,
     pub bead_pairs: Vec<[u32; 2]>,
     /// Whether `bead_pairs` leaves out the bonded pairs ([`VerletLists::update_with`]),
-    /// so that the steric loop need not test them. Not serialized (saved states keep one
-    /// format): a restored list is rebuilt ([`VerletLists::invalidate_pairs`]).
-    #[serde(skip)]
+    /// so that the steric loop need not test them.
     pub pairs_exclude_bonded: bool,
     pub bead_nodes: CrossList,
     built_beads: Vec<DVec3>,
@@ -545,12 +543,6 @@ impl VerletLists {
         self.node_grid = None;
         self.lattice_checked = false;
         self.node_chunks.clear();
-    }
-
-    /// Marks the bead-pair list stale: the next update rebuilds it (the forces do not depend on
-    /// when it was built).
-    pub fn invalidate_pairs(&mut self) {
-        self.built_beads.clear();
     }
 
     /// Beads were removed (`leave[i]`): drop their pairs and node lists and renumber the rest.

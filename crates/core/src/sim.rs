@@ -519,8 +519,6 @@ impl Simulation {
         }
         mesh.nodes = std::mem::take(&mut self.mesh.nodes);
         self.mesh = mesh;
-        // Whether the saved pair list leaves out the bonded pairs is not saved: rebuild it.
-        self.lists.invalidate_pairs();
         self.membrane = self
             .model
             .axon
