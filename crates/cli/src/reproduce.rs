@@ -12,8 +12,9 @@ use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// The presets, embedded: (name, sweep file text).
-pub const EMBEDDED: [(&str, &str); 8] = [
+/// The presets, embedded: (name, sweep file text). The paper's (configs/paper/), then the
+/// studies a target runs on its own (configs/studies/).
+pub const EMBEDDED: [(&str, &str); 9] = [
     ("fig2", include_str!("../../../configs/paper/fig2.toml")),
     ("fig3", include_str!("../../../configs/paper/fig3.toml")),
     ("fig4", include_str!("../../../configs/paper/fig4.toml")),
@@ -34,19 +35,36 @@ pub const EMBEDDED: [(&str, &str); 8] = [
         "protocol",
         include_str!("../../../configs/paper/protocol.toml"),
     ),
+    (
+        "fundamental",
+        include_str!("../../../configs/studies/fundamental.toml"),
+    ),
 ];
 
 /// The targets on the command line.
-pub const TARGETS: [&str; 11] = [
-    "fig2", "fig3", "fig4", "fig5", "fig6", "s2", "s3", "protocol", "movies", "atlas", "all",
+pub const TARGETS: [&str; 12] = [
+    "fig2",
+    "fig3",
+    "fig4",
+    "fig5",
+    "fig6",
+    "s2",
+    "s3",
+    "protocol",
+    "movies",
+    "atlas",
+    "fundamental",
+    "all",
 ];
 
 /// `axonjam reproduce`.
 #[derive(Args)]
 pub struct ReproduceArgs {
     /// What to reproduce: fig2, fig3, fig4, fig5, fig6, s2, s3, protocol, all (default all;
-    /// several allowed), movies (Movies 1–8 and the snapshot panels of Figs 2B, 3G, 6A), or atlas
-    /// (every fixed-axon claim under every reading of the protocol, into DIR/atlas/).
+    /// several allowed), movies (Movies 1–8 and the snapshot panels of Figs 2B, 3G, 6A), atlas
+    /// (every fixed-axon claim under every reading of the protocol, into DIR/atlas/), or
+    /// fundamental (the fundamental diagram of steady traffic, configs/studies/fundamental.toml;
+    /// not in all).
     #[arg(value_parser = TARGETS)]
     pub targets: Vec<String>,
     /// Replicates per condition instead of the presets' 10 (for quick looks; the atlas: 4).
@@ -91,6 +109,7 @@ pub fn presets_of(target: &str) -> Result<Vec<&'static str>> {
         "fig5" => vec!["fig5_fission", "fig5_fusion", "fig5_grid"],
         "fig6" => vec!["fig6"],
         "protocol" => vec!["protocol"],
+        "fundamental" => vec!["fundamental"],
         "atlas" => crate::atlas::ATLAS_PRESETS.to_vec(),
         "all" => PRESETS.to_vec(),
         other => bail!(

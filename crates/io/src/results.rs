@@ -70,6 +70,9 @@ pub mod axis {
     pub const EXIT: &str = "protocol.exit";
     /// Injection spacing [s per bead].
     pub const INJECTION_SPACING: &str = "protocol.injection_interval_s_per_bead";
+    /// Steady traffic: the entry rates of mitochondria at each end [1/s].
+    pub const ANTERO_RATE: &str = "protocol.anterograde_rate_per_s";
+    pub const RETRO_RATE: &str = "protocol.retrograde_rate_per_s";
     /// The membrane constants of Table 1 (deformable axon), in the order of the config.
     pub const MEMBRANE_CONSTANTS: [&str; 5] = [
         "membrane.bending_rigidity_j",

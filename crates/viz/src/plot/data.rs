@@ -53,6 +53,13 @@ pub struct Point {
     pub t_peak_dilation_std: Option<f64>,
     pub dilation_end_mean: Option<f64>,
     pub dilation_end_std: Option<f64>,
+    /// Steady traffic: the net flux through the middle (beads/s) and the density of the central
+    /// half (beads/µm) per direction, and the fraction of the window with a jam present.
+    pub flux_antero: (Option<f64>, Option<f64>),
+    pub flux_retro: (Option<f64>, Option<f64>),
+    pub density_antero: (Option<f64>, Option<f64>),
+    pub density_retro: (Option<f64>, Option<f64>),
+    pub jam_time_fraction: (Option<f64>, Option<f64>),
     /// Per-replicate relief times (None: never relieved, or never jammed).
     pub relief_times: Vec<Option<f64>>,
     /// Per-replicate times of minimum nematic order.
@@ -121,6 +128,10 @@ impl Sweep {
             let sf_at_min = p.get(stat::SHAPE_FACTOR_AT_MIN_NEMATIC);
             let max_dilation = p.get(stat::MAX_DILATION);
             let t_peak = p.get(stat::T_PEAK_DILATION_S);
+            let ms = |st| {
+                let v = p.get(st);
+                (v.mean, v.std)
+            };
             let dilation_end = p.get(stat::DILATION_END);
             points.push(Point {
                 index,
@@ -143,6 +154,11 @@ impl Sweep {
                 t_peak_dilation_std: t_peak.std,
                 dilation_end_mean: dilation_end.mean,
                 dilation_end_std: dilation_end.std,
+                flux_antero: ms(stat::FLUX_MIDDLE_ANTERO),
+                flux_retro: ms(stat::FLUX_MIDDLE_RETRO),
+                density_antero: ms(stat::CENTRAL_DENSITY_ANTERO),
+                density_retro: ms(stat::CENTRAL_DENSITY_RETRO),
+                jam_time_fraction: ms(stat::JAM_TIME_FRACTION),
                 relief_times,
                 t_min_nematic,
             });

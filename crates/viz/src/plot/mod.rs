@@ -8,6 +8,8 @@
 //! - [`fit`]: the relief-time sigmoid (Levenberg–Marquardt), re-exported from
 //!   `axonjam_analysis::fit`.
 //! - [`figures`]: one function per figure; the table there lists the axes each expects.
+//! - [`fundamental`]: the fundamental diagram of steady traffic (`fundamental`: N_chain, the
+//!   two entry rates and the density of a filled start).
 //! - [`membrane`]: the membrane-constants study (`fig6_membrane`: N_chain and the five membrane
 //!   constants of Table 1, one at a time).
 //!
@@ -19,11 +21,14 @@ pub mod chart;
 pub mod data;
 pub mod figures;
 pub mod fit;
+pub mod fundamental;
 pub mod kymograph;
 pub mod membrane;
 pub mod style;
 
-use axonjam_io::results::axis::{CHAIN, DENSITY, FISSION, FUSION, MEMBRANE_CONSTANTS, STIFFNESS};
+use axonjam_io::results::axis::{
+    ANTERO_RATE, CHAIN, DENSITY, FISSION, FUSION, MEMBRANE_CONSTANTS, RETRO_RATE, STIFFNESS,
+};
 use data::Sweep;
 use std::path::{Path, PathBuf};
 
@@ -52,6 +57,9 @@ pub struct FigureDef {
     /// The axes it expects; it is drawn automatically when these are exactly the sweep's varied
     /// axes (axes with more than one value).
     pub axes: &'static [&'static str],
+    /// Axes that may also vary without hiding the figure (e.g. the density of a filled start
+    /// beside an inflow sweep).
+    pub also: &'static [&'static str],
     pub draw: fn(&Sweep, &Path) -> Result<Vec<PathBuf>, PlotError>,
 }
 
@@ -60,36 +68,43 @@ pub const FIGURES: &[FigureDef] = &[
     FigureDef {
         name: "fig2",
         axes: &[DENSITY],
+        also: &[],
         draw: figures::fig2_of,
     },
     FigureDef {
         name: "fig3",
         axes: &[DENSITY, STIFFNESS],
+        also: &[],
         draw: figures::fig3_of,
     },
     FigureDef {
         name: "fig4",
         axes: &[CHAIN, DENSITY],
+        also: &[],
         draw: figures::fig4_of,
     },
     FigureDef {
         name: "fig5-fission",
         axes: &[FISSION],
+        also: &[],
         draw: figures::fig5_fission_of,
     },
     FigureDef {
         name: "fig5-fusion",
         axes: &[FUSION],
+        also: &[],
         draw: figures::fig5_fusion_of,
     },
     FigureDef {
         name: "fig5-grid",
         axes: &[FISSION, FUSION],
+        also: &[],
         draw: figures::fig5_grid_of,
     },
     FigureDef {
         name: "fig6",
         axes: &[CHAIN, FISSION],
+        also: &[],
         draw: figures::fig6_of,
     },
     FigureDef {
@@ -102,16 +117,25 @@ pub const FIGURES: &[FigureDef] = &[
             MEMBRANE_CONSTANTS[3],
             MEMBRANE_CONSTANTS[4],
         ],
+        also: &[],
         draw: membrane::membrane_of,
+    },
+    FigureDef {
+        name: "fundamental",
+        axes: &[CHAIN, ANTERO_RATE, RETRO_RATE],
+        also: &[DENSITY],
+        draw: fundamental::fundamental_of,
     },
     FigureDef {
         name: "s2",
         axes: &[DENSITY, STIFFNESS],
+        also: &[],
         draw: figures::s2_of,
     },
     FigureDef {
         name: "s3",
         axes: &[CHAIN, DENSITY],
+        also: &[],
         draw: figures::s3_of,
     },
 ];
@@ -121,8 +145,8 @@ pub fn figure_names() -> Vec<&'static str> {
     FIGURES.iter().map(|f| f.name).collect()
 }
 
-/// The figures drawn automatically for `sweep`: those whose axes are exactly its varied axes,
-/// leaving out the `run.` keys (numerics such as `run.membrane_interval_steps`, which a study
+/// The figures drawn automatically for `sweep`: those whose axes all vary and whose axes and
+/// [`FigureDef::also`] hold every varied axis, leaving out the `run.` keys (numerics such as `run.membrane_interval_steps`, which a study
 /// may set per point where a stiffer membrane needs it).
 pub fn detect(sweep: &Sweep) -> Vec<&'static FigureDef> {
     let mut varied = sweep.varied_axes();
@@ -131,9 +155,10 @@ pub fn detect(sweep: &Sweep) -> Vec<&'static FigureDef> {
     FIGURES
         .iter()
         .filter(|f| {
-            let mut a: Vec<String> = f.axes.iter().map(|s| s.to_string()).collect();
-            a.sort();
-            a == varied
+            f.axes.iter().all(|a| varied.iter().any(|v| v == a))
+                && varied
+                    .iter()
+                    .all(|v| f.axes.contains(&v.as_str()) || f.also.contains(&v.as_str()))
         })
         .collect()
 }
