@@ -302,7 +302,7 @@ pub fn from_run(dir: &Path, opt: Options) -> Result<Kymograph, PlotError> {
             .map(|(_, f)| f.clone())
             .collect();
         let every = if stride > 1 {
-            format!(", every {stride}th frame")
+            format!(", one frame in {stride}")
         } else {
             String::new()
         };
