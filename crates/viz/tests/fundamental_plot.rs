@@ -99,8 +99,8 @@ fn fundamental_figure_draws_flux_against_density_with_the_jam_onset() {
             assert_eq!(s.kind == Kind::Dashed, dashed, "{}", s.label);
         }
         // The onset: the least dense point with a jam at least half the time, its total density
-        // 2.0 + 1.6 (the third point) for both splits.
-        assert!(JAM_ONSET_FRACTION > 0.1 && JAM_ONSET_FRACTION <= 0.6);
+        // 2.0 + 1.6 (the third point, jam fraction 0.6) for both splits.
+        const { assert!(JAM_ONSET_FRACTION > 0.1 && JAM_ONSET_FRACTION <= 0.6) };
         let at: Vec<f64> = p.vlines.iter().map(|v| v.at).collect();
         assert_eq!(at.len(), 2);
         for a in at {
