@@ -469,6 +469,8 @@ fn run_conditions(
     // its minimum): not a relief.
     let jammed = run_jammed(s);
     let relief_time_s = s.relief_time_s.filter(|_| jammed);
+    // Steady traffic only; its columns are empty for a burst run.
+    let steady = s.steady.as_ref();
     RunConditions {
         replicate,
         seed,
@@ -497,19 +499,19 @@ fn run_conditions(
         max_leaked_beads: Some(s.max_leaked_beads),
         steps: Some(s.steps),
         retried_steps: Some(s.retried_steps),
-        flux_middle_antero_per_s: s.steady.as_ref().map(|t| t.flux_middle_antero_per_s),
-        flux_middle_retro_per_s: s.steady.as_ref().map(|t| t.flux_middle_retro_per_s),
-        inflow_antero_per_s: s.steady.as_ref().map(|t| t.inflow_antero_per_s),
-        inflow_retro_per_s: s.steady.as_ref().map(|t| t.inflow_retro_per_s),
-        outflow_antero_per_s: s.steady.as_ref().map(|t| t.outflow_antero_per_s),
-        outflow_retro_per_s: s.steady.as_ref().map(|t| t.outflow_retro_per_s),
-        central_density_antero_per_um: s.steady.as_ref().map(|t| t.central_density_antero_per_um),
-        central_density_retro_per_um: s.steady.as_ref().map(|t| t.central_density_retro_per_um),
-        refused_antero: s.steady.as_ref().map(|t| t.refused_antero),
-        refused_retro: s.steady.as_ref().map(|t| t.refused_retro),
-        jam_count: s.steady.as_ref().map(|t| t.jam_count),
-        jam_mean_lifetime_s: s.steady.as_ref().and_then(|t| t.jam_mean_lifetime_s),
-        jam_time_fraction: s.steady.as_ref().map(|t| t.jam_time_fraction),
+        flux_middle_antero_per_s: steady.map(|t| t.flux_middle_antero_per_s),
+        flux_middle_retro_per_s: steady.map(|t| t.flux_middle_retro_per_s),
+        inflow_antero_per_s: steady.map(|t| t.inflow_antero_per_s),
+        inflow_retro_per_s: steady.map(|t| t.inflow_retro_per_s),
+        outflow_antero_per_s: steady.map(|t| t.outflow_antero_per_s),
+        outflow_retro_per_s: steady.map(|t| t.outflow_retro_per_s),
+        central_density_antero_per_um: steady.map(|t| t.central_density_antero_per_um),
+        central_density_retro_per_um: steady.map(|t| t.central_density_retro_per_um),
+        refused_antero: steady.map(|t| t.refused_antero),
+        refused_retro: steady.map(|t| t.refused_retro),
+        jam_count: steady.map(|t| t.jam_count),
+        jam_mean_lifetime_s: steady.and_then(|t| t.jam_mean_lifetime_s),
+        jam_time_fraction: steady.map(|t| t.jam_time_fraction),
         wall_s: present(s.wall_s),
     }
 }

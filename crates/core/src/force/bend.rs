@@ -356,12 +356,7 @@ mod tests {
                 &mut BendScratch::default(),
                 isa,
             );
-            let bits = |v: &[DVec3]| {
-                v.iter()
-                    .flat_map(|f| f.to_array())
-                    .map(f64::to_bits)
-                    .collect::<Vec<_>>()
-            };
+            let bits = crate::force::testing::force_bits;
             assert_eq!(bits(&got), bits(&want), "{isa:?}");
             assert_eq!(e.to_bits(), e_want.to_bits(), "{isa:?}");
         }

@@ -148,12 +148,7 @@ mod tests {
             }
             let mut got = vec![DVec3::ONE; pos.len()];
             let e = add_pairs::<true, _>(&pot, &pos, pairs, excluded, &mut got);
-            let bits = |v: &[DVec3]| {
-                v.iter()
-                    .flat_map(|f| f.to_array())
-                    .map(f64::to_bits)
-                    .collect::<Vec<_>>()
-            };
+            let bits = crate::force::testing::force_bits;
             assert_eq!(bits(&got), bits(&want));
             assert_eq!(e.to_bits(), e_want.to_bits());
         }

@@ -65,12 +65,7 @@ mod tests {
         add(&p, &pos, &bonds, &mut want);
         let mut got = vec![DVec3::ZERO; pos.len()];
         add_forces(&p, &pos, &bonds, &mut got);
-        let bits = |v: &[DVec3]| {
-            v.iter()
-                .flat_map(|f| f.to_array())
-                .map(f64::to_bits)
-                .collect::<Vec<_>>()
-        };
+        let bits = crate::force::testing::force_bits;
         assert_eq!(bits(&got), bits(&want));
     }
 

@@ -1,4 +1,5 @@
-//! Test helpers shared by the force terms: central finite differences of an energy.
+//! Test helpers shared by the force terms: central finite differences of an energy, and the bits
+//! of a force array (for kernels that must agree bit for bit).
 
 use glam::DVec3;
 
@@ -50,4 +51,12 @@ pub fn assert_gradient(
             "point {i}: analytic {a} vs numeric {n} (tol {tol})"
         );
     }
+}
+
+/// The bits of every component of `v`, for bit-for-bit comparisons of force arrays.
+pub fn force_bits(v: &[DVec3]) -> Vec<u64> {
+    v.iter()
+        .flat_map(|f| f.to_array())
+        .map(f64::to_bits)
+        .collect()
 }
