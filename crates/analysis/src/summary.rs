@@ -79,6 +79,10 @@ pub fn summarize(samples: &[Sample], sim: &Simulation, wall_s: f64, frames: u64)
         substeps: sim.counters.substeps,
         max_substep_halvings: sim.counters.max_substep_halvings,
         injection_waits: sim.injector.waited_chains,
+        dockings: sim.counters.dockings,
+        undockings: sim.counters.undockings,
+        motor_switches: sim.counters.motor_switches,
+        docked_at_end: sim.mito.count_in(axonjam_core::state::Motion::Docked),
         injection_wait_s: units::time_to_s(sim.injector.wait_steps as f64 * sim.model.run.dt),
         // filled in by the caller from tracks.csv (crate::tracks::summarize_file)
         tracks: Default::default(),

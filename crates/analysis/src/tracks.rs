@@ -295,6 +295,7 @@ mod tests {
             x_um: x,
             v_x_um_per_s: v,
             state: if v.abs() <= 0.2 { "paused" } else { "moving" }.into(),
+            motion: "run".into(),
         };
         let rows = [
             row(0.1, 3, 1.05, 0.5),

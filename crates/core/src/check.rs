@@ -151,7 +151,7 @@ pub fn evaluate(state: &CheckState) -> CheckReport {
 mod tests {
     use super::*;
     use crate::model::AxonSpec;
-    use crate::state::Direction;
+    use crate::state::{Direction, Motion};
 
     /// A paper mesh read without its ring layout (as from a state file) gets it back and takes
     /// the column path, with the forces of the evaluator a run builds; the same mesh with two
@@ -240,9 +240,19 @@ mod tests {
             (Direction::Anterograde, (0..6).collect::<Vec<u32>>()),
             (Direction::Retrograde, (6..10).collect()),
         ];
+        // The second chain docked, each bead 0.01 from its anchor in its own direction.
+        let anchored = |pos: Vec<DVec3>, chains: Vec<(Direction, Vec<u32>)>, docked: usize| {
+            let mut m = Mitochondria::from_parts(pos, chains).unwrap();
+            m.set_motion(docked, Motion::Docked);
+            for &b in &m.chains[docked].beads.clone() {
+                let off = DVec3::new(0.01, -0.005 * (b % 3) as f64, 0.002 * b as f64);
+                m.anchor[b as usize] = m.pos[b as usize] + off;
+            }
+            m
+        };
         let state = CheckState {
             params: ForceParams::paper(),
-            mito: Mitochondria::from_parts(pos.clone(), chains.clone()).unwrap(),
+            mito: anchored(pos.clone(), chains.clone(), 1),
             membrane: Some(mesh.clone()),
             contact: MembraneContact::Nodes,
         };
@@ -260,8 +270,13 @@ mod tests {
             .iter()
             .map(|(d, b)| (*d, b.iter().map(|&i| n - 1 - i).collect()))
             .collect();
+        let mut mito = Mitochondria::from_parts(rev, rchains).unwrap();
+        mito.set_motion(1, Motion::Docked);
+        for i in 0..pos.len() {
+            mito.anchor[pos.len() - 1 - i] = state.mito.anchor[i];
+        }
         let b = evaluate(&CheckState {
-            mito: Mitochondria::from_parts(rev, rchains).unwrap(),
+            mito,
             ..state.clone()
         });
         for term in BeadForces::TERMS {
@@ -274,6 +289,7 @@ mod tests {
             }
         }
         assert!((a.bead_energy.wca - b.bead_energy.wca).abs() < 1e-12);
+        assert!((a.bead_energy.tether - b.bead_energy.tether).abs() < 1e-12);
         // Newton's third law between beads and nodes.
         let total: DVec3 = a.beads.wca.iter().chain(&a.node_wca).sum();
         assert!(total.length() < 1e-12);

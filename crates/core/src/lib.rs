@@ -14,6 +14,7 @@ pub mod force;
 pub mod lifecycle;
 pub mod mesh;
 pub mod model;
+pub mod motility;
 pub mod neighbor;
 pub mod observe;
 pub mod protocol;

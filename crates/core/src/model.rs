@@ -37,6 +37,9 @@ pub struct ForceParams {
     pub gamma_m: f64,
     /// Axon-node drag γ_a (1 = 1 kg/s).
     pub gamma_a: f64,
+    /// Tether stiffness k_t of a docked mitochondrion's beads to their anchors (100 = 100 N/m;
+    /// not in the paper, [`crate::force::tether`]).
+    pub k_tether: f64,
 }
 
 impl ForceParams {
@@ -56,6 +59,7 @@ impl ForceParams {
             v_r: 1.0,
             gamma_m: 1.0,
             gamma_a: 1.0,
+            k_tether: 100.0,
         }
     }
 
@@ -392,6 +396,93 @@ impl SteadySpec {
     }
 }
 
+/// A motor state of the switching chain ([`Motility::switching`]): a run in one direction or a
+/// pause.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum MotorState {
+    Anterograde,
+    Pause,
+    Retrograde,
+}
+
+impl MotorState {
+    /// The three states, in the order of [`Motility::switching`]'s rows and columns.
+    pub const ALL: [MotorState; 3] = [
+        MotorState::Anterograde,
+        MotorState::Pause,
+        MotorState::Retrograde,
+    ];
+
+    /// Index into [`MotorState::ALL`].
+    pub fn index(self) -> usize {
+        match self {
+            MotorState::Anterograde => 0,
+            MotorState::Pause => 1,
+            MotorState::Retrograde => 2,
+        }
+    }
+
+    /// The name in config keys and messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            MotorState::Anterograde => "anterograde",
+            MotorState::Pause => "pause",
+            MotorState::Retrograde => "retrograde",
+        }
+    }
+}
+
+/// Stationary (docked) mitochondria and motor switching ([`crate::motility`], docs/biology.md),
+/// reduced (rates per unit time = s⁻¹). All zero is the paper's model: every mitochondrion runs
+/// in one direction for the whole run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Motility {
+    /// Fraction of the mitochondria present at t = 0 (the filled start) that start docked.
+    pub initial_stationary_fraction: f64,
+    /// Docking rate per motile (running or paused) mitochondrion.
+    pub docking_rate: f64,
+    /// Undocking rate per docked mitochondrion.
+    pub undocking_rate: f64,
+    /// Switching rates `switching[from][to]` between the motor states of [`MotorState::ALL`]
+    /// (the diagonal is unused and zero).
+    pub switching: [[f64; 3]; 3],
+    /// Self-propulsion speed of a paused mitochondrion, along its direction (0: at rest).
+    pub pause_speed: f64,
+}
+
+impl Motility {
+    pub fn paper() -> Self {
+        Self {
+            initial_stationary_fraction: 0.0,
+            docking_rate: 0.0,
+            undocking_rate: 0.0,
+            switching: [[0.0; 3]; 3],
+            pause_speed: 0.0,
+        }
+    }
+
+    /// Whether docking or undocking can happen.
+    pub fn anchoring(&self) -> bool {
+        self.docking_rate > 0.0 || self.undocking_rate > 0.0
+    }
+
+    /// Whether any motor switching rate is positive.
+    pub fn switches(&self) -> bool {
+        self.switching.iter().flatten().any(|&k| k > 0.0)
+    }
+
+    /// Whether any mitochondrion can ever be other than running (else a run is the paper's
+    /// model, with its step).
+    pub fn active(&self) -> bool {
+        self.anchoring() || self.switches() || self.initial_stationary_fraction > 0.0
+    }
+
+    /// The total rate of leaving `state`.
+    pub fn exit_rate(&self, state: MotorState) -> f64 {
+        self.switching[state.index()].iter().sum()
+    }
+}
+
 /// Everything a run needs, reduced and validated.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Model {
@@ -400,6 +491,8 @@ pub struct Model {
     pub axon: AxonSpec,
     pub protocol: Protocol,
     pub lifecycle: Lifecycle,
+    /// Stationary mitochondria and motor switching (none in the paper).
+    pub motility: Motility,
     pub run: RunSpec,
 }
 
@@ -415,6 +508,7 @@ impl Model {
             axon,
             protocol,
             lifecycle: Lifecycle::paper(),
+            motility: Motility::paper(),
             run: RunSpec::paper(),
         }
     }
@@ -447,9 +541,17 @@ impl Model {
             })
     }
 
-    /// Largest stable explicit-Euler step, from the stiffest term (see [`stability_limits`]).
+    /// Largest stable explicit-Euler step, from the stiffest term (see [`stability_limits`]),
+    /// with the tether when mitochondria can dock.
     pub fn max_stable_dt(&self) -> (f64, &'static str) {
-        stability_limits(&self.force, &self.axon).into_iter().fold(
+        let mut limits = stability_limits(&self.force, &self.axon);
+        if self.motility.docking_rate > 0.0 || self.motility.initial_stationary_fraction > 0.0 {
+            // A tethered bead: dx/dt = −(k_t/γ_m)(x − a), with its chain's springs on top
+            // (k_eff ≤ k_t + 4k_s; the spring's own bound is 4k_s).
+            let k = self.force.k_tether + 4.0 * self.force.k_s_mito;
+            limits.push((2.0 * self.force.gamma_m / k, "anchoring.tether_n_per_m"));
+        }
+        limits.into_iter().fold(
             (f64::INFINITY, "none"),
             |acc, (dt, name)| {
                 if dt < acc.0 {
@@ -515,6 +617,7 @@ pub fn stability_limits(force: &ForceParams, axon: &AxonSpec) -> Vec<(f64, &'sta
     // prevented by the repulsion itself at these energies).
     let k_wca = 4.0 * force.phi0 * 114.0 / (force.r_m * force.r_m);
     out.push((2.0 * force.gamma_m / k_wca, "membrane.wca_energy_j"));
+
     if axon.deformable {
         out.push((
             2.0 * force.gamma_a / (4.0 * force.k_a),

@@ -24,6 +24,12 @@ pub enum Purpose {
     EntryAnterograde = 4,
     /// Steady traffic: arrival times and (y, z) of the retrograde entries at x = L.
     EntryRetrograde = 5,
+    /// Which mitochondria of the filled start are docked at t = 0.
+    InitialAnchoring = 6,
+    /// Docking and undocking, one draw per mitochondrion per step.
+    Anchoring = 7,
+    /// Motor switching (run, pause, reverse), one draw per motile mitochondrion per step.
+    Motors = 8,
 }
 
 /// SplitMix64 step: a bijective 64-bit mixer (Steele, Lea & Flood 2014).

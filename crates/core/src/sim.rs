@@ -19,7 +19,7 @@ use crate::force::faces::FaceContact;
 use crate::force::membrane::{MembraneEvaluator, MembraneForces, StepForces};
 use crate::force::pair::{add_cross, add_pairs};
 use crate::force::wca::{self, Wca};
-use crate::force::{spring, steric::Steric};
+use crate::force::{spring, steric::Steric, tether};
 use crate::mesh::Mesh;
 use crate::model::{InitialState, MembraneContact, Model};
 use crate::neighbor::VerletLists;
@@ -62,6 +62,9 @@ pub struct BeadForces {
     pub bend: Vec<DVec3>,
     pub steric: Vec<DVec3>,
     pub wca: Vec<DVec3>,
+    /// The anchors' tethers ([`crate::force::tether`]): one entry per bead in an evaluation
+    /// with energies, and in a step's only when some mitochondrion is docked (else empty).
+    pub tether: Vec<DVec3>,
     /// Working arrays of the bending lanes (no state: rebuilt at every evaluation).
     #[serde(skip)]
     pub bend_scratch: BendScratch,
@@ -77,6 +80,7 @@ pub enum BeadTerm {
     Bend,
     Steric,
     Wca,
+    Tether,
 }
 
 impl BeadTerm {
@@ -87,6 +91,7 @@ impl BeadTerm {
             BeadTerm::Bend => "bend",
             BeadTerm::Steric => "steric",
             BeadTerm::Wca => "wca",
+            BeadTerm::Tether => "tether",
         }
     }
 }
@@ -98,11 +103,12 @@ impl std::fmt::Display for BeadTerm {
 }
 
 impl BeadForces {
-    pub const TERMS: [BeadTerm; 4] = [
+    pub const TERMS: [BeadTerm; 5] = [
         BeadTerm::Spring,
         BeadTerm::Bend,
         BeadTerm::Steric,
         BeadTerm::Wca,
+        BeadTerm::Tether,
     ];
 
     fn reset(&mut self, n: usize) {
@@ -123,11 +129,17 @@ impl BeadForces {
             BeadTerm::Bend => &self.bend,
             BeadTerm::Steric => &self.steric,
             BeadTerm::Wca => &self.wca,
+            BeadTerm::Tether => &self.tether,
         }
     }
 
+    /// The total force on bead `i` (an empty tether array counts as zero).
     pub fn total(&self, i: usize) -> DVec3 {
-        self.spring[i] + self.bend[i] + self.steric[i] + self.wca[i]
+        let f = self.spring[i] + self.bend[i] + self.steric[i] + self.wca[i];
+        match self.tether.get(i) {
+            Some(t) => f + *t,
+            None => f,
+        }
     }
 }
 
@@ -138,6 +150,7 @@ pub struct BeadEnergies {
     pub bend: f64,
     pub steric: f64,
     pub wca: f64,
+    pub tether: f64,
 }
 
 /// Evaluates every bead term for `m` against `nodes`, using the given lists; node reactions of
@@ -229,11 +242,22 @@ fn bead_terms<const ENERGY: bool>(
             wca::Isa::detect(),
         ),
     };
+    // The tethers of docked mitochondria: sized only when some bead is tethered, or for the
+    // energies (an evaluation that reports every term).
+    let tether = if ENERGY || !m.tethered.is_empty() {
+        out.tether.clear();
+        out.tether.resize(m.n_beads(), DVec3::ZERO);
+        tether::add(p.k_tether, &m.pos, &m.anchor, &m.tethered, &mut out.tether)
+    } else {
+        out.tether.clear();
+        0.0
+    };
     BeadEnergies {
         spring,
         bend,
         steric,
         wca,
+        tether,
     }
 }
 
@@ -243,6 +267,26 @@ fn free_velocity(d: crate::state::Direction, v_a: f64, v_r: f64) -> DVec3 {
     let speed = match d {
         crate::state::Direction::Anterograde => v_a,
         crate::state::Direction::Retrograde => v_r,
+    };
+    DVec3::X * (speed * d.sign())
+}
+
+/// The self-propulsion of a bead moving in direction `d` in state `motion`: v·n̂ running, the
+/// pause speed along n̂ paused, none docked ([`crate::motility`]).
+#[inline(always)]
+fn propulsion(
+    d: crate::state::Direction,
+    motion: crate::state::Motion,
+    v_a: f64,
+    v_r: f64,
+    v_pause: f64,
+) -> DVec3 {
+    use crate::state::Motion;
+    let speed = match (motion, d) {
+        (Motion::Running, crate::state::Direction::Anterograde) => v_a,
+        (Motion::Running, crate::state::Direction::Retrograde) => v_r,
+        (Motion::Paused, _) => v_pause,
+        (Motion::Docked, _) => 0.0,
     };
     DVec3::X * (speed * d.sign())
 }
@@ -335,6 +379,11 @@ pub struct Counters {
     pub substeps: u64,
     /// Largest k of a retried step that succeeded at dt/2^k (0: no step was retried).
     pub max_substep_halvings: u32,
+    /// Mitochondria that docked (after t = 0) and that undocked ([`crate::motility`]).
+    pub dockings: u64,
+    pub undockings: u64,
+    /// Motor switches (run ↔ pause, reversals).
+    pub motor_switches: u64,
 }
 
 /// Why a run had to stop.
@@ -451,6 +500,8 @@ pub struct Simulation {
     injection_rng: Stream,
     fission_rng: Stream,
     fusion_rng: Stream,
+    anchoring_rng: Stream,
+    motor_rng: Stream,
     leave: Vec<bool>,
     /// Largest node displacement of the last step (bounds the node motion for the lists).
     node_step: f64,
@@ -480,6 +531,8 @@ impl Simulation {
             injection_rng: Stream::new(model.seed, Purpose::Injection),
             fission_rng: Stream::new(model.seed, Purpose::Fission),
             fusion_rng: Stream::new(model.seed, Purpose::Fusion),
+            anchoring_rng: Stream::new(model.seed, Purpose::Anchoring),
+            motor_rng: Stream::new(model.seed, Purpose::Motors),
             mesh,
             mito: Mitochondria::new(),
             velocity: Vec::new(),
@@ -557,6 +610,10 @@ impl Simulation {
                     self.injector.target_mitochondria
                 ))
             })?;
+        // The stationary ones among them, before their first velocities are set.
+        let fraction = self.model.motility.initial_stationary_fraction;
+        let mut rng = Stream::new(self.model.seed, Purpose::InitialAnchoring);
+        crate::motility::dock_initial(&mut self.mito, fraction, &mut rng);
         self.added_beads(before);
         Ok(())
     }
@@ -577,8 +634,9 @@ impl Simulation {
     }
 
     fn free_velocity(&self, i: usize) -> DVec3 {
-        let p = &self.model.force;
-        free_velocity(self.mito.direction[i], p.v_a, p.v_r)
+        let (p, m) = (&self.model.force, &self.mito);
+        let v_pause = self.model.motility.pause_speed;
+        propulsion(m.direction[i], m.motion[i], p.v_a, p.v_r, v_pause)
     }
 
     /// True when the run is over: t ≥ t_max, or every generated bead has left (after generation
@@ -698,6 +756,7 @@ impl Simulation {
             traffic.after_move(&self.mito.pos, &self.mito.direction, length);
         }
         self.lifecycle(dt);
+        self.motility(dt);
         self.remove_exits();
         self.inject();
         if let Some(traffic) = self.traffic.as_deref_mut() {
@@ -824,16 +883,30 @@ impl Simulation {
         self.next_velocity.resize(n_beads, DVec3::ZERO);
         let mut ran_away = false;
         let mut written = 0;
-        for (next, ((((s, b), st), w), d)) in self
-            .next_velocity
-            .iter_mut()
-            .zip(totals.zip(&self.mito.direction))
-        {
-            // BeadForces::total and free_velocity, without the indexing.
-            let v = (*s + *b + *st + *w) * inv_gamma + free_velocity(*d, v_a, v_r);
-            ran_away |= runs_away((v * h).length_squared(), limit2);
-            *next = v;
-            written += 1;
+        if self.model.motility.active() {
+            // Docked and paused mitochondria: the propulsion of each bead's motion, and the
+            // tethers when some bead is tethered.
+            let v_pause = self.model.motility.pause_speed;
+            let m = &self.mito;
+            for (i, next) in self.next_velocity.iter_mut().enumerate() {
+                let drive = propulsion(m.direction[i], m.motion[i], v_a, v_r, v_pause);
+                let v = f.total(i) * inv_gamma + drive;
+                ran_away |= runs_away((v * h).length_squared(), limit2);
+                *next = v;
+                written += 1;
+            }
+        } else {
+            for (next, ((((s, b), st), w), d)) in self
+                .next_velocity
+                .iter_mut()
+                .zip(totals.zip(&self.mito.direction))
+            {
+                // BeadForces::total and free_velocity, without the indexing.
+                let v = (*s + *b + *st + *w) * inv_gamma + free_velocity(*d, v_a, v_r);
+                ran_away |= runs_away((v * h).length_squared(), limit2);
+                *next = v;
+                written += 1;
+            }
         }
         assert_eq!(written, n_beads, "a force array is short");
         if ran_away {
@@ -953,7 +1026,9 @@ impl Simulation {
         let v_self = self.free_velocity(i).length();
         let (mut term, mut magnitude, mut moved) = (PROPULSION, v_self, v_self * h);
         for t in BeadForces::TERMS {
-            let f = self.forces.term(t)[i].length();
+            let Some(f) = self.forces.term(t).get(i).map(|f| f.length()) else {
+                continue;
+            };
             let by = f / self.model.force.gamma_m * h;
             if !by.is_finite() {
                 (term, magnitude, moved) = (t.name(), f, by);
@@ -1013,6 +1088,19 @@ impl Simulation {
         if self.counters.fissions + self.counters.fusions != before {
             self.lists.rebond(&self.bonded_before, &self.mito.bonded);
         }
+    }
+
+    /// Docking, undocking and motor switching ([`crate::motility`]), each from its own stream.
+    fn motility(&mut self, dt: f64) {
+        let spec = &self.model.motility;
+        if !(spec.anchoring() || spec.switches()) {
+            return;
+        }
+        let (a, m) = (&mut self.anchoring_rng, &mut self.motor_rng);
+        let t = crate::motility::step(&mut self.mito, spec, dt, a, m);
+        self.counters.dockings += t.docked;
+        self.counters.undockings += t.undocked;
+        self.counters.motor_switches += t.switched;
     }
 
     fn remove_exits(&mut self) {

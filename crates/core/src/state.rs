@@ -45,14 +45,44 @@ impl Direction {
     }
 }
 
+/// What a mitochondrion's motors do now (docs/biology.md): the states of the motor-switching
+/// chain and the anchored state ([`crate::motility`]). The paper's model: every mitochondrion
+/// runs, in one direction, for the whole run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Motion {
+    /// Self-propelled at its direction's run speed (v_a or v_r).
+    #[default]
+    Running,
+    /// Self-propelled at the pause speed, along its direction (the direction of its last run).
+    Paused,
+    /// Anchored: no self-propulsion; each bead tethered to its anchor point
+    /// ([`Mitochondria::anchor`], [`crate::force::tether`]). Its direction is kept for when it
+    /// undocks.
+    Docked,
+}
+
+impl Motion {
+    /// The name written in `tracks.csv` (`run`, `pause`, `docked`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Motion::Running => "run",
+            Motion::Paused => "pause",
+            Motion::Docked => "docked",
+        }
+    }
+}
+
 /// One mitochondrion: a path of beads.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Chain {
     /// Unique over the run; fission and fusion give the products new ids.
     pub id: u64,
+    /// Its run direction: the direction it runs in, or ran in last when paused or docked.
     pub direction: Direction,
     /// Bead indices in order along the chain.
     pub beads: Vec<u32>,
+    /// Running, paused or docked.
+    pub motion: Motion,
 }
 
 /// What changed the identity of mitochondria (one entry of [`Mitochondria::events`]).
@@ -95,12 +125,19 @@ pub struct Mitochondria {
     pub pos: Vec<DVec3>,
     /// Unique id of each bead (given at injection, never reused).
     pub bead_id: Vec<u64>,
+    /// Anchor point of each bead: where it was when its mitochondrion docked (read only for the
+    /// beads of [`Motion::Docked`] chains; a bead never docked holds its position at injection).
+    pub anchor: Vec<DVec3>,
     pub chains: Vec<Chain>,
     // ---- derived by rebuild_topology ----
     /// Chain index (into `chains`) of each bead.
     pub chain_of: Vec<u32>,
     /// Direction of each bead (its chain's).
     pub direction: Vec<Direction>,
+    /// Motion of each bead (its chain's).
+    pub motion: Vec<Motion>,
+    /// The beads of docked chains, in index order (the tether's list).
+    pub tethered: Vec<u32>,
     /// The up to two bonded neighbours of each bead ([`NONE`] if absent).
     pub bonded: Vec<[u32; 2]>,
     /// Consecutive pairs (a, b) of every chain.
@@ -157,6 +194,7 @@ impl Mitochondria {
         for &p in positions {
             beads.push(self.pos.len() as u32);
             self.pos.push(p);
+            self.anchor.push(p);
             self.bead_id.push(self.next_bead_id);
             self.next_bead_id += 1;
         }
@@ -165,6 +203,7 @@ impl Mitochondria {
             id,
             direction,
             beads,
+            motion: Motion::Running,
         });
     }
 
@@ -198,6 +237,7 @@ impl Mitochondria {
         }
         let mut m = Self {
             bead_id: (0..n as u64).collect(),
+            anchor: pos.clone(),
             pos,
             next_bead_id: n as u64,
             ..Self::default()
@@ -208,6 +248,7 @@ impl Mitochondria {
                 id,
                 direction,
                 beads,
+                motion: Motion::Running,
             });
         }
         m.rebuild_topology();
@@ -221,6 +262,9 @@ impl Mitochondria {
         self.chain_of.resize(n, NONE);
         self.direction.clear();
         self.direction.resize(n, Direction::Anterograde);
+        self.motion.clear();
+        self.motion.resize(n, Motion::Running);
+        self.tethered.clear();
         self.bonded.clear();
         self.bonded.resize(n, [NONE, NONE]);
         self.bonds.clear();
@@ -230,6 +274,7 @@ impl Mitochondria {
                 let b = b as usize;
                 self.chain_of[b] = ci as u32;
                 self.direction[b] = chain.direction;
+                self.motion[b] = chain.motion;
                 let prev = if k > 0 { chain.beads[k - 1] } else { NONE };
                 let next = chain.beads.get(k + 1).copied().unwrap_or(NONE);
                 self.bonded[b] = [prev, next];
@@ -241,6 +286,46 @@ impl Mitochondria {
                 self.triples.push([w[0], w[1], w[2]]);
             }
         }
+        self.tethered
+            .extend((0..n as u32).filter(|&b| self.motion[b as usize] == Motion::Docked));
+    }
+
+    /// Sets chain `ci`'s motion (and its beads' derived motion); a chain that docks is anchored
+    /// where its beads are now.
+    pub fn set_motion(&mut self, ci: usize, motion: Motion) {
+        let chain = &mut self.chains[ci];
+        if chain.motion == motion {
+            return;
+        }
+        let docks = motion == Motion::Docked;
+        let changes_tethers = docks || chain.motion == Motion::Docked;
+        chain.motion = motion;
+        for &b in &chain.beads {
+            let b = b as usize;
+            self.motion[b] = motion;
+            if docks {
+                self.anchor[b] = self.pos[b];
+            }
+        }
+        if changes_tethers {
+            let motion = &self.motion;
+            self.tethered.clear();
+            self.tethered
+                .extend((0..motion.len() as u32).filter(|&b| motion[b as usize] == Motion::Docked));
+        }
+    }
+
+    /// Sets chain `ci`'s run direction (and its beads' derived direction).
+    pub fn set_direction(&mut self, ci: usize, direction: Direction) {
+        self.chains[ci].direction = direction;
+        for &b in &self.chains[ci].beads {
+            self.direction[b as usize] = direction;
+        }
+    }
+
+    /// Number of chains in `motion`.
+    pub fn count_in(&self, motion: Motion) -> usize {
+        self.chains.iter().filter(|c| c.motion == motion).count()
     }
 
     /// Whether beads a and b are consecutive in one chain (excluded from steric repulsion).
@@ -287,6 +372,7 @@ impl Mitochondria {
                     id,
                     direction: chain.direction,
                     beads,
+                    motion: chain.motion,
                 });
             }
             if split {
@@ -307,6 +393,11 @@ impl Mitochondria {
             k += 1;
             !leave[k - 1]
         });
+        let mut k = 0;
+        self.anchor.retain(|_| {
+            k += 1;
+            !leave[k - 1]
+        });
         self.rebuild_topology();
         removed
     }
@@ -315,7 +406,12 @@ impl Mitochondria {
     /// unique, derived arrays consistent with the chains. Returns the first violation.
     pub fn check_invariants(&self) -> Result<(), String> {
         let n = self.pos.len();
-        if self.bead_id.len() != n || self.chain_of.len() != n || self.bonded.len() != n {
+        if self.bead_id.len() != n
+            || self.anchor.len() != n
+            || self.chain_of.len() != n
+            || self.bonded.len() != n
+            || self.motion.len() != n
+        {
             return Err("per-bead arrays have different lengths".into());
         }
         let mut seen = vec![false; n];
@@ -335,8 +431,11 @@ impl Mitochondria {
                     return Err(format!("bead {b} missing or in two chains"));
                 }
                 seen[b] = true;
-                if self.chain_of[b] != ci as u32 || self.direction[b] != c.direction {
-                    return Err(format!("bead {b}: stale chain or direction"));
+                if self.chain_of[b] != ci as u32
+                    || self.direction[b] != c.direction
+                    || self.motion[b] != c.motion
+                {
+                    return Err(format!("bead {b}: stale chain, direction or motion"));
                 }
                 let prev = if k > 0 { c.beads[k - 1] } else { NONE };
                 let next = c.beads.get(k + 1).copied().unwrap_or(NONE);
@@ -352,6 +451,10 @@ impl Mitochondria {
         }
         if bonds != self.bonds.len() || triples != self.triples.len() {
             return Err("bond or triple count stale".into());
+        }
+        let tethered = (0..n as u32).filter(|&b| self.motion[b as usize] == Motion::Docked);
+        if !tethered.eq(self.tethered.iter().copied()) {
+            return Err("tethered beads stale".into());
         }
         let mut bead_ids = std::collections::HashSet::new();
         if !self.bead_id.iter().all(|id| bead_ids.insert(*id)) {

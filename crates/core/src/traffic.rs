@@ -20,7 +20,7 @@
 use crate::model::{Model, ProtocolMode, SteadySpec};
 use crate::protocol::{place_is_clear, Exits};
 use crate::rng::{Purpose, Stream};
-use crate::state::{Direction, Mitochondria};
+use crate::state::{Direction, Mitochondria, Motion};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
@@ -291,9 +291,11 @@ pub struct Cluster {
     pub centre: f64,
 }
 
-/// The clusters of beads with |v_x| < `slow`, two beads connected when their centres are within
-/// `contact`, that hold beads of at least `min_mitochondria` mitochondria; in order of their
-/// lowest bead index.
+/// The clusters of running beads with |v_x| < `slow`, two beads connected when their centres are
+/// within `contact`, that hold beads of at least `min_mitochondria` mitochondria; in order of
+/// their lowest bead index. Beads of paused and docked mitochondria ([`crate::motility`]) are
+/// never slow: they are at rest by their own motors, not held up; a jam is mitochondria that
+/// are driven but do not move.
 pub fn slow_clusters(
     m: &Mitochondria,
     velocity: &[DVec3],
@@ -303,7 +305,7 @@ pub fn slow_clusters(
     r_m: f64,
 ) -> Vec<Cluster> {
     let mut idx: Vec<usize> = (0..m.n_beads().min(velocity.len()))
-        .filter(|&i| velocity[i].x.abs() < slow)
+        .filter(|&i| velocity[i].x.abs() < slow && m.motion[i] == Motion::Running)
         .collect();
     idx.sort_by(|&a, &b| m.pos[a].x.total_cmp(&m.pos[b].x).then(a.cmp(&b)));
     // Union-find over the positions in `idx`.

@@ -4,7 +4,7 @@ use axonjam_core::check::{evaluate, CheckState};
 use axonjam_core::model::Model;
 use axonjam_core::neighbor::{brute_force_cross, brute_force_pairs, VerletLists};
 use axonjam_core::sim::{bead_forces, BeadForces, BeadTerm, Simulation};
-use axonjam_core::state::{Direction, Mitochondria};
+use axonjam_core::state::{Direction, Mitochondria, Motion};
 use axonjam_core::DVec3;
 
 /// A lone straight chain on the axis, away from the membrane, has zero internal force and moves
@@ -55,7 +55,15 @@ fn dense_state_third_law_and_lists_equal_brute_force() {
     while sim.time < 3.0 {
         sim.step().unwrap();
     }
-    let m = &sim.mito;
+    // Two chains docked, their beads a little off their anchors: every term is active.
+    let mut docked = sim.mito.clone();
+    for ci in [0, 3] {
+        docked.set_motion(ci, Motion::Docked);
+        for &b in &docked.chains[ci].beads.clone() {
+            docked.anchor[b as usize] += DVec3::new(0.02, -0.01, 0.005 * b as f64);
+        }
+    }
+    let m = &docked;
     let nodes = &sim.mesh.nodes;
     let p = &sim.model.force;
     // Brute-force lists (exact cutoffs, no skin).
@@ -92,6 +100,7 @@ fn dense_state_third_law_and_lists_equal_brute_force() {
             assert_eq!(a[i], b[i], "{term} on bead {i}");
         }
     }
+    // Internal terms sum to zero (the tether is external: it sums to the anchors' pull).
     for term in [BeadTerm::Spring, BeadTerm::Bend, BeadTerm::Steric] {
         let total: DVec3 = fb.term(term).iter().sum();
         let scale: f64 = fb.term(term).iter().map(|f| f.length()).sum();

@@ -353,7 +353,9 @@ impl TimeseriesRow {
 /// One row of `tracks.csv`: one mitochondrion (chain) at one trajectory frame. `x_um` is the
 /// mean x of its beads, from 0 (the anterograde entrance, the soma side) to the axon length;
 /// `v_x_um_per_s` the mean x velocity of its beads over the last step; `state` is `paused`
-/// when |v_x| ≤ `tracks.pause_speed_um_per_s`, else `moving`.
+/// when |v_x| ≤ `tracks.pause_speed_um_per_s`, else `moving` (the kymograph's reading);
+/// `motion` is what its motors do (`run`, `pause` or `docked`, docs/biology.md; always `run` in
+/// the paper's model).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrackRow {
     #[serde(serialize_with = "cell::fixed6")]
@@ -369,6 +371,13 @@ pub struct TrackRow {
     pub v_x_um_per_s: f64,
     /// `moving` or `paused`.
     pub state: String,
+    /// `run`, `pause` or `docked` ([`axonjam_core::state::Motion::name`]).
+    #[serde(default = "running")]
+    pub motion: String,
+}
+
+fn running() -> String {
+    axonjam_core::state::Motion::Running.name().to_string()
 }
 
 /// The `state` of a moving mitochondrion in `tracks.csv`.
@@ -413,6 +422,7 @@ impl TrackRow {
                     x_um: um(x),
                     v_x_um_per_s: v,
                     state: if v.abs() <= pause { PAUSED } else { MOVING }.to_string(),
+                    motion: c.motion.name().to_string(),
                 }
             })
             .collect()
@@ -574,6 +584,17 @@ pub struct Summary {
     /// Cleared-entrance rule: the time waited, summed over the waiting chains, in seconds.
     #[serde(default)]
     pub injection_wait_s: f64,
+    /// Mitochondria that docked after t = 0, and that undocked (`[anchoring]`).
+    #[serde(default)]
+    pub dockings: u64,
+    #[serde(default)]
+    pub undockings: u64,
+    /// Motor switches between runs and pauses and reversals (`[motors]`).
+    #[serde(default)]
+    pub motor_switches: u64,
+    /// Docked mitochondria at the end of the run.
+    #[serde(default)]
+    pub docked_at_end: usize,
     /// The kymograph metrics of `tracks.csv` (all zero / NaN for a run that wrote none).
     #[serde(default)]
     pub tracks: TrackSummary,

@@ -2,22 +2,24 @@
 //!
 //! ```text
 //! STATE.json: {"params": {"r_m", "k_s_mito", "k_b_mito", "k_M", "phi0", "k_b", "k_AE", "k_S", "k_A",
-//!                          "v_a", "v_r", "gamma_m", "gamma_a"},
+//!                          "v_a", "v_r", "gamma_m", "gamma_a", "k_tether"},  ("k_tether" optional)
 //!              "beads": [[x,y,z], ...],
-//!              "chains": [{"direction": 1 | -1, "beads": [indices in order]}, ...],
+//!              "chains": [{"direction": 1 | -1, "beads": [indices in order],
+//!                          "anchors": [[x,y,z] per bead]}, ...],   ("anchors" optional: docked)
 //!              "membrane": {"nodes", "triangles", "spectrin": [[i,j,rest]], "actin": [[i,j,rest]],
 //!                           "area0", "hinges": [[i,j,k,l,weight,phi0]]},  ("membrane" optional)
 //!              "contact": "nodes" | "faces"}                                    ("contact" optional)
-//! output:     {"beads": {"spring", "bend", "steric", "wca"},
+//! output:     {"beads": {"spring", "bend", "steric", "wca", "tether"},
 //!              "membrane": {"bending", "area", "spectrin", "actin", "wca"},
-//!              "energy": {"spring", "bend", "steric", "wca", "bending", "area", "spectrin", "actin"}}
+//!              "energy": {"spring", "bend", "steric", "wca", "tether", "bending", "area", "spectrin",
+//!                         "actin"}}
 //! ```
 
 use axonjam_core::check::{CheckReport, CheckState};
 use axonjam_core::mesh::{Hinge, Mesh, MeshBond};
 use axonjam_core::model::{ForceParams, MembraneContact};
 use axonjam_core::sim::Simulation;
-use axonjam_core::state::{Direction, Mitochondria};
+use axonjam_core::state::{Direction, Mitochondria, Motion};
 use axonjam_core::DVec3;
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Value};
@@ -47,6 +49,13 @@ struct ParamsDef {
     v_r: f64,
     gamma_m: f64,
     gamma_a: f64,
+    /// Optional: a state without docked chains does not need it.
+    #[serde(default = "paper_k_tether")]
+    k_tether: f64,
+}
+
+fn paper_k_tether() -> f64 {
+    ForceParams::paper().k_tether
 }
 
 #[derive(Serialize, Deserialize, Clone, Debug)]
@@ -54,6 +63,9 @@ struct ParamsDef {
 pub struct ChainJson {
     pub direction: i64,
     pub beads: Vec<u32>,
+    /// A docked chain's anchor points, one per bead in the order of `beads` (absent: motile).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub anchors: Option<Vec<[f64; 3]>>,
 }
 
 #[derive(Serialize, Deserialize, Clone, Debug)]
@@ -121,14 +133,37 @@ impl StateJson {
         if let Some(i) = pos.iter().position(|p| !p.is_finite()) {
             return Err(format!("beads[{i}] is not finite"));
         }
+        if params.k_tether.is_nan() || params.k_tether < 0.0 {
+            return Err(format!("params.k_tether = {}: must be >= 0", params.k_tether));
+        }
         let mut chains = Vec::with_capacity(self.chains.len());
         for (ci, c) in self.chains.iter().enumerate() {
             let d = Direction::from_sign(c.direction).ok_or_else(|| {
                 format!("chains[{ci}].direction = {}: must be 1 or -1", c.direction)
             })?;
+            if let Some(a) = &c.anchors {
+                if a.len() != c.beads.len() {
+                    return Err(format!(
+                        "chains[{ci}].anchors has {} points for {} beads: give one per bead",
+                        a.len(),
+                        c.beads.len()
+                    ));
+                }
+                if let Some(k) = a.iter().position(|p| !v3(p).is_finite()) {
+                    return Err(format!("chains[{ci}].anchors[{k}] is not finite"));
+                }
+            }
             chains.push((d, c.beads.clone()));
         }
-        let mito = Mitochondria::from_parts(pos, chains)?;
+        let mut mito = Mitochondria::from_parts(pos, chains)?;
+        for (ci, c) in self.chains.iter().enumerate() {
+            if let Some(a) = &c.anchors {
+                mito.set_motion(ci, Motion::Docked);
+                for (&b, p) in c.beads.iter().zip(a) {
+                    mito.anchor[b as usize] = v3(p);
+                }
+            }
+        }
         let membrane = match &self.membrane {
             None => None,
             Some(m) => Some(m.to_mesh()?),
@@ -153,6 +188,10 @@ impl StateJson {
                 .map(|c| ChainJson {
                     direction: c.direction.as_i8() as i64,
                     beads: c.beads.clone(),
+                    anchors: (c.motion == Motion::Docked).then(|| {
+                        let a = &sim.mito.anchor;
+                        c.beads.iter().map(|&b| a[b as usize].to_array()).collect()
+                    }),
                 })
                 .collect(),
             membrane: with_membrane.then(|| {
@@ -255,9 +294,14 @@ fn arr(v: &[DVec3]) -> Value {
 pub fn report_json(report: &CheckReport) -> Value {
     let b = &report.beads;
     let e = &report.bead_energy;
-    let mut energy = json!({"spring": e.spring, "bend": e.bend, "steric": e.steric, "wca": e.wca});
+    let mut energy = json!({
+        "spring": e.spring, "bend": e.bend, "steric": e.steric, "wca": e.wca, "tether": e.tether,
+    });
     let mut out = json!({
-        "beads": {"spring": arr(&b.spring), "bend": arr(&b.bend), "steric": arr(&b.steric), "wca": arr(&b.wca)},
+        "beads": {
+            "spring": arr(&b.spring), "bend": arr(&b.bend), "steric": arr(&b.steric),
+            "wca": arr(&b.wca), "tether": arr(&b.tether),
+        },
     });
     if let Some(m) = &report.membrane {
         out["membrane"] = json!({
@@ -309,7 +353,7 @@ mod tests {
         assert!(e.contains("unknown field `r\\r\\n_m`"), "{e}");
         let e = StateJson::parse(r#"{"params": [1, 2]}"#).unwrap_err();
         assert!(
-            e.contains("expected struct ParamsJson with 13 elements"),
+            e.contains("expected struct ParamsJson with 14 elements"),
             "{e}"
         );
     }

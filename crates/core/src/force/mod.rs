@@ -9,6 +9,7 @@ pub mod membrane;
 pub mod pair;
 pub mod spring;
 pub mod steric;
+pub mod tether;
 pub mod wca;
 
 #[cfg(test)]

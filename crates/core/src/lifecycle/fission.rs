@@ -12,7 +12,8 @@
 //! rule ("fission occurs if k_fission·Δt ≥ p_i", p_i uniform in [0, 1)), with the split point
 //! chosen among bonds as docs/design.md settles. It is the first-order (Δt → 0) form of the Poisson
 //! probability 1 − exp(−k_fission·Δt); for p_split ≥ 1 every eligible mitochondrion splits every
-//! step. Both parts keep the direction of the parent and get new, distinct chain ids.
+//! step. Both parts keep the direction and the motion (running, paused or docked, with the
+//! anchors) of the parent and get new, distinct chain ids.
 //!
 //! # Draw sequence (part of reproducibility; all from the [`Purpose::Fission`] stream)
 //!
@@ -58,7 +59,7 @@ pub fn step(m: &mut Mitochondria, p_split: f64, rng: &mut Stream) -> usize {
         }
         let k = rng.below(n - 1);
         let rear = m.chains[ci].beads.split_off(k + 1);
-        let direction = m.chains[ci].direction;
+        let (direction, motion) = (m.chains[ci].direction, m.chains[ci].motion);
         let front_id = m.new_chain_id();
         let rear_id = m.new_chain_id();
         m.events.push(LineageEvent {
@@ -71,6 +72,7 @@ pub fn step(m: &mut Mitochondria, p_split: f64, rng: &mut Stream) -> usize {
             id: rear_id,
             direction,
             beads: rear,
+            motion,
         });
         events += 1;
     }

@@ -43,8 +43,10 @@
 //! The merged chain lists the first chain's beads so that its fused end is last, then the second
 //! chain's beads so that its fused end is first (each list reversed if needed). Its direction is
 //! the shared one, or, if the two differed ("mixed" fusion), anterograde or retrograde with
-//! probability 1/2 each. It gets a new chain id, and takes the lower of the two chain indices; the
-//! other chain is removed and the remaining chains keep their relative order.
+//! probability 1/2 each. Its motion is docked if either part was docked (the beads of the other
+//! part anchored where they are), paused if both were paused, else running. It gets a new chain
+//! id, and takes the lower of the two chain indices; the other chain is removed and the
+//! remaining chains keep their relative order.
 //!
 //! # Draw sequence (part of reproducibility; all from the [`Purpose::Fusion`] stream)
 //!
@@ -61,7 +63,7 @@
 
 use crate::model::Lifecycle;
 use crate::rng::Stream;
-use crate::state::{Chain, Direction, LineageEvent, LineageKind, Mitochondria};
+use crate::state::{Chain, Direction, LineageEvent, LineageKind, Mitochondria, Motion};
 use glam::DVec3;
 
 /// What one fusion pass did.
@@ -253,6 +255,15 @@ pub fn step(
                 Direction::Retrograde
             }
         };
+        let motion = fused_motion(ca.motion, cb.motion);
+        if motion == Motion::Docked {
+            // The beads of a parent that was not docked are anchored where they are.
+            for c in [&ca, &cb].into_iter().filter(|c| c.motion != Motion::Docked) {
+                for &bead in &c.beads {
+                    m.anchor[bead as usize] = m.pos[bead as usize];
+                }
+            }
+        }
         let beads = join(ca.beads, a as u32, cb.beads, b as u32);
         let (keep, gone) = if sa < sb { (sa, sb) } else { (sb, sa) };
         for &bead in &beads {
@@ -269,6 +280,7 @@ pub fn step(
             id,
             direction,
             beads,
+            motion,
         });
         used[a] = true;
         used[b] = true;
@@ -280,6 +292,16 @@ pub fn step(
         m.rebuild_topology();
     }
     outcome
+}
+
+/// The motion of a fused mitochondrion: docked if either part was (its anchors hold the
+/// whole), paused if both were, else running.
+fn fused_motion(a: Motion, b: Motion) -> Motion {
+    match (a, b) {
+        (Motion::Docked, _) | (_, Motion::Docked) => Motion::Docked,
+        (Motion::Paused, Motion::Paused) => Motion::Paused,
+        _ => Motion::Running,
+    }
 }
 
 /// Concatenates two bead lists so that end `a` of `first` and end `b` of `second` are adjacent.

@@ -206,6 +206,49 @@ config_keys! {
         fusion_angle_deg: f64 = 30.0, "degrees", Closed(0.0, 90.0);
     }
 
+    /// Stationary (docked) mitochondria (docs/biology.md "Stationary mitochondria"). Not in the
+    /// paper; all rates 0 and no stationary fraction is the paper's model.
+    [anchoring] pub struct AnchoringConfig {
+        /// Fraction of the mitochondria present at t = 0 that start docked, in [0, 1]:
+        /// round(f·N_mito) of them, chosen at random. Needs protocol.initial = "filled" (an
+        /// empty start has no mitochondrion at t = 0). Axons in vivo: most mitochondria are
+        /// stationary (docs/biology.md).
+        initial_stationary_fraction: f64 = 0.0, "", Closed(0.0, 1.0);
+        /// Docking rate k_dock per motile (running or paused) mitochondrion [1/s]: probability
+        /// k·dt per step, so k·dt <= 1. A docked mitochondrion stops its motors and each bead is
+        /// held by a tether to where it docked; it still feels every other force.
+        docking_rate_per_s: f64 = 0.0, "1/s", NonNegative;
+        /// Undocking rate k_undock per docked mitochondrion [1/s]: probability k·dt per step, so
+        /// k·dt <= 1. It then runs again in the direction it had.
+        undocking_rate_per_s: f64 = 0.0, "1/s", NonNegative;
+        /// Stiffness k_t of the harmonic tether U = k_t/2·|r - a|² holding each bead of a
+        /// docked mitochondrion to its anchor a [N/m]; a push F moves an anchored bead F/k_t.
+        tether_n_per_m: f64 = 100.0, "N/m", Positive;
+    }
+
+    /// Motor switching of motile mitochondria between anterograde runs, pauses and retrograde
+    /// runs, a Markov chain with these rates (docs/biology.md "Motor switching"). Not in the
+    /// paper; all rates 0 is the paper's model (every mitochondrion runs one way throughout).
+    /// From each state the rates out, times run.dt_s, must sum to at most 1.
+    [motors] pub struct MotorsConfig {
+        /// Rate of an anterograde run pausing [1/s].
+        anterograde_to_pause_rate_per_s: f64 = 0.0, "1/s", NonNegative;
+        /// Rate of an anterograde run reversing into a retrograde run [1/s].
+        anterograde_to_retrograde_rate_per_s: f64 = 0.0, "1/s", NonNegative;
+        /// Rate of a pause ending in an anterograde run [1/s].
+        pause_to_anterograde_rate_per_s: f64 = 0.0, "1/s", NonNegative;
+        /// Rate of a pause ending in a retrograde run [1/s].
+        pause_to_retrograde_rate_per_s: f64 = 0.0, "1/s", NonNegative;
+        /// Rate of a retrograde run reversing into an anterograde run [1/s].
+        retrograde_to_anterograde_rate_per_s: f64 = 0.0, "1/s", NonNegative;
+        /// Rate of a retrograde run pausing [1/s].
+        retrograde_to_pause_rate_per_s: f64 = 0.0, "1/s", NonNegative;
+        /// Self-propulsion speed of a paused mitochondrion along the direction of its last run
+        /// [µm/s]; runs move at mitochondria.anterograde_velocity_um_per_s and
+        /// mitochondria.retrograde_velocity_um_per_s.
+        pause_velocity_um_per_s: f64 = 0.0, "µm/s", NonNegative;
+    }
+
     /// Injection and exit rules (paper "Simulation Protocol"; docs/design.md "Protocol").
     [protocol] pub struct ProtocolConfig {
         /// What the axon holds at t = 0: "empty" = nothing, injection fills it (the paper);

@@ -33,8 +33,9 @@ pub mod validate;
 mod tests;
 
 pub use keys::{
-    AxonConfig, Config, ExitKey, LifecycleConfig, MembraneConfig, MitochondriaConfig,
-    ProtocolConfig, RunConfig, StopGenerationKey, TracksConfig, SCHEMA, SECTIONS,
+    AnchoringConfig, AxonConfig, Config, ExitKey, LifecycleConfig, MembraneConfig,
+    MitochondriaConfig, MotorsConfig, ProtocolConfig, RunConfig, StopGenerationKey, TracksConfig,
+    SCHEMA, SECTIONS,
 };
 pub use parse::{apply_override, parse_toml, set_value};
 pub use render::{commented_default_toml, resolved_toml};

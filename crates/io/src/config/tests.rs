@@ -389,7 +389,7 @@ fn every_declared_range_is_checked() {
         );
         checked += 1;
     }
-    assert_eq!(checked, 47);
+    assert_eq!(checked, 58);
 }
 
 #[test]

@@ -2,8 +2,9 @@
 //! the conversion to reduced units (through [`axonjam_core::units`] only).
 
 use axonjam_core::model::{
-    AxonSpec, ForceParams, InitialState, Lifecycle, MembraneContact, Model, Protocol, RunSpec,
-    SteadySpec, PAPER_COLUMN_SPACING, PAPER_INJECTION_INTERVAL, PAPER_NODE_SPACING,
+    AxonSpec, ForceParams, InitialState, Lifecycle, MembraneContact, Model, Motility, MotorState,
+    Protocol, RunSpec, SteadySpec, PAPER_COLUMN_SPACING, PAPER_INJECTION_INTERVAL,
+    PAPER_NODE_SPACING,
 };
 use axonjam_core::protocol::fill_slots;
 use axonjam_core::units;
@@ -358,6 +359,7 @@ impl Config {
             v_r: units::velocity_from_um_per_s(m.retrograde_velocity_um_per_s),
             gamma_m: units::drag_from_kg_per_s(m.drag_kg_per_s),
             gamma_a: units::drag_from_kg_per_s(mem.drag_kg_per_s),
+            k_tether: units::stiffness_from_n_per_m(self.anchoring.tether_n_per_m),
         };
         let axon = AxonSpec {
             radius: units::length_from_nm(a.radius_nm),
@@ -425,6 +427,7 @@ impl Config {
             axon,
             protocol,
             lifecycle,
+            motility: self.motility(),
             run,
         };
         model.run.membrane_interval = match r.membrane_interval_steps {
@@ -432,6 +435,37 @@ impl Config {
             None => model.default_membrane_interval(),
         };
         model
+    }
+
+    /// The `[anchoring]` and `[motors]` sections, reduced.
+    fn motility(&self) -> Motility {
+        let (an, mo) = (&self.anchoring, &self.motors);
+        let rate = units::rate_from_per_s;
+        let mut switching = [[0.0; 3]; 3];
+        for (from, to, k) in self.switching_rates() {
+            switching[from.index()][to.index()] = rate(k);
+        }
+        Motility {
+            initial_stationary_fraction: an.initial_stationary_fraction,
+            docking_rate: rate(an.docking_rate_per_s),
+            undocking_rate: rate(an.undocking_rate_per_s),
+            switching,
+            pause_speed: units::velocity_from_um_per_s(mo.pause_velocity_um_per_s),
+        }
+    }
+
+    /// The six motor switching rates [1/s]: (from, to, rate), grouped by the state they leave.
+    fn switching_rates(&self) -> [(MotorState, MotorState, f64); 6] {
+        use MotorState::{Anterograde as A, Pause as P, Retrograde as R};
+        let mo = &self.motors;
+        [
+            (A, P, mo.anterograde_to_pause_rate_per_s),
+            (A, R, mo.anterograde_to_retrograde_rate_per_s),
+            (P, A, mo.pause_to_anterograde_rate_per_s),
+            (P, R, mo.pause_to_retrograde_rate_per_s),
+            (R, A, mo.retrograde_to_anterograde_rate_per_s),
+            (R, P, mo.retrograde_to_pause_rate_per_s),
+        ]
     }
 
     /// The mesh against the bead: a bead must not fit through the membrane between its nodes.
@@ -618,10 +652,21 @@ impl Config {
             ));
         }
 
+        let an = &self.anchoring;
+        if an.initial_stationary_fraction > 0.0 && model.protocol.initial != InitialState::Filled {
+            return err(format!(
+                "anchoring.initial_stationary_fraction = {}: needs protocol.initial = \"filled\" \
+                 (an empty axon has no mitochondrion at t = 0; anchoring.docking_rate_per_s docks \
+                 moving ones)",
+                fmt_float(an.initial_stationary_fraction)
+            ));
+        }
         // Event probabilities per step.
         for (key, rate) in [
             ("lifecycle.fission_rate_per_s", l.fission_rate_per_s),
             ("lifecycle.fusion_rate_per_s", l.fusion_rate_per_s),
+            ("anchoring.docking_rate_per_s", an.docking_rate_per_s),
+            ("anchoring.undocking_rate_per_s", an.undocking_rate_per_s),
         ] {
             if rate * r.dt_s > 1.0 {
                 return err(format!(
@@ -629,6 +674,29 @@ impl Config {
                      the maximum allowed rate is 1/dt = {} 1/s",
                     fmt_float(rate),
                     fmt_sig(rate * r.dt_s),
+                    fmt_float(r.dt_s),
+                    fmt_sig(1.0 / r.dt_s)
+                ));
+            }
+        }
+        // Motor switching: the probabilities of leaving a state in one step sum to at most 1.
+        let rates = self.switching_rates();
+        for from in MotorState::ALL {
+            let out: Vec<_> = rates.iter().filter(|(f, _, _)| *f == from).collect();
+            let total: f64 = out.iter().map(|(_, _, k)| k).sum();
+            if total * r.dt_s > 1.0 {
+                let key = |to: MotorState| format!("motors.{}_to_{}_rate_per_s", from.name(), to.name());
+                let (a, b) = (out[0], out[1]);
+                return err(format!(
+                    "{} = {} and {} = {}: the probability of leaving the {} state in one step, \
+                     (sum of the rates)·dt = {}, exceeds 1 with run.dt_s = {}; their sum may be \
+                     at most 1/dt = {} 1/s",
+                    key(a.1),
+                    fmt_float(a.2),
+                    key(b.1),
+                    fmt_float(b.2),
+                    from.name(),
+                    fmt_sig(total * r.dt_s),
                     fmt_float(r.dt_s),
                     fmt_sig(1.0 / r.dt_s)
                 ));
