@@ -68,9 +68,9 @@ SELF_CHECK_FLOOR = 1e-8
 # The self-check's relative tolerance: central differences are good to ~1e-10 relative at best.
 SELF_CHECK_RTOL = 1e-6
 
-BEAD_TERMS = ["spring", "bend", "steric", "wca"]
+BEAD_TERMS = ["spring", "bend", "steric", "wca", "tether"]
 MEMBRANE_TERMS = ["bending", "area", "spectrin", "actin", "wca"]
-ENERGY_TERMS = ["spring", "bend", "steric", "wca", "bending", "area", "spectrin", "actin"]
+ENERGY_TERMS = ["spring", "bend", "steric", "wca", "tether", "bending", "area", "spectrin", "actin"]
 
 
 # ----------------------------------------------------------------------------------------------
@@ -85,6 +85,17 @@ class State:
         self.p = {k: float(v) for k, v in p.items()}
         self.beads = np.asarray(d["beads"], dtype=float).reshape(-1, 3)
         self.chains = [(int(c["direction"]), [int(i) for i in c["beads"]]) for c in d["chains"]]
+        # docked chains: one anchor point per bead (absent: the chain is motile)
+        self.anchored = []
+        self.anchors = []
+        for c in d["chains"]:
+            for i, a in zip(c["beads"], c.get("anchors") or []):
+                self.anchored.append(int(i))
+                self.anchors.append([float(v) for v in a])
+        self.anchored = np.asarray(self.anchored, dtype=np.int64)
+        self.anchors = np.asarray(self.anchors, dtype=float).reshape(-1, 3)
+        # k_tether is optional in the state (the program's default, 100 N/m, when absent)
+        self.k_tether = float(p.get("k_tether", 100.0))
         m = d.get("membrane")
         self.has_membrane = m is not None
         if m is not None:
@@ -150,6 +161,16 @@ def spring(s, pos=None):
     pos = s.beads if pos is None else pos
     b = s.chain_bonds()
     return hookean(pos, b[:, 0], b[:, 1], s.p["k_s_mito"], 2.0 * s.p["r_m"])
+
+
+def tether(s, pos=None):
+    """U = k_t/2 |r_i - a_i|^2 for each bead i of a docked chain, a_i its anchor;
+    F_i = -k_t (r_i - a_i)."""
+    pos = s.beads if pos is None else pos
+    n = len(pos)
+    d = pos[s.anchored] - s.anchors
+    e = 0.5 * s.k_tether * float(np.sum(d**2))
+    return e, scatter(n, s.anchored, -s.k_tether * d)
 
 
 def bend(s, pos=None):
@@ -417,7 +438,7 @@ def actin(s, x=None):
 def reference(s):
     """All terms: {'beads': {...}, 'membrane': {...}, 'energy': {...}} as numpy arrays."""
     out = {"beads": {}, "membrane": {}, "energy": {}}
-    for name, fn in [("spring", spring), ("bend", bend), ("steric", steric)]:
+    for name, fn in [("spring", spring), ("bend", bend), ("steric", steric), ("tether", tether)]:
         e, f = fn(s)
         out["beads"][name] = f
         out["energy"][name] = e
@@ -485,7 +506,7 @@ def self_check(s, ref, rng, h=1e-5, samples=60):
     # energy_of(a) returns a function of the coordinates giving every part of the energy that
     # depends on bead / node a (the elements not touching a are dropped, which leaves the
     # derivative with respect to a unchanged and keeps the check fast on the full mesh)
-    for name, fn in [("spring", spring), ("bend", bend), ("steric", steric)]:
+    for name, fn in [("spring", spring), ("bend", bend), ("steric", steric), ("tether", tether)]:
         fd_rows("beads." + name, s.beads, lambda a, fn=fn: (lambda x: fn(s, x)[0]), ref["beads"][name])
     # A central difference straddling the WCA cutoff (U'' jumps there) has an error ~ h U''(r_c),
     # and one across a nearly degenerate triangle (height ~ h) is meaningless: such samples are
@@ -681,9 +702,14 @@ def shuffle_state(d, rng):
     chains = []
     for c in d["chains"]:
         b = [int(pb[i]) for i in c["beads"]]
+        a = c.get("anchors")
         if rng.random() < 0.5:
             b = b[::-1]  # the same chain listed from the other end
-        chains.append({"direction": c["direction"], "beads": b})
+            a = a[::-1] if a is not None else None
+        chain = {"direction": c["direction"], "beads": b}
+        if a is not None:
+            chain["anchors"] = a
+        chains.append(chain)
     order = rng.permutation(len(chains))
     d["chains"] = [chains[i] for i in order]
     pn = np.arange(0)
@@ -808,10 +834,16 @@ def make_test_state(seed=7):
     rm = 0.25
     beads, chains = [], []
 
-    def add_chain(pts, direction):
+    def add_chain(pts, direction, anchor_offset=None):
         idx = list(range(len(beads), len(beads) + len(pts)))
         beads.extend([list(map(float, p)) for p in pts])
         chains.append({"direction": direction, "beads": idx})
+        if anchor_offset is not None:
+            # docked: each bead pulled towards an anchor a little away from it
+            chains[-1]["anchors"] = [
+                [float(v) for v in np.asarray(p) + np.asarray(anchor_offset) * (1 + 0.3 * q)]
+                for q, p in enumerate(pts)
+            ]
 
     add_chain([[1.0 + 0.46 * q, 0.76 + 0.03 * (q % 2), 0.08 * q] for q in range(6)], 1)
     add_chain([[1.2 + 0.42 * q, 0.62, 0.25 - 0.05 * q] for q in range(4)], -1)
@@ -821,17 +853,19 @@ def make_test_state(seed=7):
     # a hairpin: beads 0 and 2 of one chain overlap (steric within a chain, large bending angle)
     add_chain([[2.8, 0.0, 0.3], [3.2, 0.3, 0.3], [2.85, 0.45, 0.32], [2.6, 0.2, 0.1]], -1)
     add_chain([[3.3, -0.4, 0.5], [3.75, -0.42, 0.52]], 1)  # two beads: a spring, no bending
+    # a docked chain, each bead off its anchor
+    add_chain([[4.2, 0.1, -0.2], [4.68, 0.12, -0.18], [5.15, 0.2, -0.1]], -1, [0.02, -0.015, 0.01])
     # shuffle the listing so chains are not contiguous in index space
     perm = rng.permutation(len(beads))
     nb = [None] * len(beads)
     for old, new in enumerate(perm):
         nb[new] = beads[old]
-    chains = [{"direction": c["direction"], "beads": [int(perm[i]) for i in c["beads"]]} for c in chains]
+    chains = [dict(c, beads=[int(perm[i]) for i in c["beads"]]) for c in chains]
     params = {
         "r_m": rm, "k_s_mito": 100.0, "k_b_mito": 0.8, "k_M": 40.0, "phi0": 0.02,
         # membrane moduli raised above the paper's so every term is well above round-off
         "k_b": 2e-3, "k_AE": 4e-3, "k_S": 2.06e-2, "k_A": 0.26,
-        "v_a": 1.0, "v_r": 1.0, "gamma_m": 1.0, "gamma_a": 1.0,
+        "v_a": 1.0, "v_r": 1.0, "gamma_m": 1.0, "gamma_a": 1.0, "k_tether": 80.0,
     }
     return {
         "params": params,

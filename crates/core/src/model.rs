@@ -551,16 +551,15 @@ impl Model {
             let k = self.force.k_tether + 4.0 * self.force.k_s_mito;
             limits.push((2.0 * self.force.gamma_m / k, "anchoring.tether_n_per_m"));
         }
-        limits.into_iter().fold(
-            (f64::INFINITY, "none"),
-            |acc, (dt, name)| {
+        limits
+            .into_iter()
+            .fold((f64::INFINITY, "none"), |acc, (dt, name)| {
                 if dt < acc.0 {
                     (dt, name)
                 } else {
                     acc
                 }
-            },
-        )
+            })
     }
 }
 

@@ -171,7 +171,9 @@ mod tests {
                 let k = key(c);
                 if k != since[ci].1 {
                     // The first dwell of each chain started at t = 0, so it is complete too.
-                    out.entry(since[ci].1).or_default().push((t - since[ci].0, k));
+                    out.entry(since[ci].1)
+                        .or_default()
+                        .push((t - since[ci].0, k));
                     since[ci] = (t, k);
                 }
             }
@@ -209,7 +211,10 @@ mod tests {
             let (mean, se) = mean_se(&d[&docked], dt);
             let n = d[&docked].len();
             assert!(n > 1000, "{n} dwells");
-            assert!((mean - 1.0 / rate).abs() < 4.0 * se, "docked {docked}: {mean} ± {se}");
+            assert!(
+                (mean - 1.0 / rate).abs() < 4.0 * se,
+                "docked {docked}: {mean} ± {se}"
+            );
         }
         // The stationary fraction of the stationary state is k_dock/(k_dock + k_undock) = 0.8.
         let frac = m.count_in(Motion::Docked) as f64 / m.chains.len() as f64;
@@ -244,13 +249,19 @@ mod tests {
         for from in MotorState::ALL {
             let total = spec.exit_rate(from);
             let (mean, se) = mean_se(&d[&from], dt);
-            assert!((mean - 1.0 / total).abs() < 4.0 * se, "{from:?}: {mean} ± {se}");
+            assert!(
+                (mean - 1.0 / total).abs() < 4.0 * se,
+                "{from:?}: {mean} ± {se}"
+            );
             let n = d[&from].len() as f64;
             for to in MotorState::ALL.into_iter().filter(|&s| s != from) {
                 let share = d[&from].iter().filter(|x| x.1 == to).count() as f64 / n;
                 let p = spec.switching[from.index()][to.index()] / total;
                 let se = (p * (1.0 - p) / n).sqrt();
-                assert!((share - p).abs() < 4.0 * se, "{from:?} → {to:?}: {share} vs {p}");
+                assert!(
+                    (share - p).abs() < 4.0 * se,
+                    "{from:?} → {to:?}: {share} vs {p}"
+                );
             }
         }
         // Pauses keep the direction: step on and check each pause against the run before it
@@ -286,7 +297,10 @@ mod tests {
         assert_eq!(b.uniform(), Stream::new(1, Purpose::Motors).uniform());
         let mut r = Stream::new(1, Purpose::InitialAnchoring);
         assert_eq!(dock_initial(&mut m, 0.0, &mut r), 0);
-        assert_eq!(r.uniform(), Stream::new(1, Purpose::InitialAnchoring).uniform());
+        assert_eq!(
+            r.uniform(),
+            Stream::new(1, Purpose::InitialAnchoring).uniform()
+        );
     }
 
     /// The filled start docks round(f·N) chains: 0.3 of 49 is 15; a docked chain undocks into

@@ -76,7 +76,9 @@ fn an_anchored_bead_settles_at_the_push_over_the_tether_stiffness() {
 /// undocking gives it back its own direction at full speed.
 #[test]
 fn a_docked_chain_stays_put_and_undocks_in_its_direction() {
-    let start: Vec<DVec3> = (0..3).map(|i| DVec3::new(3.0 + 0.5 * i as f64, 0.1, 0.0)).collect();
+    let start: Vec<DVec3> = (0..3)
+        .map(|i| DVec3::new(3.0 + 0.5 * i as f64, 0.1, 0.0))
+        .collect();
     let mut sim = with_chains(
         docking_on(),
         &[(start.clone(), Direction::Retrograde, Motion::Docked)],
@@ -99,8 +101,13 @@ fn a_paused_chain_moves_at_the_pause_speed() {
     let mut model = Model::paper();
     model.motility.switching[MotorState::Pause.index()][MotorState::Anterograde.index()] = 1e-300;
     model.motility.pause_speed = 0.25;
-    let start: Vec<DVec3> = (0..2).map(|i| DVec3::new(3.0 + 0.5 * i as f64, 0.0, 0.0)).collect();
-    let mut sim = with_chains(model, &[(start.clone(), Direction::Retrograde, Motion::Paused)]);
+    let start: Vec<DVec3> = (0..2)
+        .map(|i| DVec3::new(3.0 + 0.5 * i as f64, 0.0, 0.0))
+        .collect();
+    let mut sim = with_chains(
+        model,
+        &[(start.clone(), Direction::Retrograde, Motion::Paused)],
+    );
     for _ in 0..1000 {
         sim.step().unwrap();
     }
@@ -139,5 +146,8 @@ fn a_run_with_every_process_is_reproducible() {
     let (b, cb) = run(model);
     assert_eq!(a, b);
     assert_eq!(ca, cb);
-    assert!(ca.dockings > 0 && ca.undockings > 0 && ca.motor_switches > 0, "{ca:?}");
+    assert!(
+        ca.dockings > 0 && ca.undockings > 0 && ca.motor_switches > 0,
+        "{ca:?}"
+    );
 }

@@ -134,7 +134,10 @@ impl StateJson {
             return Err(format!("beads[{i}] is not finite"));
         }
         if params.k_tether.is_nan() || params.k_tether < 0.0 {
-            return Err(format!("params.k_tether = {}: must be >= 0", params.k_tether));
+            return Err(format!(
+                "params.k_tether = {}: must be >= 0",
+                params.k_tether
+            ));
         }
         let mut chains = Vec::with_capacity(self.chains.len());
         for (ci, c) in self.chains.iter().enumerate() {
@@ -356,6 +359,46 @@ mod tests {
             e.contains("expected struct ParamsJson with 14 elements"),
             "{e}"
         );
+    }
+
+    /// A chain with `anchors` is docked at those points (one per bead, finite); `k_tether`
+    /// defaults to the program's; the tether energy of a bead 0.1 off its anchor at k_t = 50 is
+    /// 0.25.
+    #[test]
+    fn anchors_dock_a_chain() {
+        let base = r#"{"params": {"r_m": 0.25, "k_s_mito": 100, "k_b_mito": 0.8, "k_M": 40,
+            "phi0": 0.02, "k_b": 2e-6, "k_AE": 4e-3, "k_S": 2.06e-4, "k_A": 0.26, "v_a": 1,
+            "v_r": 1, "gamma_m": 1, "gamma_a": 1 KT}, "beads": [[0,0,0],[0.5,0,0]],
+            "chains": [{"direction": -1, "beads": [1, 0], "anchors": ANCHORS}]}"#;
+        let state = |kt: &str, anchors: &str| {
+            StateJson::parse(&base.replace("KT", kt).replace("ANCHORS", anchors))
+                .and_then(|s| s.to_check_state())
+        };
+        let s = state(", \"k_tether\": 50", "[[0.5, 0.1, 0], [0, 0, 0]]").unwrap();
+        assert_eq!(s.mito.tethered, [0, 1]);
+        assert_eq!(s.mito.anchor[1], DVec3::new(0.5, 0.1, 0.0));
+        let report = axonjam_core::check::evaluate(&s);
+        assert!((report.bead_energy.tether - 0.25).abs() < 1e-15);
+        assert!((report.beads.tether[1] - DVec3::new(0.0, 5.0, 0.0)).length() < 1e-12);
+        let s = state("", "[[0, 0, 0], [0, 0, 0]]").unwrap();
+        assert_eq!(s.params.k_tether, ForceParams::paper().k_tether);
+        let e = state("", "[[0, 0, 0]]").unwrap_err();
+        assert_eq!(
+            e,
+            "chains[0].anchors has 1 points for 2 beads: give one per bead"
+        );
+        let e = state(", \"k_tether\": -1", "[[0, 0, 0], [0, 0, 0]]").unwrap_err();
+        assert!(e.starts_with("params.k_tether = -1"), "{e}");
+        // A docked chain of a run is written with its anchors and read back docked.
+        let mut sim = Simulation::new(axonjam_core::model::Model::paper()).unwrap();
+        sim.mito.set_motion(0, Motion::Docked);
+        let json = StateJson::from_simulation(&sim, false);
+        assert!(json.chains[0].anchors.is_some() && json.chains[1].anchors.is_none());
+        let back = StateJson::parse(&serde_json::to_string(&json).unwrap())
+            .unwrap()
+            .to_check_state()
+            .unwrap();
+        assert_eq!(back.mito.tethered, sim.mito.tethered);
     }
 
     #[test]

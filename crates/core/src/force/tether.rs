@@ -62,6 +62,10 @@ mod tests {
         let mut f = [DVec3::ZERO];
         let e = add(100.0, &pos, &anchor, &[0], &mut f);
         assert!((e - 4.5).abs() < 1e-12, "{e}");
-        assert!((f[0] - DVec3::new(0.0, -30.0, 0.0)).length() < 1e-12, "{:?}", f[0]);
+        assert!(
+            (f[0] - DVec3::new(0.0, -30.0, 0.0)).length() < 1e-12,
+            "{:?}",
+            f[0]
+        );
     }
 }

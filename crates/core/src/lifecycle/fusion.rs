@@ -258,7 +258,10 @@ pub fn step(
         let motion = fused_motion(ca.motion, cb.motion);
         if motion == Motion::Docked {
             // The beads of a parent that was not docked are anchored where they are.
-            for c in [&ca, &cb].into_iter().filter(|c| c.motion != Motion::Docked) {
+            for c in [&ca, &cb]
+                .into_iter()
+                .filter(|c| c.motion != Motion::Docked)
+            {
                 for &bead in &c.beads {
                     m.anchor[bead as usize] = m.pos[bead as usize];
                 }

@@ -685,7 +685,8 @@ impl Config {
             let out: Vec<_> = rates.iter().filter(|(f, _, _)| *f == from).collect();
             let total: f64 = out.iter().map(|(_, _, k)| k).sum();
             if total * r.dt_s > 1.0 {
-                let key = |to: MotorState| format!("motors.{}_to_{}_rate_per_s", from.name(), to.name());
+                let key =
+                    |to: MotorState| format!("motors.{}_to_{}_rate_per_s", from.name(), to.name());
                 let (a, b) = (out[0], out[1]);
                 return err(format!(
                     "{} = {} and {} = {}: the probability of leaving the {} state in one step, \
