@@ -14,7 +14,7 @@ use std::time::Instant;
 
 /// The presets, embedded: (name, sweep file text). The paper's (configs/paper/), then the
 /// studies a target runs on its own (configs/studies/).
-pub const EMBEDDED: [(&str, &str); 9] = [
+pub const EMBEDDED: [(&str, &str); 11] = [
     ("fig2", include_str!("../../../configs/paper/fig2.toml")),
     ("fig3", include_str!("../../../configs/paper/fig3.toml")),
     ("fig4", include_str!("../../../configs/paper/fig4.toml")),
@@ -39,10 +39,18 @@ pub const EMBEDDED: [(&str, &str); 9] = [
         "fundamental",
         include_str!("../../../configs/studies/fundamental.toml"),
     ),
+    (
+        "stationary",
+        include_str!("../../../configs/studies/stationary.toml"),
+    ),
+    (
+        "pausing",
+        include_str!("../../../configs/studies/pausing.toml"),
+    ),
 ];
 
 /// The targets on the command line.
-pub const TARGETS: [&str; 12] = [
+pub const TARGETS: [&str; 13] = [
     "fig2",
     "fig3",
     "fig4",
@@ -54,6 +62,7 @@ pub const TARGETS: [&str; 12] = [
     "movies",
     "atlas",
     "fundamental",
+    "biology",
     "all",
 ];
 
@@ -64,7 +73,8 @@ pub struct ReproduceArgs {
     /// several allowed), movies (Movies 1–8 and the snapshot panels of Figs 2B, 3G, 6A), atlas
     /// (every fixed-axon claim under every reading of the protocol, into DIR/atlas/), or
     /// fundamental (the fundamental diagram of steady traffic, configs/studies/fundamental.toml;
-    /// not in all).
+    /// not in all), biology (steady traffic against the stationary fraction and the pause rate,
+    /// configs/studies/stationary.toml and pausing.toml; not in all).
     #[arg(value_parser = TARGETS)]
     pub targets: Vec<String>,
     /// Replicates per condition instead of the presets' 10 (for quick looks; the atlas: 4).
@@ -110,6 +120,7 @@ pub fn presets_of(target: &str) -> Result<Vec<&'static str>> {
         "fig6" => vec!["fig6"],
         "protocol" => vec!["protocol"],
         "fundamental" => vec!["fundamental"],
+        "biology" => vec!["stationary", "pausing"],
         "atlas" => crate::atlas::ATLAS_PRESETS.to_vec(),
         "all" => PRESETS.to_vec(),
         other => bail!(

@@ -102,20 +102,23 @@ pub fn step(
         }
     }
     if spec.switches() {
+        // Per state, its two targets with the cumulative probabilities k_a·dt, (k_a + k_b)·dt.
+        let exits = MotorState::ALL.map(|from| {
+            let mut to = MotorState::ALL.into_iter().filter(|&s| s != from);
+            let (a, b) = (to.next().unwrap(), to.next().unwrap());
+            let k = |to: MotorState| spec.switching[from.index()][to.index()] * dt;
+            let pa = k(a);
+            [(a, pa), (b, pa + k(b))]
+        });
         for ci in 0..m.chains.len() {
             let c = &m.chains[ci];
             let Some(from) = motor_state(c.motion, c.direction) else {
                 continue;
             };
             let u = motors.uniform();
-            let mut edge = 0.0;
-            for to in MotorState::ALL.into_iter().filter(|&s| s != from) {
-                edge += spec.switching[from.index()][to.index()] * dt;
-                if u < edge {
-                    enter(m, ci, to);
-                    out.switched += 1;
-                    break;
-                }
+            if let Some(&(to, _)) = exits[from.index()].iter().find(|(_, edge)| u < *edge) {
+                enter(m, ci, to);
+                out.switched += 1;
             }
         }
     }

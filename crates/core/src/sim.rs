@@ -885,15 +885,25 @@ impl Simulation {
         let mut written = 0;
         if self.model.motility.active() {
             // Docked and paused mitochondria: the propulsion of each bead's motion, and the
-            // tethers when some bead is tethered.
+            // tethers when some bead is tethered (BeadForces::total, without the indexing).
             let v_pause = self.model.motility.pause_speed;
             let m = &self.mito;
-            for (i, next) in self.next_velocity.iter_mut().enumerate() {
-                let drive = propulsion(m.direction[i], m.motion[i], v_a, v_r, v_pause);
-                let v = f.total(i) * inv_gamma + drive;
+            let drives = m.direction.iter().zip(&m.motion);
+            let beads = self.next_velocity.iter_mut().zip(totals.zip(drives));
+            let mut step = |next: &mut DVec3, force: DVec3, (d, mo): (&_, &_)| {
+                let v = force * inv_gamma + propulsion(*d, *mo, v_a, v_r, v_pause);
                 ran_away |= runs_away((v * h).length_squared(), limit2);
                 *next = v;
                 written += 1;
+            };
+            if f.tether.is_empty() {
+                for (next, ((((s, b), st), w), drive)) in beads {
+                    step(next, *s + *b + *st + *w, drive);
+                }
+            } else {
+                for ((next, ((((s, b), st), w), drive)), t) in beads.zip(&f.tether) {
+                    step(next, (*s + *b + *st + *w) + *t, drive);
+                }
             }
         } else {
             for (next, ((((s, b), st), w), d)) in self

@@ -73,6 +73,11 @@ pub mod axis {
     /// Steady traffic: the entry rates of mitochondria at each end [1/s].
     pub const ANTERO_RATE: &str = "protocol.anterograde_rate_per_s";
     pub const RETRO_RATE: &str = "protocol.retrograde_rate_per_s";
+    /// Stationary mitochondria: the fraction docked at t = 0 (filled start).
+    pub const STATIONARY_FRACTION: &str = "anchoring.initial_stationary_fraction";
+    /// Motor switching: the rates of a run pausing, per direction [1/s].
+    pub const PAUSE_RATE_ANTERO: &str = "motors.anterograde_to_pause_rate_per_s";
+    pub const PAUSE_RATE_RETRO: &str = "motors.retrograde_to_pause_rate_per_s";
     /// The membrane constants of Table 1 (deformable axon), in the order of the config.
     pub const MEMBRANE_CONSTANTS: [&str; 5] = [
         "membrane.bending_rigidity_j",

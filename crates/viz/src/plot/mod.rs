@@ -12,11 +12,14 @@
 //!   two entry rates and the density of a filled start).
 //! - [`membrane`]: the membrane-constants study (`fig6_membrane`: N_chain and the five membrane
 //!   constants of Table 1, one at a time).
+//! - [`biology`]: steady traffic against the stationary fraction (`stationary`) and the pause
+//!   rate (`pausing`), docs/biology.md.
 //!
 //! [`plot_dir`] redraws every figure whose data is in a directory: a sweep directory, or a
 //! directory whose subdirectories are sweep directories (as `axonjam reproduce` writes them).
 
 pub mod atlas;
+pub mod biology;
 pub mod chart;
 pub mod data;
 pub mod figures;
@@ -27,7 +30,8 @@ pub mod membrane;
 pub mod style;
 
 use axonjam_io::results::axis::{
-    ANTERO_RATE, CHAIN, DENSITY, FISSION, FUSION, MEMBRANE_CONSTANTS, RETRO_RATE, STIFFNESS,
+    ANTERO_RATE, CHAIN, DENSITY, FISSION, FUSION, MEMBRANE_CONSTANTS, PAUSE_RATE_ANTERO,
+    PAUSE_RATE_RETRO, RETRO_RATE, STATIONARY_FRACTION, STIFFNESS,
 };
 use data::Sweep;
 use std::path::{Path, PathBuf};
@@ -119,6 +123,18 @@ pub const FIGURES: &[FigureDef] = &[
         ],
         also: &[],
         draw: membrane::membrane_of,
+    },
+    FigureDef {
+        name: "stationary",
+        axes: &[STATIONARY_FRACTION],
+        also: &[],
+        draw: biology::stationary_of,
+    },
+    FigureDef {
+        name: "pausing",
+        axes: &[PAUSE_RATE_ANTERO, PAUSE_RATE_RETRO],
+        also: &[],
+        draw: biology::pausing_of,
     },
     FigureDef {
         name: "fundamental",
