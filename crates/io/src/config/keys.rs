@@ -305,9 +305,9 @@ config_keys! {
         warmup_s: f64 = 5.0, "s", NonNegative;
         /// Steady traffic: bin width of density_profile.csv along x [µm]. Not in the paper.
         density_bin_um: f64 = 0.2, "µm", Positive;
-        /// Steady traffic: a bead is slow when |v_x| is below this fraction of v0 (the mean of
-        /// the two propulsion speeds), in (0, 1]; jams are clusters of slow beads. Not in the
-        /// paper.
+        /// Steady traffic: a bead of a running mitochondrion is slow when |v_x| is below this
+        /// fraction of v0 (the mean of the two propulsion speeds), in (0, 1]; jams are clusters
+        /// of slow beads (paused and docked mitochondria are never slow). Not in the paper.
         jam_speed_fraction: f64 = 0.1, "(a fraction of v0)", OpenClosed(0.0, 1.0);
         /// Steady traffic: two slow beads belong to one cluster when their centres are within
         /// this many times 2 r_m (1.1: the fusion distance). Not in the paper.
