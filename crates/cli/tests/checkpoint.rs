@@ -215,6 +215,43 @@ fn killed_run_with_waiting_chains_resumes() {
     assert!(!summary.contains("\"injection_waits\": 0,"), "{summary}");
 }
 
+/// Anchored mitochondria and motor switching: the anchors, each chain's motion and the two
+/// streams resume with the run.
+#[test]
+fn killed_run_with_docking_and_switching_resumes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let motile = args(
+        &FIXED,
+        &[
+            "--set",
+            "anchoring.docking_rate_per_s=2",
+            "--set",
+            "anchoring.undocking_rate_per_s=2",
+            "--set",
+            "motors.anterograde_to_pause_rate_per_s=2",
+            "--set",
+            "motors.pause_to_anterograde_rate_per_s=2",
+            "--set",
+            "motors.pause_to_retrograde_rate_per_s=2",
+            "--set",
+            "motors.retrograde_to_anterograde_rate_per_s=2",
+        ],
+    );
+    let reference = killed_run_resumes(tmp.path(), &motile, &[3, 11, 20, 30], 2);
+    let summary = std::fs::read_to_string(reference.join("summary.json")).unwrap();
+    for key in ["dockings", "undockings", "motor_switches"] {
+        assert!(
+            !summary.contains(&format!("\"{key}\": 0,")),
+            "{key}: {summary}"
+        );
+    }
+    let tracks = std::fs::read_to_string(reference.join("tracks.csv")).unwrap();
+    assert!(
+        tracks.contains(",docked\n") && tracks.contains(",pause\n"),
+        "{tracks}"
+    );
+}
+
 /// Steady traffic: the entrances' streams, the crossings, the density sums and the open jams
 /// resume with the run; the steady files are written once it is complete.
 #[test]
