@@ -1,8 +1,11 @@
 //! The axon membrane: a triangulated cylinder with its spectrin lattice and actin rings.
 //!
 //! Layout (docs/design.md "Axon membrane mesh"): an equilateral-ish triangular lattice with one lattice
-//! direction along the axon. Column `c` (of `columns`) sits at x = c·L/(columns − 1) and holds
-//! `nodes_per_column` nodes on the circle of radius R, odd columns rotated by half an angular step.
+//! direction along the axon. Column `c` (of `columns`) sits at x_c = c·L/(columns − 1) and holds
+//! `nodes_per_column` nodes on the circle of radius R(x_c) ([`AxonSpec::radius_at`]: R0 on the
+//! paper's cylinder, the pearls or the swelling of `axon.shape` otherwise), odd columns rotated by
+//! half an angular step. Triangles, bonds and hinges join the same node indices whatever the
+//! shape; their rest lengths and angles are those of the built mesh.
 //! Triangles join nodes (c, k) and (c + 2, k) (axial edge, 38 nm) with the two nodes of column c + 1
 //! between them (diagonal edges, 37.84 nm). Every triangle edge is a spectrin bond. Actin rings are
 //! extra bonds between consecutive nodes of every `actin_ring_every`-th column (65.4 nm chords).
@@ -55,6 +58,10 @@ pub struct Mesh {
     pub column_x: Vec<f64>,
     /// Axon radius R0 the mesh was built with.
     pub radius0: f64,
+    /// Rest radius R(x_c) of each column (the layouts of [`Mesh::cylinder`]); empty otherwise,
+    /// where every node's rest radius is `radius0` ([`Mesh::rest_radius`]).
+    #[serde(default)]
+    pub column_radius: Vec<f64>,
 }
 
 impl Mesh {
@@ -79,14 +86,15 @@ impl Mesh {
         let dtheta = std::f64::consts::TAU / n as f64;
         let mut nodes = Vec::with_capacity(n * cols);
         let mut column_of = Vec::with_capacity(n * cols);
-        for c in 0..cols {
+        let column_radius: Vec<f64> = (0..cols).map(|c| spec.radius_at(c as f64 * dx)).collect();
+        for (c, &radius) in column_radius.iter().enumerate() {
             let offset = if c % 2 == 1 { 0.5 } else { 0.0 };
             for k in 0..n {
                 let theta = (k as f64 + offset) * dtheta;
                 nodes.push(DVec3::new(
                     c as f64 * dx,
-                    spec.radius * theta.cos(),
-                    spec.radius * theta.sin(),
+                    radius * theta.cos(),
+                    radius * theta.sin(),
                 ));
                 column_of.push(c as u32);
             }
@@ -105,6 +113,7 @@ impl Mesh {
             column_of,
             column_x,
             radius0: spec.radius,
+            column_radius,
             ..Self::default()
         }
     }
@@ -116,6 +125,7 @@ impl Mesh {
             clamped,
             column_of,
             column_x,
+            column_radius,
             ..
         } = Self::cylinder_nodes(spec);
         let n = spec.nodes_per_column;
@@ -137,7 +147,8 @@ impl Mesh {
                 triangles.push([a, right, b]);
             }
         }
-        // Orient every triangle outward (normal · radial > 0).
+        // Orient every triangle outward (normal · radial > 0; on any surface of revolution
+        // R(x) > 0 the outward normal has a positive radial part, whatever the slope R'(x)).
         for t in &mut triangles {
             let [p0, p1, p2] = t.map(|i| nodes[i as usize]);
             let normal = (p1 - p0).cross(p2 - p0);
@@ -179,10 +190,30 @@ impl Mesh {
             column_of,
             column_x,
             radius0: spec.radius,
+            column_radius,
         };
         mesh.area0 = mesh.area();
         mesh.hinges = build_hinges(&mesh.nodes, &mesh.triangles, spec.rest_dihedral);
         mesh
+    }
+
+    /// The rest radius of node `i`: R(x) of its column, or `radius0` for a mesh without
+    /// column radii.
+    #[inline]
+    pub fn rest_radius(&self, i: usize) -> f64 {
+        match self.column_of.get(i) {
+            Some(&c) if !self.column_radius.is_empty() => self.column_radius[c as usize],
+            _ => self.radius0,
+        }
+    }
+
+    /// The smallest rest radius of the mesh (`radius0` without column radii).
+    pub fn min_rest_radius(&self) -> f64 {
+        self.column_radius
+            .iter()
+            .copied()
+            .reduce(f64::min)
+            .unwrap_or(self.radius0)
     }
 
     /// Total area of the current triangles.
@@ -270,6 +301,7 @@ pub fn dihedral(ri: DVec3, rj: DVec3, rk: DVec3, rl: DVec3) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::AxonShape;
 
     #[test]
     fn paper_layout_counts_and_lengths() {
@@ -341,6 +373,127 @@ mod tests {
             m.area0,
             exact
         );
+    }
+
+    fn pearled(amplitude: f64) -> AxonShape {
+        AxonShape::Pearled {
+            amplitude,
+            wavelength: 3.8,
+        }
+    }
+
+    /// A pearled and a swollen mesh: every node on the circle of its column's R(x_c) (to 1e-12
+    /// relative), the column radii those of R(x) (the ends of the two-pearl axon at R0, its
+    /// crests and necks at R0·(1 ± a)), triangles outward, rest lengths and area from the built
+    /// mesh.
+    #[test]
+    fn shaped_meshes_put_each_column_on_its_radius() {
+        let shapes = [
+            pearled(0.3),
+            AxonShape::Swelling {
+                height: 0.5,
+                width: 0.6,
+                position: 2.0,
+            },
+        ];
+        for shape in shapes {
+            let spec = AxonSpec {
+                shape,
+                deformable: true,
+                ..AxonSpec::paper()
+            };
+            let m = Mesh::cylinder(&spec);
+            for (i, p) in m.nodes.iter().enumerate() {
+                let want = spec.radius_at(m.column_x[m.column_of[i] as usize]);
+                let rho = p.y.hypot(p.z);
+                assert!(
+                    (rho - want).abs() <= 1e-12 * want,
+                    "{shape:?} node {i}: {rho} vs {want}"
+                );
+                assert_eq!(m.rest_radius(i), want);
+            }
+            for t in &m.triangles {
+                let [a, b, c] = t.map(|i| m.nodes[i as usize]);
+                let centre = (a + b + c) / 3.0;
+                assert!(
+                    (b - a)
+                        .cross(c - a)
+                        .dot(DVec3::new(0.0, centre.y, centre.z))
+                        > 0.0
+                );
+            }
+            for b in &m.spectrin {
+                let d = m.nodes[b.i as usize].distance(m.nodes[b.j as usize]);
+                assert_eq!(b.rest, d);
+            }
+            assert_eq!(m.area0, m.area());
+            let (lo, hi) = spec.radius_range();
+            let min = m
+                .nodes
+                .iter()
+                .map(|p| p.y.hypot(p.z))
+                .fold(f64::INFINITY, f64::min);
+            let max = m.nodes.iter().map(|p| p.y.hypot(p.z)).fold(0.0, f64::max);
+            assert!(
+                min >= lo * (1.0 - 1e-12) && max <= hi * (1.0 + 1e-12),
+                "{shape:?}"
+            );
+            assert!(max > 1.2 * spec.radius);
+        }
+        // The two-pearl axon (λ = 3.8, 1.9 µm): R0 at both ends, crests 1.3 R0 at x = λ/4 and
+        // 5λ/4, necks 0.7 R0 at 3λ/4 and 7λ/4 (columns 25, 125, 75 and 175, 0.038 apart).
+        let spec = AxonSpec {
+            shape: pearled(0.3),
+            ..AxonSpec::paper()
+        };
+        let m = Mesh::cylinder_nodes(&spec);
+        let r = &m.column_radius;
+        assert!((r[0] - 1.0).abs() < 1e-15 && (r[200] - 1.0).abs() < 1e-12);
+        assert!((r[25] - 1.3).abs() < 1e-12 && (r[75] - 0.7).abs() < 1e-12);
+        assert!((r[125] - 1.3).abs() < 1e-12 && (r[175] - 0.7).abs() < 1e-12);
+        let (lo, hi) = spec.radius_range();
+        assert!(
+            (lo - 0.7).abs() < 1e-12 && (hi - 1.3).abs() < 1e-12,
+            "{lo} {hi}"
+        );
+        assert_eq!(m.min_rest_radius(), r[75].min(r[175]));
+        // The cylinder: every column at R0 exactly.
+        let c = Mesh::cylinder_nodes(&AxonSpec::paper());
+        assert!(c.column_radius.iter().all(|&x| x == 1.0));
+    }
+
+    /// The hole bound of a shaped axon (the chord at the largest radius, the column spacing
+    /// along the steepest wall) covers the sampled holes of the built mesh.
+    #[test]
+    fn mesh_hole_radius_bounds_the_holes_of_shaped_meshes() {
+        for shape in [
+            pearled(0.4),
+            AxonShape::Swelling {
+                height: 1.0,
+                width: 0.3,
+                position: 1.2,
+            },
+        ] {
+            let spec = AxonSpec {
+                nodes_per_column: 16,
+                columns: 41,
+                length: 2.4,
+                shape,
+                ..AxonSpec::paper()
+            };
+            let m = Mesh::cylinder(&spec);
+            let bound = spec.mesh_hole_radius();
+            let got = sampled_hole_radius(&m, 32);
+            assert!(
+                got <= bound && got > 0.5 * bound,
+                "{shape:?}: sampled {got}, bound {bound}"
+            );
+            let flat = AxonSpec {
+                shape: AxonShape::Cylinder,
+                ..spec.clone()
+            };
+            assert!(got > flat.mesh_hole_radius(), "{shape:?}");
+        }
     }
 
     #[test]

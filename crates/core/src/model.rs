@@ -106,6 +106,103 @@ pub struct AxonSpec {
     /// What the bead–membrane WCA measures ([`MembraneContact`]).
     #[serde(default)]
     pub contact: MembraneContact,
+    /// The radius R(x) along the axon ([`AxonShape`]; `axon.shape`).
+    #[serde(default)]
+    pub shape: AxonShape,
+}
+
+/// The axon's radius along its length (`axon.shape`), as a function of x from the entrance
+/// x = 0 to x = L; every radius is relative to R0 ([`AxonSpec::radius`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub enum AxonShape {
+    /// R(x) = R0 (the paper).
+    #[default]
+    Cylinder,
+    /// Pearls on a string: R(x) = R0·(1 + a·sin(2πx/λ)), 0 ≤ a < 1.
+    Pearled {
+        /// Amplitude a (a fraction of R0).
+        amplitude: f64,
+        /// Wavelength λ (reduced length).
+        wavelength: f64,
+    },
+    /// One Gaussian swelling: R(x) = R0·(1 + h·exp(−(x − x0)²/(2w²))), h ≥ 0.
+    Swelling {
+        /// Height h (a fraction of R0).
+        height: f64,
+        /// Width w, the Gaussian's σ (reduced length).
+        width: f64,
+        /// Centre x0 (reduced length).
+        position: f64,
+    },
+}
+
+impl AxonShape {
+    /// R(x)/R0 at `x`: exactly 1 for the cylinder.
+    #[inline]
+    pub fn factor_at(&self, x: f64) -> f64 {
+        match *self {
+            AxonShape::Cylinder => 1.0,
+            AxonShape::Pearled {
+                amplitude,
+                wavelength,
+            } => 1.0 + amplitude * (std::f64::consts::TAU * x / wavelength).sin(),
+            AxonShape::Swelling {
+                height,
+                width,
+                position,
+            } => {
+                let u = (x - position) / width;
+                1.0 + height * (-0.5 * u * u).exp()
+            }
+        }
+    }
+
+    /// The largest |d(R/R0)/dx| anywhere: 2πa/λ for the pearls, h·e^(−1/2)/w for the
+    /// swelling, 0 for the cylinder.
+    pub fn max_slope(&self) -> f64 {
+        match *self {
+            AxonShape::Cylinder => 0.0,
+            AxonShape::Pearled {
+                amplitude,
+                wavelength,
+            } => std::f64::consts::TAU * amplitude / wavelength,
+            AxonShape::Swelling { height, width, .. } => height * (-0.5f64).exp() / width,
+        }
+    }
+
+    /// The x in [0, `length`] where R(x) can be extreme: both ends and the stationary points
+    /// inside (the crests and troughs of the pearls, the centre of the swelling).
+    fn extreme_points(&self, length: f64) -> Vec<f64> {
+        let mut xs = vec![0.0, length];
+        match *self {
+            AxonShape::Cylinder => {}
+            AxonShape::Pearled { wavelength, .. } => {
+                // sin(2πx/λ) = ±1 at x = λ(1/4 + k/2).
+                let mut k = 0.0;
+                loop {
+                    let x = wavelength * (0.25 + 0.5 * k);
+                    if !(x <= length) || k > 1e6 {
+                        break;
+                    }
+                    xs.push(x);
+                    k += 1.0;
+                }
+            }
+            AxonShape::Swelling { position, .. } => {
+                if (0.0..=length).contains(&position) {
+                    xs.push(position);
+                }
+            }
+        }
+        xs
+    }
+}
+
+/// The smallest and largest of `values`.
+fn min_max(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    })
 }
 
 /// What the bead–membrane WCA measures (`membrane.contact`).
@@ -133,7 +230,65 @@ impl AxonSpec {
             rest_dihedral: false,
             literal_rest_lengths: None,
             contact: MembraneContact::Nodes,
+            shape: AxonShape::Cylinder,
         }
+    }
+
+    /// The radius R(x) at `x` (0 at the entrance, L at the far end): R0 on the cylinder (the
+    /// same bits), R0·[`AxonShape::factor_at`] otherwise.
+    #[inline]
+    pub fn radius_at(&self, x: f64) -> f64 {
+        match self.shape {
+            AxonShape::Cylinder => self.radius,
+            shape => self.radius * shape.factor_at(x),
+        }
+    }
+
+    /// The smallest radius over 0 ≤ x ≤ L (R0 on the cylinder).
+    pub fn min_radius(&self) -> f64 {
+        self.radius_range().0
+    }
+
+    /// The largest radius over 0 ≤ x ≤ L (R0 on the cylinder).
+    pub fn max_radius(&self) -> f64 {
+        self.radius_range().1
+    }
+
+    /// The smallest and largest radius over 0 ≤ x ≤ L, from R(x) at both ends and at the
+    /// shape's stationary points.
+    pub fn radius_range(&self) -> (f64, f64) {
+        if self.shape == AxonShape::Cylinder {
+            return (self.radius, self.radius);
+        }
+        min_max(
+            self.shape
+                .extreme_points(self.length)
+                .into_iter()
+                .map(|x| self.radius_at(x)),
+        )
+    }
+
+    /// The smallest radius over `x0 ≤ x ≤ x1` (clipped to the axon; R0 on the cylinder).
+    pub fn min_radius_between(&self, x0: f64, x1: f64) -> f64 {
+        if self.shape == AxonShape::Cylinder {
+            return self.radius;
+        }
+        let (x0, x1) = (x0.max(0.0), x1.min(self.length));
+        self.shape
+            .extreme_points(self.length)
+            .into_iter()
+            .filter(|x| (x0..=x1).contains(x))
+            .chain([x0, x1])
+            .map(|x| self.radius_at(x))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The radius where chains enter: the smallest R(x) over the place of a new chain at
+    /// either end, `0 ≤ x ≤ span` and `L − span ≤ x ≤ L` (span = 2 r_m (N_chain − 1), the
+    /// chain's length from its first bead's centre to its last's); R0 on the cylinder.
+    pub fn entrance_radius(&self, span: f64) -> f64 {
+        self.min_radius_between(0.0, span)
+            .min(self.min_radius_between(self.length - span, self.length))
     }
 
     /// Columns of a mesh whose columns are `spacing` apart along an axon of `length`:
@@ -156,16 +311,25 @@ impl AxonSpec {
 
     /// Distance across the axon from a node to the nodes of the next column, which sit half an
     /// angular step away: the chord 2R·sin(π/(2·nodes_per_column)).
+    /// On a shaped axon this is the chord at the largest radius, where the nodes are farthest
+    /// apart.
     pub fn half_step_chord(&self) -> f64 {
-        2.0 * self.radius * (std::f64::consts::PI / (2 * self.nodes_per_column.max(1)) as f64).sin()
+        2.0 * self.max_radius()
+            * (std::f64::consts::PI / (2 * self.nodes_per_column.max(1)) as f64).sin()
     }
 
     /// Radius of the largest node-free disc on the membrane of [`crate::mesh::Mesh::cylinder`]:
     /// the farthest any point of its triangles lies from the nearest node. The nodes form a
     /// centred rectangular lattice with half-periods Δx (column spacing) and q (half-step chord),
-    /// whose largest empty circle has radius (Δx² + q²)/(2·max(Δx, q)).
+    /// whose largest empty circle has radius (Δx² + q²)/(2·max(Δx, q)). On a shaped axon this
+    /// is an upper bound: q at the largest radius, and Δx lengthened by the steepest slope,
+    /// Δx·√(1 + R'²) (the column spacing measured along the wall).
     pub fn mesh_hole_radius(&self) -> f64 {
-        let (dx, q) = (self.column_spacing(), self.half_step_chord());
+        let slope = self.radius * self.shape.max_slope();
+        let (dx, q) = (
+            self.column_spacing() * (1.0 + slope * slope).sqrt(),
+            self.half_step_chord(),
+        );
         (dx * dx + q * q) / (2.0 * dx.max(q))
     }
 }
@@ -231,7 +395,7 @@ impl Protocol {
             stop_generation: StopGeneration::Generated,
             exit: ExitRule::Any,
             injection_interval_per_bead: PAPER_INJECTION_INTERVAL,
-            injection_disc_radius: Self::default_injection_disc_radius(force, axon),
+            injection_disc_radius: Self::default_injection_disc_radius(force, axon, 5),
             cleared_entrance: false,
             mode: ProtocolMode::Burst,
             steady: SteadySpec::paper(),
@@ -239,12 +403,24 @@ impl Protocol {
     }
 
     /// The injection disc radius when none is configured: R − 2^(1/6) r_m, the largest disc whose
-    /// beads start outside the membrane's WCA range.
-    pub fn default_injection_disc_radius(force: &ForceParams, axon: &AxonSpec) -> f64 {
-        axon.radius - force.wca_cutoff()
+    /// beads start outside the membrane's WCA range, with R the radius where chains of
+    /// `beads_per_mitochondrion` beads enter ([`AxonSpec::entrance_radius`]: the narrowest R(x)
+    /// under a new chain at either end; R0 on the cylinder).
+    pub fn default_injection_disc_radius(
+        force: &ForceParams,
+        axon: &AxonSpec,
+        beads_per_mitochondrion: usize,
+    ) -> f64 {
+        axon.entrance_radius(Self::chain_span(force, beads_per_mitochondrion)) - force.wca_cutoff()
     }
 
-    /// N = floor(x·φmax·πR²L / (4/3·π r_m³)).
+    /// The length of a straight chain of `beads` beads, first to last centre: 2 r_m (N − 1).
+    pub fn chain_span(force: &ForceParams, beads: usize) -> f64 {
+        2.0 * force.r_m * beads.saturating_sub(1) as f64
+    }
+
+    /// N = floor(x·φmax·πR²L / (4/3·π r_m³)), with R = R0 whatever `axon.shape`: a shaped axon
+    /// gets the cylinder's mitochondria, so that shapes compare the same cargo.
     pub fn target_beads(&self, force: &ForceParams, axon: &AxonSpec) -> usize {
         let cylinder = std::f64::consts::PI * axon.radius * axon.radius * axon.length;
         let bead = 4.0 / 3.0 * std::f64::consts::PI * force.r_m.powi(3);

@@ -1012,6 +1012,37 @@ mod tests {
         assert!(fixed.bead_nodes.pairs() > 1000);
     }
 
+    /// A pearled and a swollen axon (`axon.shape`) are no lattice: a fixed axon of either shape
+    /// gets the grid's lists, which equal the brute-force scan, necks and bulges included.
+    #[test]
+    fn shaped_fixed_axons_have_no_lattice_and_exact_lists() {
+        use crate::model::{AxonShape, AxonSpec};
+        for shape in [
+            AxonShape::Pearled {
+                amplitude: 0.3,
+                wavelength: 3.8,
+            },
+            AxonShape::Swelling {
+                height: 0.5,
+                width: 0.6,
+                position: 3.8,
+            },
+        ] {
+            let spec = AxonSpec {
+                shape,
+                ..AxonSpec::paper()
+            };
+            let nodes = crate::mesh::Mesh::cylinder_nodes(&spec).nodes;
+            assert!(Lattice::detect(&nodes).is_none(), "{shape:?}");
+            let beads = beads_around(12, 400, 7.6);
+            let mut fixed = VerletLists::new(0.1, 0.02);
+            fixed.update(&beads, &nodes, None, 0.5, 0.28);
+            assert!(fixed.lattice.is_none());
+            assert_eq!(fixed.bead_nodes, brute_force_cross(&beads, &nodes, 0.30));
+            assert!(fixed.bead_nodes.pairs() > 1000);
+        }
+    }
+
     /// Chains along a line, their bonded neighbours (`u32::MAX` for none) as
     /// `Mitochondria::bonded` gives them.
     fn chain_bonds(chains: &[Vec<u32>], n: usize) -> Vec<[u32; 2]> {

@@ -108,11 +108,17 @@ pub fn radial(p: DVec3) -> f64 {
     (p.y * p.y + p.z * p.z).sqrt()
 }
 
-/// Max over nodes of ρ/R0 − 1 (0 for the undisturbed mesh).
+/// The dilation of node `i`: ρ over the node's own rest radius, − 1 (ρ/R(x) − 1; ρ/R0 − 1 on
+/// the cylinder).
+#[inline]
+pub fn dilation(mesh: &Mesh, i: usize) -> f64 {
+    radial(mesh.nodes[i]) / mesh.rest_radius(i) - 1.0
+}
+
+/// Max over nodes of their [`dilation`] (0 for the undisturbed mesh, whatever its shape).
 pub fn max_dilation(mesh: &Mesh) -> f64 {
-    mesh.nodes
-        .iter()
-        .map(|&p| radial(p) / mesh.radius0 - 1.0)
+    (0..mesh.nodes.len())
+        .map(|i| dilation(mesh, i))
         .fold(f64::NEG_INFINITY, f64::max)
         .max(0.0)
 }
@@ -151,8 +157,9 @@ pub fn leaked(pos: &[DVec3], mesh: &Mesh, deformable: bool) -> Vec<Leak> {
 /// (not the column's mean radius) keeps a bead in a one-sided bulge from counting as leaked.
 ///
 /// The cost is O(beads): each bead looks at the nodes of one column. On a fixed axon
-/// (`deformable` false: the nodes are those of [`Mesh::cylinder`], at ρ = R0 to rounding) a
-/// bead inside R0·(1 − 1e-12) cannot be outside any node and is skipped without looking.
+/// (`deformable` false: the nodes are those of [`Mesh::cylinder`], at their column's rest
+/// radius R(x_c) to rounding) a bead inside R_min·(1 − 1e-12), R_min the smallest column
+/// radius (R0 on the cylinder), cannot be outside any node and is skipped without looking.
 pub fn leaked_at_nodes<'a>(
     pos: &'a [DVec3],
     mesh: &'a Mesh,
@@ -172,7 +179,7 @@ pub fn leaked_at_nodes<'a>(
     } else if deformable {
         0.0
     } else {
-        mesh.radius0 * (1.0 - FIXED_NODE_RADIUS_TOLERANCE)
+        mesh.min_rest_radius() * (1.0 - FIXED_NODE_RADIUS_TOLERANCE)
     };
     pos.iter().enumerate().filter_map(move |(bead, p)| {
         let rho = radial(*p);
@@ -585,32 +592,56 @@ fn rim_fills(mesh: &Mesh, triangles: &mut Vec<[u32; 3]>) -> Option<([Vec<u32>; 2
     Some((rings, [lo, hi]))
 }
 
-/// How far below R0 a node of the undeformed cylinder may lie through rounding, relative: its ρ
-/// is computed from R0·cos θ and R0·sin θ, a few ulps (1e-16) from R0.
+/// How far below its rest radius R a node of the undeformed mesh may lie through rounding,
+/// relative: its ρ is computed from R·cos θ and R·sin θ, a few ulps (1e-16) from R.
 const FIXED_NODE_RADIUS_TOLERANCE: f64 = 1e-12;
 
-/// Radius profile along the axon: for each segment of `columns_per_bin` columns (an actin period),
-/// (x of the segment centre, mean ρ, max ρ) over its nodes.
-pub fn radius_profile(mesh: &Mesh, columns_per_bin: usize) -> Vec<(f64, f64, f64)> {
+/// One bin of [`radius_profile`]: an actin period of the mesh.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ProfileBin {
+    /// x of the segment centre.
+    pub x: f64,
+    /// Mean and largest ρ over its nodes.
+    pub mean_radius: f64,
+    pub max_radius: f64,
+    /// Mean and largest [`dilation`] over its nodes (ρ over each node's rest radius, − 1).
+    pub mean_dilation: f64,
+    pub max_dilation: f64,
+}
+
+/// Radius profile along the axon: for each segment of `columns_per_bin` columns (an actin
+/// period), the mean and largest ρ and [`dilation`] over its nodes.
+pub fn radius_profile(mesh: &Mesh, columns_per_bin: usize) -> Vec<ProfileBin> {
     let n_cols = mesh.column_x.len();
     let per = columns_per_bin.max(1);
     let n_bins = n_cols.div_ceil(per);
     let mut sum = vec![0.0; n_bins];
     let mut max = vec![0.0f64; n_bins];
+    let mut sum_d = vec![0.0; n_bins];
+    let mut max_d = vec![f64::NEG_INFINITY; n_bins];
     let mut count = vec![0usize; n_bins];
-    for (p, &c) in mesh.nodes.iter().zip(&mesh.column_of) {
+    for (i, (p, &c)) in mesh.nodes.iter().zip(&mesh.column_of).enumerate() {
         let b = c as usize / per;
         let r = radial(*p);
+        let d = dilation(mesh, i);
         sum[b] += r;
         max[b] = max[b].max(r);
+        sum_d[b] += d;
+        max_d[b] = max_d[b].max(d);
         count[b] += 1;
     }
     (0..n_bins)
         .map(|b| {
             let first = b * per;
             let last = ((b + 1) * per).min(n_cols) - 1;
-            let x = 0.5 * (mesh.column_x[first] + mesh.column_x[last]);
-            (x, sum[b] / count[b].max(1) as f64, max[b])
+            let n = count[b].max(1) as f64;
+            ProfileBin {
+                x: 0.5 * (mesh.column_x[first] + mesh.column_x[last]),
+                mean_radius: sum[b] / n,
+                max_radius: max[b],
+                mean_dilation: sum_d[b] / n,
+                max_dilation: if count[b] > 0 { max_d[b] } else { 0.0 },
+            }
         })
         .collect()
 }
@@ -745,9 +776,13 @@ mod tests {
         assert!((max_dilation(&mesh) - 0.3).abs() < 1e-12);
         let prof = radius_profile(&mesh, 10);
         assert_eq!(prof.len(), 3);
-        assert!((prof[1].2 - 1.3).abs() < 1e-12 && (prof[0].2 - 1.0).abs() < 1e-12);
+        assert!(
+            (prof[1].max_radius - 1.3).abs() < 1e-12 && (prof[0].max_radius - 1.0).abs() < 1e-12
+        );
         // Mean of 10 columns of which one is at 1.3.
-        assert!((prof[1].1 - 1.03).abs() < 1e-12);
+        assert!((prof[1].mean_radius - 1.03).abs() < 1e-12);
+        assert!((prof[1].max_dilation - 0.3).abs() < 1e-12 && prof[0].max_dilation.abs() < 1e-12);
+        assert!((prof[1].mean_dilation - 0.03).abs() < 1e-12);
         let beads = vec![
             DVec3::new(mesh.column_x[10], 1.2, 0.0),
             DVec3::new(0.5, 1.05, 0.0),
@@ -766,6 +801,73 @@ mod tests {
             m <= 1.0 + 1e-12 && m >= (std::f64::consts::PI / 12.0).cos() - 1e-12,
             "{m}"
         );
+    }
+
+    /// The leak check on a pearled axon (a = 0.3, two pearls): beads just inside and just
+    /// outside the wall in the pearls, at the necks, on the slopes and at the ends. On the fixed
+    /// axon (the nodes of each column, [`leaked_at_nodes`]) at a column's x, 1e-6 inside or
+    /// outside R(x_c) at any angle: a neck's bead just outside lies well inside R0 and must
+    /// still be seen. On the deformable one (crossing parity, [`Enclosure`]) between columns,
+    /// 1 % inside or outside R(x) (the chords of 48 nodes around lie within 0.2 % of R).
+    #[test]
+    fn leaks_on_a_pearled_axon_follow_its_radius() {
+        let spec = AxonSpec {
+            shape: crate::model::AxonShape::Pearled {
+                amplitude: 0.3,
+                wavelength: 3.8,
+            },
+            ..AxonSpec::paper()
+        };
+        let columns = [0usize, 10, 25, 50, 75, 100, 125, 150, 175, 190, 200];
+        let at = |x: f64, rho: f64, k: usize| {
+            let th = 0.37 + 1.3 * k as f64;
+            DVec3::new(x, rho * th.cos(), rho * th.sin())
+        };
+        let fixed = Mesh::cylinder_nodes(&spec);
+        for (inside, f) in [(true, 1.0 - 1e-6), (false, 1.0 + 1e-6)] {
+            let beads: Vec<DVec3> = columns
+                .iter()
+                .enumerate()
+                .map(|(k, &c)| {
+                    let x = fixed.column_x[c];
+                    at(x, spec.radius_at(x) * f, k)
+                })
+                .collect();
+            let n = leaked_at_nodes(&beads, &fixed, false).count();
+            assert_eq!(
+                n,
+                if inside { 0 } else { beads.len() },
+                "fixed, inside {inside}"
+            );
+            assert_eq!(leaked_beads(&beads, &fixed, false), n);
+        }
+        let deformable = Mesh::cylinder(&AxonSpec {
+            deformable: true,
+            ..spec.clone()
+        });
+        let enclosure = Enclosure::new(&deformable);
+        for (inside, f) in [(true, 0.99), (false, 1.01)] {
+            let beads: Vec<DVec3> = columns
+                .iter()
+                .enumerate()
+                .map(|(k, &c)| {
+                    let x = deformable.column_x[c.min(199)] + 0.4 * deformable.column_x[1];
+                    at(x, spec.radius_at(x) * f, k)
+                })
+                .collect();
+            let got = enclosure.leaked(&beads);
+            assert_eq!(got, enclosure.leaked_brute_force(&beads));
+            assert_eq!(
+                got.len(),
+                if inside { 0 } else { beads.len() },
+                "parity, inside {inside}"
+            );
+            assert_eq!(leaked_beads(&beads, &deformable, true), got.len());
+        }
+        // The dilation of the undisturbed pearled mesh is 0 at every node (ρ over each node's
+        // own rest radius), not ±0.3 (ρ over R0).
+        assert!(max_dilation(&deformable).abs() < 1e-12);
+        assert!((0..deformable.len()).all(|i| dilation(&deformable, i).abs() < 1e-12));
     }
 
     /// Every node scanned for the innermost one, then the bead's column: the leak check as it

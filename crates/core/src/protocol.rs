@@ -20,7 +20,7 @@
 //! N_mito chains at t = 0 on the rows of a hexagonal close packing of spheres of radius r_m
 //! ([`fill_slots`]), so that no two beads overlap, and injects nothing.
 
-use crate::model::{AxonSpec, ExitRule, ForceParams, Model, Protocol, StopGeneration};
+use crate::model::{AxonShape, AxonSpec, ExitRule, ForceParams, Model, Protocol, StopGeneration};
 use crate::rng::Stream;
 use crate::state::{Direction, Mitochondria};
 use glam::DVec3;
@@ -285,7 +285,9 @@ pub fn place_is_clear(chain: &[DVec3], present: &[DVec3], r_m: f64) -> bool {
 /// of touching beads run along x: row j of layer l lies at y = j·(√3/2)·d (+ d/(2√3) in layer
 /// B), its beads at x = φ + i·d with phase φ = d/2 on odd rows and on layer B (both: 0). Every
 /// pair of lattice beads is at least d apart. Rows whose axis lies within the injection disc
-/// (ρ ≤ `protocol.injection_disc_radius`, outside the membrane's WCA range by default) each hold
+/// (ρ ≤ `protocol.injection_disc_radius`, outside the membrane's WCA range by default; on a
+/// shaped axon, `axon.shape`, also within R_min − 2^(1/6) r_m, R_min the narrowest radius, so
+/// that the straight rows stay outside the WCA range all along, necks included) each hold
 /// ⌊m/N_chain⌋ chains of consecutive beads, m the beads with 0 ≤ x ≤ L. Of the two lattice
 /// origins (0, 0) and (d√3/4, h/2) in (y, z) the one with more slots is used (the first on a
 /// tie). The order is rows by layer then row, chains by x.
@@ -298,7 +300,12 @@ pub fn fill_slots(
     let h = d * (2.0f64 / 3.0).sqrt();
     let dy = d * 3f64.sqrt() / 2.0;
     let shift_b = d / (2.0 * 3f64.sqrt());
-    let rho_max = protocol.injection_disc_radius;
+    let rho_max = match axon.shape {
+        AxonShape::Cylinder => protocol.injection_disc_radius,
+        _ => protocol
+            .injection_disc_radius
+            .min(axon.min_radius() - force.wca_cutoff()),
+    };
     let n_chain = protocol.beads_per_mitochondrion.max(1);
     let slots_from = |y0: f64, z0: f64| {
         let mut out = Vec::new();
@@ -703,6 +710,46 @@ mod tests {
             .filter(|c| c.direction == Direction::Anterograde)
             .count();
         assert_eq!(antero, n_mito.div_ceil(2));
+    }
+
+    /// A filled pearled axon (a = 0.3, necks at 0.7 R0): every row stays outside the WCA
+    /// range of the narrowest radius, so of the cylinder's rows only the inner ones are left.
+    #[test]
+    fn filled_rows_of_a_pearled_axon_fit_its_necks() {
+        let mut model = Model::paper();
+        model.axon.shape = crate::model::AxonShape::Pearled {
+            amplitude: 0.3,
+            wavelength: 3.8,
+        };
+        let cutoff = model.force.wca_cutoff();
+        let slots = fill_slots(&model.protocol, &model.force, &model.axon);
+        let cylinder = fill_slots(&model.protocol, &model.force, &Model::paper().axon);
+        assert!(!slots.is_empty() && slots.len() < cylinder.len());
+        for &(_, y, z) in &slots {
+            assert!(y.hypot(z) <= 0.7 - cutoff + 1e-12, "{y} {z}");
+        }
+        // The injection disc: R(0) = R(L) = R0, but a chain of 5 beads spans 1 µm (2 reduced)
+        // from either end; the anterograde one enters into a pearl (down to R(2) = 0.95 at its
+        // front), the retrograde one into a neck (0.7 R0 at 7λ/4 = 6.65, 0.95 from the far end):
+        // the narrowest under either is the neck's.
+        let disc =
+            |n| crate::model::Protocol::default_injection_disc_radius(&model.force, &model.axon, n);
+        let r = |x: f64| 1.0 + 0.3 * (std::f64::consts::TAU * x / 3.8).sin();
+        assert!(r(2.0) > 0.94 && r(2.0) < 0.96);
+        assert!((disc(5) - (0.7 - cutoff)).abs() < 1e-12, "{}", disc(5));
+        // Single beads enter at R(0) = R(L) = R0; pairs (0.25 µm) reach down to R(L − 0.5).
+        assert!((disc(1) - (1.0 - cutoff)).abs() < 1e-15);
+        assert!((disc(2) - (r(7.1) - cutoff)).abs() < 1e-12 && r(7.1) < 0.8);
+        // On the cylinder every chain enters at R0.
+        let cylinder = Model::paper();
+        assert_eq!(
+            crate::model::Protocol::default_injection_disc_radius(
+                &cylinder.force,
+                &cylinder.axon,
+                5
+            ),
+            1.0 - cutoff
+        );
     }
 
     #[test]

@@ -5,6 +5,7 @@
 //! timeseries.csv      one row per sample (docs/design.md columns, then extra ones)
 //! chain_lengths.csv   chain-length histogram per sample, tidy: t_s, length, count
 //! radius_profile.csv  deformable axon: per sample and actin period, mean and max radius (µm)
+//!                     and dilation (ρ over each node's rest radius R(x), − 1)
 //! trajectory.gsd      beads per frame (HOOMD schema; OVITO, freud, gsd)
 //! membrane.pvd, membrane/membrane_NNNNN.{vtu,vtk}   deformable axon: membrane frames
 //! checkpoint.bin      the state to continue the run from (crate::checkpoint)
@@ -305,7 +306,14 @@ impl RunWriter {
             Some(CsvStream::create(
                 dir,
                 PROFILE_FILE,
-                &["t_s", "x_um", "mean_radius_um", "max_radius_um"],
+                &[
+                    "t_s",
+                    "x_um",
+                    "mean_radius_um",
+                    "max_radius_um",
+                    "mean_dilation",
+                    "max_dilation",
+                ],
             )?)
         } else {
             None
@@ -490,14 +498,14 @@ impl RunWriter {
         }
         if let Some(w) = &mut self.profile {
             let um = units::length_to_um;
-            for (x, mean, max) in
-                observe::radius_profile(&sim.mesh, sim.model.axon.actin_ring_every)
-            {
+            for b in observe::radius_profile(&sim.mesh, sim.model.axon.actin_ring_every) {
                 w.record([
                     format!("{:.6}", s.t),
-                    format!("{:.6}", um(x)),
-                    format!("{:.6}", um(mean)),
-                    format!("{:.6}", um(max)),
+                    format!("{:.6}", um(b.x)),
+                    format!("{:.6}", um(b.mean_radius)),
+                    format!("{:.6}", um(b.max_radius)),
+                    format!("{:.6e}", b.mean_dilation),
+                    format!("{:.6e}", b.max_dilation),
                 ])?;
             }
         }

@@ -243,6 +243,7 @@ impl MembraneJson {
             column_of: Vec::new(),
             column_x: Vec::new(),
             radius0: 1.0,
+            column_radius: Vec::new(),
         })
     }
 }

@@ -2,8 +2,9 @@
 //!
 //! Every frame holds the membrane's nodes, its triangles and its actin bonds, with
 //!
-//! - point data `displacement` (vector, µm: node − rest node), `dilation` (scalar, ρ/R0 − 1 with
-//!   ρ = √(y² + z²), x being the axon axis) and `clamped` (0/1);
+//! - point data `displacement` (vector, µm: node − rest node), `dilation` (scalar, ρ/R(x) − 1
+//!   with ρ = √(y² + z²), x being the axon axis, and R(x) the node's rest radius: R0 on the
+//!   cylinder, [`axonjam_core::observe::dilation`]) and `clamped` (0/1);
 //! - cell data `kind` (0 = membrane triangle, 1 = actin bond).
 //!
 //! **Units:** positions and displacements are written in µm (reduced length × 0.5, see
@@ -325,11 +326,10 @@ impl MembraneFrames {
 fn point_fields(mesh: &Mesh) -> impl Iterator<Item = ([f64; 3], [f64; 3], f64, u8)> + '_ {
     mesh.nodes.iter().enumerate().map(|(i, p)| {
         let d = *p - mesh.rest_nodes[i];
-        let rho = (p.y * p.y + p.z * p.z).sqrt();
         (
             [length_to_um(p.x), length_to_um(p.y), length_to_um(p.z)],
             [length_to_um(d.x), length_to_um(d.y), length_to_um(d.z)],
-            rho / mesh.radius0 - 1.0,
+            axonjam_core::observe::dilation(mesh, i),
             u8::from(mesh.clamped[i]),
         )
     })
@@ -650,10 +650,16 @@ mod tests {
     use axonjam_core::model::AxonSpec;
     use axonjam_core::DVec3;
 
+    /// A small pearled mesh (so that a dilation against R0 instead of each node's rest radius
+    /// shows), one node moved.
     fn small_mesh() -> Mesh {
         let mut mesh = Mesh::cylinder(&AxonSpec {
             columns: 7,
             nodes_per_column: 6,
+            shape: axonjam_core::model::AxonShape::Pearled {
+                amplitude: 0.3,
+                wavelength: 3.8,
+            },
             ..AxonSpec::paper()
         });
         // Node 20 (column 3, free): pushed outward and along the axis.
@@ -715,9 +721,10 @@ mod tests {
             .unwrap_or_else(|| panic!("no section {head}"))
     }
 
+    /// ρ over the rest node's ρ, − 1.
     fn expected_dilation(mesh: &Mesh, i: usize) -> f64 {
-        let p = mesh.nodes[i];
-        (p.y * p.y + p.z * p.z).sqrt() / mesh.radius0 - 1.0
+        let rho = |p: DVec3| (p.y * p.y + p.z * p.z).sqrt();
+        rho(mesh.nodes[i]) / rho(mesh.rest_nodes[i]) - 1.0
     }
 
     #[test]

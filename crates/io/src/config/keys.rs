@@ -7,6 +7,18 @@ use axonjam_core::model::{
     ExitRule, InitialState, LeakPolicy, MembraneContact, ProtocolMode, StopGeneration,
 };
 
+/// The shape of `axon.shape` (the core's [`AxonShape`](axonjam_core::model::AxonShape) also
+/// holds its parameters, which [`Config::to_model`](super::Config::to_model) fills in).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Shape {
+    /// R(x) = R0.
+    Cylinder,
+    /// Pearls on a string.
+    Pearled,
+    /// One Gaussian swelling.
+    Swelling,
+}
+
 #[allow(clippy::enum_glob_use)]
 use super::schema::Range::*;
 
@@ -69,6 +81,18 @@ choice_key! {
         Nodes = "nodes" => MembraneContact::Nodes,
         /// `"faces"`: the WCA on the distance to the nearest membrane triangle.
         Faces = "faces" => MembraneContact::Faces,
+    }
+}
+
+choice_key! {
+    /// `axon.shape`.
+    pub enum ShapeKey -> Shape {
+        /// `"cylinder"`: R(x) = R0 (the paper).
+        Cylinder = "cylinder" => Shape::Cylinder,
+        /// `"pearled"`: R(x) = R0·(1 + a·sin(2πx/λ)).
+        Pearled = "pearled" => Shape::Pearled,
+        /// `"swelling"`: R(x) = R0·(1 + h·exp(-(x - x0)²/(2w²))).
+        Swelling = "swelling" => Shape::Swelling,
     }
 }
 
@@ -164,6 +188,32 @@ config_keys! {
         actin_ring_every: usize = 10, "", AtLeast(1);
         /// Columns clamped at each end of a deformable axon. docs/design.md (not in the paper).
         clamped_columns: usize = 2, "", Any;
+        /// The axon's radius along its length, x from the entrance x = 0 to L: "cylinder" =
+        /// axon.radius_nm everywhere (the paper); "pearled" = pearls on a string, R(x) =
+        /// R0·(1 + a·sin(2πx/λ)) with a = axon.pearl_amplitude and λ =
+        /// axon.pearl_wavelength_um; "swelling" = one Gaussian swelling, R(x) = R0·(1 +
+        /// h·exp(-(x - x0)²/(2w²))) with h = axon.swelling_height, w = axon.swelling_width_um
+        /// and x0 = axon.swelling_position_um. Each mesh column sits on the circle of radius
+        /// R(x) (the same nodes per column); rest lengths and, with axon.rest_dihedral, rest
+        /// angles are those of that mesh, and N still counts the cylinder of R0 (the same
+        /// cargo whatever the shape). The keys of the other shapes must keep their defaults.
+        /// Not in the paper (pearled axons: Griswold et al. 2025; docs/biology.md).
+        shape: ShapeKey = ShapeKey::Cylinder, "", Any;
+        /// axon.shape = "pearled": amplitude a of R(x) = R0·(1 + a·sin(2πx/λ)), a fraction of
+        /// R0 in [0, 1); the necks, R0·(1 - a), must stay wider than the WCA cutoff
+        /// 2^(1/6)·r_m. Not in the paper.
+        pearl_amplitude: f64 = 0.2, "(a fraction of R0)", ClosedOpen(0.0, 1.0);
+        /// axon.shape = "pearled": wavelength λ, the length of one pearl and its neck [µm];
+        /// 1.9 µm puts two pearls in the 3.8 µm axon, both ends at R0. Not in the paper.
+        pearl_wavelength_um: f64 = 1.9, "µm", Positive;
+        /// axon.shape = "swelling": height h of R(x) = R0·(1 + h·exp(-(x - x0)²/(2w²))), a
+        /// fraction of R0 (0.5: 1.5 R0 at the centre). Not in the paper.
+        swelling_height: f64 = 0.5, "(a fraction of R0)", NonNegative;
+        /// axon.shape = "swelling": width w, the Gaussian's σ [µm]. Not in the paper.
+        swelling_width_um: f64 = 0.3, "µm", Positive;
+        /// axon.shape = "swelling": centre x0 of the swelling [µm], in [0, axon.length_um].
+        /// Absent: the middle, L/2. Not in the paper.
+        swelling_position_um: Option<f64> = None, "µm", Any;
     }
 
     /// Mitochondrial density, chains and the bead force field (paper Module 1).

@@ -54,9 +54,18 @@ fn optional_note(spec: &KeySpec, config: &Config) -> Option<String> {
     let a = &config.axon;
     let nm = |x: f64| units::length_to_um(x) * 1e3;
     let (value, note) = match (spec.section, spec.name) {
-        ("protocol", "injection_disc_radius_nm") => (
-            fmt_sig(a.radius_nm - wca_factor() * config.mitochondria.bead_radius_nm),
-            "the computed default R - 2^(1/6)·r_m; uncomment to set",
+        ("protocol", "injection_disc_radius_nm") => {
+            // R where chains enter: axon.radius_nm on the cylinder.
+            (
+                fmt_sig(
+                    config.entrance_radius_nm() - wca_factor() * config.mitochondria.bead_radius_nm,
+                ),
+                "the computed default R - 2^(1/6)·r_m; uncomment to set",
+            )
+        }
+        ("axon", "swelling_position_um") => (
+            fmt_sig(0.5 * a.length_um),
+            "the default, the middle L/2; uncomment to set",
         ),
         ("protocol", "injection_interval_s_per_bead")
             if config.protocol.injection_interval_steps_per_bead.is_none() =>

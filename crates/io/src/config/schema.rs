@@ -40,6 +40,8 @@ pub enum Range {
     OpenClosed(f64, f64),
     /// A number in [lo, hi].
     Closed(f64, f64),
+    /// A number in [lo, hi).
+    ClosedOpen(f64, f64),
     /// An integer >= n.
     AtLeast(usize),
 }
@@ -49,7 +51,11 @@ impl Range {
     pub fn fits(self, kind: Kind) -> bool {
         match self {
             Range::Any => true,
-            Range::Positive | Range::NonNegative | Range::OpenClosed(..) | Range::Closed(..) => {
+            Range::Positive
+            | Range::NonNegative
+            | Range::OpenClosed(..)
+            | Range::Closed(..)
+            | Range::ClosedOpen(..) => {
                 matches!(kind, Kind::Float | Kind::OptionalFloat)
             }
             Range::AtLeast(_) => matches!(kind, Kind::Count | Kind::OptionalCount),
@@ -117,6 +123,7 @@ impl KeyValue for f64 {
             ),
             Range::OpenClosed(lo, hi) => (x > lo && x <= hi, format!("in ({lo}, {hi}]")),
             Range::Closed(lo, hi) => ((lo..=hi).contains(&x), format!("in [{lo}, {hi}]")),
+            Range::ClosedOpen(lo, hi) => ((lo..hi).contains(&x), format!("in [{lo}, {hi})")),
             Range::Any | Range::AtLeast(_) => (true, String::new()),
         };
         if ok {

@@ -376,6 +376,7 @@ fn every_declared_range_is_checked() {
             Range::NonNegative => "-1".to_string(),
             Range::OpenClosed(lo, _) => lo.to_string(),
             Range::Closed(lo, _) => (lo - 1.0).to_string(),
+            Range::ClosedOpen(_, hi) => hi.to_string(),
             Range::AtLeast(n) => (n - 1).to_string(),
         };
         let key = spec.dotted();
@@ -389,7 +390,7 @@ fn every_declared_range_is_checked() {
         );
         checked += 1;
     }
-    assert_eq!(checked, 47);
+    assert_eq!(checked, 51);
 }
 
 #[test]

@@ -2,14 +2,14 @@
 //! the conversion to reduced units (through [`axonjam_core::units`] only).
 
 use axonjam_core::model::{
-    AxonSpec, ForceParams, InitialState, Lifecycle, MembraneContact, Model, Protocol, RunSpec,
-    SteadySpec, PAPER_COLUMN_SPACING, PAPER_INJECTION_INTERVAL, PAPER_NODE_SPACING,
+    AxonShape, AxonSpec, ForceParams, InitialState, Lifecycle, MembraneContact, Model, Protocol,
+    RunSpec, SteadySpec, PAPER_COLUMN_SPACING, PAPER_INJECTION_INTERVAL, PAPER_NODE_SPACING,
 };
 use axonjam_core::protocol::fill_slots;
 use axonjam_core::units;
 
 use super::fmt::{fmt_float, fmt_sig};
-use super::keys::{ModeKey, StopGenerationKey};
+use super::keys::{ModeKey, Shape, ShapeKey, StopGenerationKey};
 use super::schema::bad_float;
 use super::{err, Config, ConfigError};
 
@@ -94,6 +94,7 @@ impl Config {
     pub fn to_model(&self) -> Result<Model, ConfigError> {
         self.check_ranges()?;
         self.check_mode()?;
+        self.check_shape()?;
         let mesh = self.mesh_counts()?;
         self.check_geometry(&mesh)?;
         let model = self.reduced(&mesh);
@@ -194,6 +195,144 @@ impl Config {
                         ));
                     }
                 }
+            }
+        }
+        Ok(())
+    }
+
+    /// The radius profile of axon.shape in reduced units (x0 absent: L/2).
+    pub fn axon_shape(&self) -> AxonShape {
+        let a = &self.axon;
+        match Shape::from(a.shape) {
+            Shape::Cylinder => AxonShape::Cylinder,
+            Shape::Pearled => AxonShape::Pearled {
+                amplitude: a.pearl_amplitude,
+                wavelength: units::length_from_um(a.pearl_wavelength_um),
+            },
+            Shape::Swelling => AxonShape::Swelling {
+                height: a.swelling_height,
+                width: units::length_from_um(a.swelling_width_um),
+                position: units::length_from_um(
+                    a.swelling_position_um.unwrap_or(0.5 * a.length_um),
+                ),
+            },
+        }
+    }
+
+    /// The radius where chains enter [nm] ([`AxonSpec::entrance_radius`]: the narrowest R(x)
+    /// under a new chain at either end; axon.radius_nm on the cylinder).
+    pub fn entrance_radius_nm(&self) -> f64 {
+        let spec = AxonSpec {
+            radius: 1.0,
+            length: units::length_from_um(self.axon.length_um),
+            shape: self.axon_shape(),
+            ..AxonSpec::paper()
+        };
+        let span = units::length_from_nm(
+            2.0 * self.mitochondria.bead_radius_nm
+                * self.mitochondria.beads_per_mitochondrion.saturating_sub(1) as f64,
+        );
+        self.axon.radius_nm * spec.entrance_radius(span)
+    }
+
+    /// The keys of axon.shape: those of the other shapes keep their defaults (as the
+    /// steady-only keys in burst mode), the swelling sits on the axon, and the necks of the
+    /// pearls let a bead's centre through (R_min above the WCA cutoff 2^(1/6)·r_m).
+    fn check_shape(&self) -> Result<(), ConfigError> {
+        let a = &self.axon;
+        let d = super::AxonConfig::default();
+        let shape = Shape::from(a.shape);
+        let name = match a.shape {
+            ShapeKey::Cylinder => "cylinder",
+            ShapeKey::Pearled => "pearled",
+            ShapeKey::Swelling => "swelling",
+        };
+        let keys = [
+            (
+                "pearl_amplitude",
+                Shape::Pearled,
+                a.pearl_amplitude,
+                d.pearl_amplitude,
+            ),
+            (
+                "pearl_wavelength_um",
+                Shape::Pearled,
+                a.pearl_wavelength_um,
+                d.pearl_wavelength_um,
+            ),
+            (
+                "swelling_height",
+                Shape::Swelling,
+                a.swelling_height,
+                d.swelling_height,
+            ),
+            (
+                "swelling_width_um",
+                Shape::Swelling,
+                a.swelling_width_um,
+                d.swelling_width_um,
+            ),
+        ];
+        let position = a
+            .swelling_position_um
+            .map(|x| ("swelling_position_um", Shape::Swelling, x));
+        let changed = keys
+            .iter()
+            .filter(|(_, owner, v, def)| *owner != shape && v != def)
+            .map(|(k, owner, v, _)| (*k, *owner, *v))
+            .chain(position.filter(|(_, owner, _)| *owner != shape))
+            .next();
+        if let Some((key, owner, value)) = changed {
+            let owner = if owner == Shape::Pearled {
+                "pearled"
+            } else {
+                "swelling"
+            };
+            return err(format!(
+                "axon.{key} = {}: only axon.shape = \"{owner}\" uses it; set axon.shape = \
+                 \"{owner}\" or leave it at its default (axon.shape is \"{name}\")",
+                fmt_float(value)
+            ));
+        }
+        if let (Shape::Swelling, Some(x0)) = (shape, a.swelling_position_um) {
+            if !(0.0..=a.length_um).contains(&x0) {
+                return bad_float(
+                    "axon.swelling_position_um",
+                    x0,
+                    &format!(
+                        "must be in [0, {}] µm (on the axon, axon.length_um)",
+                        fmt_float(a.length_um)
+                    ),
+                );
+            }
+        }
+        if shape == Shape::Pearled {
+            // R_min = R0·(1 + a·s), s the smallest sin(2πx/λ) over the axon (−1 once it
+            // holds a trough).
+            let unit = AxonSpec {
+                radius: 1.0,
+                length: units::length_from_um(a.length_um),
+                shape: AxonShape::Pearled {
+                    amplitude: 1.0,
+                    wavelength: units::length_from_um(a.pearl_wavelength_um),
+                },
+                ..AxonSpec::paper()
+            };
+            let s_min = unit.min_radius() - 1.0;
+            let cutoff_nm = self.mitochondria.bead_radius_nm * wca_factor();
+            let r_min_nm = a.radius_nm * (1.0 + a.pearl_amplitude * s_min);
+            if s_min < 0.0 && r_min_nm <= cutoff_nm {
+                let largest = (1.0 - cutoff_nm / a.radius_nm) / -s_min;
+                return err(format!(
+                    "axon.pearl_amplitude = {}: the narrowest radius R0·(1 - a) = {} nm must be \
+                     above the WCA cutoff 2^(1/6)·r_m = {} nm (mitochondria.bead_radius_nm = {} \
+                     nm) so that beads pass the necks; at most {}",
+                    fmt_float(a.pearl_amplitude),
+                    sig3(r_min_nm),
+                    sig3(cutoff_nm),
+                    fmt_float(self.mitochondria.bead_radius_nm),
+                    sig3_down(largest)
+                ));
             }
         }
         Ok(())
@@ -320,14 +459,22 @@ impl Config {
             ));
         }
         if let Some(disc) = self.protocol.injection_disc_radius_nm {
-            let max = a.radius_nm - m.bead_radius_nm;
+            // The radius where chains enter: axon.radius_nm on the cylinder.
+            let shape = self.axon_shape();
+            let entrance = self.entrance_radius_nm();
+            let max = entrance - m.bead_radius_nm;
             if !(disc >= 0.0 && disc <= max) {
+                let what = if shape == AxonShape::Cylinder {
+                    "axon.radius_nm"
+                } else {
+                    "the radius at the entrances"
+                };
                 return bad_float(
                     "protocol.injection_disc_radius_nm",
                     disc,
                     &format!(
-                        "must be in [0, {}] nm (axon.radius_nm - mitochondria.bead_radius_nm; \
-                         0: on the axis)",
+                        "must be in [0, {}] nm ({what} - mitochondria.bead_radius_nm; 0: on the \
+                         axis)",
                         fmt_sig(max)
                     ),
                 );
@@ -375,6 +522,7 @@ impl Config {
                 )
             }),
             contact: mem.contact.into(),
+            shape: self.axon_shape(),
         };
         let protocol = Protocol {
             initial: p.initial.into(),
@@ -385,7 +533,11 @@ impl Config {
             injection_interval_per_bead: units::time_from_s(self.injection_interval_s_per_bead()),
             injection_disc_radius: match p.injection_disc_radius_nm {
                 Some(nm) => units::length_from_nm(nm),
-                None => Protocol::default_injection_disc_radius(&force, &axon),
+                None => Protocol::default_injection_disc_radius(
+                    &force,
+                    &axon,
+                    m.beads_per_mitochondrion,
+                ),
             },
             cleared_entrance: p.cleared_entrance,
             mode: p.mode.into(),
@@ -462,7 +614,7 @@ impl Config {
                 )
             }
         } else {
-            let n_min = std::f64::consts::PI / (2.0 * (r_m / (2.0 * axon.radius)).asin());
+            let n_min = std::f64::consts::PI / (2.0 * (r_m / (2.0 * axon.max_radius())).asin());
             let n_min = n_min.floor() as usize + 1;
             if mesh.nodes.given_as_count {
                 format!("needs axon.nodes_per_column >= {n_min}")

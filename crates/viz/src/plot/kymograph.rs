@@ -1,7 +1,9 @@
 //! Kymographs of a run: position along the axon (x, µm, 0 at the anterograde entrance) against
 //! time (s, running down as in experimental kymographs), anterograde green, retrograde plum,
-//! with scale bars; for a deformable axon a second panel with the dilation ρ/R0 − 1 of each
-//! actin period (`radius_profile.csv`) as a heat map over the same x and t. And the
+//! with scale bars; for a deformable axon a second panel with the dilation ρ/R(x) − 1 of each
+//! actin period (`radius_profile.csv`) as a heat map over the same x and t; for a pearled or
+//! swollen axon (`axon.shape`) a thin strip above the panels with the axon's outline ±R(x),
+//! aligned with their x axis. And the
 //! distributions of the tracks' runs and pauses (`tracks.csv`, [`axonjam_analysis::tracks`]).
 //!
 //! Two styles: *lines*, one polyline per mitochondrion through the mean x of its beads at each
@@ -58,7 +60,7 @@ pub struct Density {
     pub retro: Vec<f64>,
 }
 
-/// The dilation heat map: ρ/R0 − 1 per actin period (x) and sample (t).
+/// The dilation heat map: ρ/R(x) − 1 per actin period (x) and sample (t).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Dilation {
     /// Centres of the x bins (µm) and their width.
@@ -90,6 +92,9 @@ pub struct Kymograph {
     pub lines: Vec<KymoLine>,
     pub density: Option<Density>,
     pub dilation: Option<Dilation>,
+    /// The radius profile (x µm from the entrance, R(x) µm) of a shaped axon, drawn as a strip
+    /// above the panels; `None` for the cylinder.
+    pub profile: Option<Vec<(f64, f64)>>,
 }
 
 /// Lines through the frames: one per chain id, in order of first appearance.
@@ -162,8 +167,9 @@ pub fn density(
     }
 }
 
-/// The dilation heat map from `radius_profile.csv` rows (t s, x µm, mean radius µm).
-pub fn dilation(rows: &[(f64, f64, f64)], r0_um: f64, t0: f64, t1: f64) -> Option<Dilation> {
+/// The dilation heat map from `radius_profile.csv` rows (t s, x µm, mean dilation; see
+/// [`read_profile`]).
+pub fn dilation(rows: &[(f64, f64, f64)], t0: f64, t1: f64) -> Option<Dilation> {
     let mut ts: Vec<f64> = Vec::new();
     let mut xs: Vec<f64> = Vec::new();
     for &(t, x, _) in rows {
@@ -190,7 +196,7 @@ pub fn dilation(rows: &[(f64, f64, f64)], r0_um: f64, t0: f64, t1: f64) -> Optio
         ) else {
             continue;
         };
-        values[it][ix] = r / r0_um - 1.0;
+        values[it][ix] = r;
     }
     let step = |v: &[f64]| {
         if v.len() > 1 {
@@ -314,11 +320,17 @@ pub fn from_run(dir: &Path, opt: Options) -> Result<Kymograph, PlotError> {
     };
     let profile = dir.join("radius_profile.csv");
     let dilation_ = if profile.is_file() {
-        let rows = read_profile(&profile)?;
-        dilation(&rows, data.radius_um, t0, t1)
+        let rows = read_profile(&profile, data.radius_um)?;
+        dilation(&rows, t0, t1)
     } else {
         None
     };
+    let profile = (data.shape != axonjam_core::model::AxonShape::Cylinder).then(|| {
+        data.outline_points(PROFILE_POINTS)
+            .into_iter()
+            .map(|[x, r]| (x + half, r))
+            .collect()
+    });
     Ok(Kymograph {
         title: format!("{name}: {how}"),
         length_um: data.length_um,
@@ -327,12 +339,21 @@ pub fn from_run(dir: &Path, opt: Options) -> Result<Kymograph, PlotError> {
         lines: lines_,
         density: density_,
         dilation: dilation_,
+        profile,
     })
 }
 
-fn read_profile(path: &Path) -> Result<Vec<(f64, f64, f64)>, PlotError> {
+/// The rows of `radius_profile.csv` as (t s, x µm, mean dilation): its `mean_dilation` column
+/// (ρ over each node's rest radius R(x), − 1), or in a file without it the mean radius over
+/// `r0_um`, − 1.
+pub fn read_profile(path: &Path, r0_um: f64) -> Result<Vec<(f64, f64, f64)>, PlotError> {
     let mut r = csv::Reader::from_path(path)
         .map_err(|e| PlotError::new(format!("{}: {e}", path.display())))?;
+    let column = r
+        .headers()
+        .map_err(|e| PlotError::new(format!("{}: {e}", path.display())))?
+        .iter()
+        .position(|h| h == "mean_dilation");
     let mut out = Vec::new();
     for rec in r.records() {
         let rec = rec.map_err(|e| PlotError::new(format!("{}: {e}", path.display())))?;
@@ -341,7 +362,11 @@ fn read_profile(path: &Path) -> Result<Vec<(f64, f64, f64)>, PlotError> {
                 PlotError::new(format!("{}: a row without column {i}", path.display()))
             })
         };
-        out.push((num(0)?, num(1)?, num(2)?));
+        let d = match column {
+            Some(i) => num(i)?,
+            None => num(2)? / r0_um - 1.0,
+        };
+        out.push((num(0)?, num(1)?, d));
     }
     Ok(out)
 }
@@ -399,16 +424,26 @@ const LEFT: f64 = 80.0;
 const TOP: f64 = 70.0;
 const RIGHT: f64 = 110.0;
 const BOTTOM: f64 = 70.0;
+/// Height of the radius strip of a shaped axon, and the gap below it.
+const STRIP: f64 = 56.0;
+const STRIP_GAP: f64 = 12.0;
+/// Points of the radius profile along the axon.
+const PROFILE_POINTS: usize = 241;
 
 impl Kymograph {
     /// The layouts of the panels (the kymograph, then the dilation if any) and the image size.
     pub fn layouts(&self) -> (Vec<Layout>, (u32, u32)) {
         let n = 1 + usize::from(self.dilation.is_some());
         let cell = LEFT + PW + RIGHT;
+        let strip = if self.profile.is_some() {
+            STRIP + STRIP_GAP
+        } else {
+            0.0
+        };
         let l = (0..n)
             .map(|k| Layout {
                 left: k as f64 * cell + LEFT,
-                top: TOP,
+                top: TOP + strip,
                 width: PW,
                 height: PH,
                 length_um: self.length_um,
@@ -416,7 +451,25 @@ impl Kymograph {
                 t1: self.t1,
             })
             .collect();
-        (l, ((n as f64 * cell) as u32, (TOP + PH + BOTTOM) as u32))
+        (
+            l,
+            ((n as f64 * cell) as u32, (TOP + strip + PH + BOTTOM) as u32),
+        )
+    }
+
+    /// The radius strip of a shaped axon above the panel `l`: per profile point its pixel x
+    /// (that of the panel at the same x) and the pixel y of +R(x) and −R(x), the widest radius
+    /// filling the strip; `None` for the cylinder.
+    pub fn profile_pixels(&self, l: &Layout) -> Option<Vec<(f64, f64, f64)>> {
+        let profile = self.profile.as_ref()?;
+        let widest = profile.iter().map(|p| p.1).fold(0.0, f64::max);
+        let (mid, half) = (TOP + 0.5 * STRIP, 0.5 * STRIP / widest.max(1e-12));
+        Some(
+            profile
+                .iter()
+                .map(|&(x, r)| (l.pixel(x, l.t0).0, mid - r * half, mid + r * half))
+                .collect(),
+        )
     }
 
     /// Writes the kymograph to `out` (PNG or SVG by its extension).
@@ -509,6 +562,44 @@ impl Kymograph {
             draw_dilation(root, l2, d)?;
             axes(root, l2, "x along the axon (µm)")?;
         }
+        for panel in &layouts {
+            self.draw_profile(root, panel)?;
+        }
+        Ok(())
+    }
+
+    /// The radius strip above panel `l`: the axon's outline ±R(x), filled tan, with the range
+    /// of R written beside it.
+    fn draw_profile<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        l: &Layout,
+    ) -> Result<(), PlotError> {
+        let (Some(px), Some(profile)) = (self.profile_pixels(l), &self.profile) else {
+            return Ok(());
+        };
+        let mut outline: Vec<(i32, i32)> = px.iter().map(|&(x, top, _)| ipt((x, top))).collect();
+        outline.extend(px.iter().rev().map(|&(x, _, bottom)| ipt((x, bottom))));
+        let [r, g, b] = crate::render::scene::MEMBRANE_TAN;
+        let tan = RGBColor(r, g, b);
+        root.draw(&Polygon::new(outline.clone(), tan.filled()))
+            .map_err(pe)?;
+        outline.push(outline[0]);
+        root.draw(&PathElement::new(outline, INK.stroke_width(1)))
+            .map_err(pe)?;
+        let (lo, hi) = profile.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), p| {
+            (lo.min(p.1), hi.max(p.1))
+        });
+        let small = (FONT, 13)
+            .into_font()
+            .color(&INK)
+            .pos(Pos::new(HPos::Left, VPos::Center));
+        root.draw(&Text::new(
+            format!("R(x): {} to {} µm", short(lo), short(hi)),
+            ((l.left + l.width + 8.0) as i32, (TOP + 0.5 * STRIP) as i32),
+            small,
+        ))
+        .map_err(pe)?;
         Ok(())
     }
 }
@@ -943,20 +1034,87 @@ mod tests {
         assert_eq!(density_color(0.0, 2.0, 1.0), RETROGRADE);
     }
 
-    /// Dilation from radius_profile rows: ρ/R0 − 1 on the (t, x) grid.
+    /// Dilation from radius_profile.csv: its mean_dilation column, or ρ/R0 − 1 in a file
+    /// without it, on the (t, x) grid.
     #[test]
     fn dilation_grid_from_the_profile() {
-        let rows = [
-            (0.0, 0.5, 0.5),
-            (0.0, 1.5, 0.55),
-            (0.5, 0.5, 0.6),
-            (0.5, 1.5, 0.5),
-        ];
-        let d = dilation(&rows, 0.5, 0.0, 1.0).unwrap();
+        let dir = std::env::temp_dir().join(format!("axonjam-profile-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let (old, new) = (dir.join("old.csv"), dir.join("new.csv"));
+        std::fs::write(
+            &old,
+            "t_s,x_um,mean_radius_um,max_radius_um\n0,0.5,0.5,0.5\n0,1.5,0.55,0.6\n\
+             0.5,0.5,0.6,0.6\n0.5,1.5,0.5,0.5\n",
+        )
+        .unwrap();
+        // A pearled axon: the radii differ from R0 where the dilation is 0.
+        std::fs::write(
+            &new,
+            "t_s,x_um,mean_radius_um,max_radius_um,mean_dilation,max_dilation\n\
+             0,0.5,0.65,0.65,0,0\n0,1.5,0.4,0.5,0.1,0.2\n0.5,0.5,0.8,0.8,0.2,0.3\n\
+             0.5,1.5,0.4,0.4,0,0\n",
+        )
+        .unwrap();
+        let (a, b) = (
+            read_profile(&old, 0.5).unwrap(),
+            read_profile(&new, 0.5).unwrap(),
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+        for (x, y) in a.iter().zip(&b) {
+            assert!((x.2 - y.2).abs() < 1e-12, "{x:?} {y:?}");
+        }
+        let rows = b;
+        let d = dilation(&rows, 0.0, 1.0).unwrap();
         assert_eq!(d.x_um, [0.5, 1.5]);
         assert_eq!(d.t_s, [0.0, 0.5]);
         assert!((d.values[0][1] - 0.1).abs() < 1e-12 && (d.values[1][0] - 0.2).abs() < 1e-12);
         assert_eq!((d.dx_um, d.dt_s), (1.0, 0.5));
+    }
+
+    /// The radius strip of a pearled axon lies above the panel, its points at the panel's
+    /// pixel x of the same x, the widest radius filling it and the necks narrowest; none for the
+    /// cylinder, whose panel keeps its place.
+    #[test]
+    fn the_radius_strip_follows_r_of_x_above_the_panel() {
+        let shape = axonjam_core::model::AxonShape::Pearled {
+            amplitude: 0.3,
+            wavelength: 3.8,
+        };
+        let profile: Vec<(f64, f64)> = (0..=76)
+            .map(|k| {
+                let x = 0.05 * k as f64;
+                (x, 0.5 * shape.factor_at(2.0 * x))
+            })
+            .collect();
+        let mut k = Kymograph {
+            title: String::new(),
+            length_um: 3.8,
+            t0: 0.0,
+            t1: 30.0,
+            lines: Vec::new(),
+            density: None,
+            dilation: None,
+            profile: None,
+        };
+        let (plain, (_, h0)) = k.layouts();
+        assert!(k.profile_pixels(&plain[0]).is_none());
+        k.profile = Some(profile.clone());
+        let (ls, (_, h1)) = k.layouts();
+        let l = ls[0];
+        assert_eq!(l.top, plain[0].top + STRIP + STRIP_GAP);
+        assert_eq!(h1 as f64, h0 as f64 + STRIP + STRIP_GAP);
+        let px = k.profile_pixels(&l).unwrap();
+        let widest = profile.iter().map(|p| p.1).fold(0.0, f64::max);
+        assert!(widest > 0.64);
+        for (&(x, r), &(p, top, bottom)) in profile.iter().zip(&px) {
+            assert!((p - l.pixel(x, 0.0).0).abs() < 1e-9);
+            assert!(top >= TOP - 1e-9 && bottom <= TOP + STRIP + 1e-9 && bottom < l.top);
+            assert!(((bottom - top) - STRIP * r / widest).abs() < 1e-9, "{x}");
+        }
+        // A crest at x = 0.475 µm (between points 9 and 10, 0.05 µm apart) is wider than the
+        // ends, a neck at 1.425 µm (between 28 and 29) narrower.
+        let width = |i: usize| px[i].2 - px[i].1;
+        assert!(width(9) > 1.25 * width(0) && width(28) < 0.75 * width(0));
     }
 
     #[test]

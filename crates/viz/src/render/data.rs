@@ -7,6 +7,8 @@
 //! have x from 0 to L, so [`read_vtu`] callers shift them by −L/2 ([`RunData::membrane_at`]
 //! does).
 
+use axonjam_core::model::AxonShape;
+use axonjam_core::units;
 use axonjam_io::config::Config;
 use axonjam_io::gsd::{read_chunk_bytes, read_gsd_index, ChunkInfo, GsdType};
 use std::collections::HashMap;
@@ -345,6 +347,8 @@ pub struct RunData {
     pub length_um: f64,
     /// Initial axon radius R0 (µm).
     pub radius_um: f64,
+    /// The radius R(x)/R0 along the axon (`axon.shape`; x reduced, from the entrance).
+    pub shape: AxonShape,
     pub trajectory: Trajectory,
     /// Frame times (s), `step × dt`.
     pub frame_times: Vec<f64>,
@@ -415,12 +419,48 @@ impl RunData {
             dt_s,
             length_um: cfg.axon.length_um,
             radius_um: cfg.axon.radius_nm * 1e-3,
+            shape: cfg.axon_shape(),
             trajectory,
             frame_times,
             membrane_files,
             membrane_cache: Default::default(),
             notes,
         })
+    }
+
+    /// R(x) in µm at `x_um` from the axon's centre (the trajectory's coordinates, x = 0 in the
+    /// middle).
+    pub fn radius_at_um(&self, x_um: f64) -> f64 {
+        let from_entrance = units::length_from_um(x_um + 0.5 * self.length_um);
+        self.radius_um * self.shape.factor_at(from_entrance)
+    }
+
+    /// `n` points (x, R(x)) in µm evenly along the axon, in the trajectory's coordinates (two
+    /// for the cylinder).
+    pub fn outline_points(&self, n: usize) -> Vec<[f64; 2]> {
+        let n = if self.shape == AxonShape::Cylinder {
+            2
+        } else {
+            n.max(2)
+        };
+        let half = 0.5 * self.length_um;
+        (0..n)
+            .map(|k| {
+                let x = -half + self.length_um * k as f64 / (n - 1) as f64;
+                [x, self.radius_at_um(x)]
+            })
+            .collect()
+    }
+
+    /// The axon's shape in words: `R0 = 0.5 µm`, or the shape's radius range.
+    pub fn shape_note(&self) -> String {
+        if self.shape == AxonShape::Cylinder {
+            return format!("at R0 = {} µm", self.radius_um);
+        }
+        let r: Vec<f64> = self.outline_points(401).iter().map(|p| p[1]).collect();
+        let lo = r.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = r.iter().copied().fold(0.0, f64::max);
+        format!("R(x) from {lo:.3} to {hi:.3} µm")
     }
 
     pub fn has_membrane(&self) -> bool {

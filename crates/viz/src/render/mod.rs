@@ -71,11 +71,20 @@ pub fn time_tag(t: f64) -> String {
     }
 }
 
+/// Points of the axon outline along its length (the pearls of `axon.shape` get about 50 per
+/// wavelength at the default 1.9 µm).
+const OUTLINE_POINTS: usize = 97;
+
 /// The region every frame of the run fits in: the axon's length (plus a bead radius) and the
-/// largest of R0, the membrane's radius and the beads' outer radius (capped at 3 R0).
+/// largest of the axon's widest radius, the membrane's radius and the beads' outer radius
+/// (capped at 3 R0).
 pub fn run_bounds(run: &RunData) -> io::Result<Bounds> {
     let half = 0.5 * run.length_um;
-    let mut radius = run.radius_um;
+    let mut radius = run
+        .outline_points(OUTLINE_POINTS)
+        .iter()
+        .map(|p| p[1])
+        .fold(run.radius_um, f64::max);
     let mut bead_r: f64 = 0.0;
     for i in 0..run.trajectory.len() {
         let f = run.frame(i)?;
@@ -159,12 +168,11 @@ impl Renderer {
         let beads = self.run.frame(i)?;
         let t = beads.time_s;
         let membrane = self.run.membrane_at(t)?;
-        let half = 0.5 * self.run.length_um;
         let overlay = Overlay {
             time_label: format!("t = {:.*} s", self.decimals, t),
             outline: membrane
                 .is_none()
-                .then_some((-half, half, self.run.radius_um)),
+                .then(|| self.run.outline_points(OUTLINE_POINTS)),
         };
         Ok(self.scene.draw(&beads, membrane.as_ref(), &overlay))
     }
@@ -186,9 +194,9 @@ pub fn render_run(opts: &RenderOptions) -> io::Result<RenderReport> {
     if !run.has_membrane() {
         report.notes.push(format!(
             "{} has no membrane frames (fixed axon): the membrane was not drawn, only the axon \
-             outline at R0 = {} µm",
+             outline ({})",
             opts.run_dir.display(),
-            run.radius_um
+            run.shape_note()
         ));
     }
     for &t in &opts.snapshots {

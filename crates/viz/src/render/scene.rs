@@ -6,8 +6,8 @@
 //! translucently, then the back actin rings (dark tan), then beads and bonds sorted far to near,
 //! then the front half: omitted in the side view (clipped, so the beads stay visible), a faint
 //! translucent layer in the oblique view; the front actin rings translucent. In the section view
-//! the whole membrane is behind the beads. Without a membrane the axon outline (radius R0) is
-//! drawn as thin lines.
+//! the whole membrane is behind the beads. Without a membrane the axon outline (its radius R(x):
+//! R0 on the cylinder, the pearls or the swelling of `axon.shape`) is drawn as thin lines.
 //!
 //! Deterministic: the output depends only on the inputs (sorts are total, ties broken by index).
 
@@ -119,9 +119,9 @@ pub struct Bounds {
 pub struct Overlay {
     /// e.g. `t = 5.0 s`.
     pub time_label: String,
-    /// Draw the axon outline of radius `r0` (µm) from `x_min` to `x_max` (runs without
-    /// membrane frames).
-    pub outline: Option<(f64, f64, f64)>,
+    /// Draw the axon outline through these points (x, R(x)) along the axon, in µm, ascending
+    /// in x (runs without membrane frames).
+    pub outline: Option<Vec<[f64; 2]>>,
 }
 
 /// A camera fitted to a picture size and a region.
@@ -242,8 +242,8 @@ impl Scene {
             };
             self.membrane_layer(&mut pm, m, &back_tris, back_opacity);
             self.actin(&mut pm, m, &back_lines, 255, line_px);
-        } else if let Some((x0, x1, r0)) = overlay.outline {
-            self.outline(&mut pm, x0, x1, r0, line_px);
+        } else if let Some(profile) = &overlay.outline {
+            self.outline(&mut pm, profile, line_px);
         }
 
         self.beads(&mut pm, beads);
@@ -351,23 +351,33 @@ impl Scene {
         }
     }
 
-    /// The rest cylinder of radius `r0`: silhouette lines, plus the end rings except in the
-    /// side view (where they would be vertical bars).
-    fn outline(&self, pm: &mut Pixmap, x0: f64, x1: f64, r0: f64, w: f32) {
+    /// The rest axon through the points (x, R(x)) of `profile`: its two silhouette lines, plus
+    /// the end rings except in the side view (where they would be vertical bars), and in the
+    /// section view the rings of the narrowest and widest radius too.
+    fn outline(&self, pm: &mut Pixmap, profile: &[[f64; 2]], w: f32) {
         let mut pb = PathBuilder::new();
         let (ty, tz) = (self.toward[1], self.toward[2]);
         if ty.abs() + tz.abs() > 1e-9 {
             let th = (-ty).atan2(tz);
             for th in [th, th + std::f64::consts::PI] {
-                let (c, s) = (r0 * th.cos(), r0 * th.sin());
-                let (ax, ay, _) = self.project([x0, c, s]);
-                let (bx, by, _) = self.project([x1, c, s]);
-                pb.move_to(ax, ay);
-                pb.line_to(bx, by);
+                for (k, &[x, r]) in profile.iter().enumerate() {
+                    let (px, py, _) = self.project([x, r * th.cos(), r * th.sin()]);
+                    if k == 0 {
+                        pb.move_to(px, py);
+                    } else {
+                        pb.line_to(px, py);
+                    }
+                }
             }
         }
-        if self.view != View::Side {
-            for x in [x0, x1] {
+        if self.view != View::Side && !profile.is_empty() {
+            let mut rings = vec![profile[0], profile[profile.len() - 1]];
+            if self.view == View::Section {
+                let by_r = |a: &&[f64; 2], b: &&[f64; 2]| a[1].total_cmp(&b[1]);
+                rings.extend(profile.iter().min_by(by_r).copied());
+                rings.extend(profile.iter().max_by(by_r).copied());
+            }
+            for [x, r0] in rings {
                 for k in 0..=96 {
                     let th = k as f64 * std::f64::consts::TAU / 96.0;
                     let (px, py, _) = self.project([x, r0 * th.cos(), r0 * th.sin()]);

@@ -550,6 +550,61 @@ fn paper_rest_state_bending_force_vanishes_on_free_nodes() {
     assert!((unclamped - ends * 1.0).abs() < 0.05 * ends);
 }
 
+/// A pearled axon (`axon.shape = "pearled"`, a = 0.3, two pearls) built stress-free with
+/// rest_dihedral = true is at rest: no node moves by more than 1e-9 in 1,000 steps of
+/// dt = 1e-3 under the paper's membrane (the column path, checked against the blocks to
+/// 1e-12), while with the paper's flat φ0 = 0 the curved pearls bend it visibly.
+#[test]
+fn undisturbed_pearled_axon_with_rest_dihedral_stays_put() {
+    let spec = AxonSpec {
+        deformable: true,
+        shape: crate::model::AxonShape::Pearled {
+            amplitude: 0.3,
+            wavelength: 3.8,
+        },
+        ..AxonSpec::paper()
+    };
+    let p = ForceParams::paper();
+    let run = |rest_dihedral: bool| {
+        let mut m = Mesh::cylinder(&AxonSpec {
+            rest_dihedral,
+            ..spec.clone()
+        });
+        let mut ev = MembraneEvaluator::new(&m);
+        assert_eq!(ev.method(), Method::Columns);
+        let (cols, blocks) = (eval(&m, &p), eval_blocks(&m, &p));
+        let scale = cols
+            .bending
+            .iter()
+            .chain(&blocks.bending)
+            .map(|x| x.length())
+            .fold(1e-300, f64::max);
+        for i in 0..m.len() {
+            assert!((cols.total(i) - blocks.total(i)).length() <= 1e-12 * scale.max(1e-6));
+        }
+        let mut f = MembraneForces::default();
+        for _ in 0..1000 {
+            ev.evaluate(&m, &p, &mut f);
+            for i in 0..m.len() {
+                if !m.clamped[i] {
+                    m.nodes[i] += f.total(i) * (1e-3 / p.gamma_a);
+                }
+            }
+        }
+        m.nodes
+            .iter()
+            .zip(&m.rest_nodes)
+            .map(|(a, b)| a.distance(*b))
+            .fold(0.0, f64::max)
+    };
+    let (rest, flat) = (run(true), run(false));
+    println!(
+        "pearled axon, max displacement after 1,000 steps: φ0 = rest {rest:.3e}, φ0 = 0 {flat:.3e}"
+    );
+    assert!(rest < 1e-9, "{rest}");
+    assert!(flat > 5e-8, "{flat}");
+}
+
 #[test]
 fn isolated_actin_ring_dilates_as_predicted() {
     for (n, radius, f_out, k_a) in [(48, 1.0, 1e-4, 0.26), (8, 0.7, 2e-2, 1.3)] {
@@ -581,6 +636,7 @@ fn isolated_actin_ring_dilates_as_predicted() {
             column_of: vec![],
             column_x: vec![],
             radius0: radius,
+            column_radius: vec![],
         };
         let p = ForceParams {
             k_a,
