@@ -7,7 +7,7 @@
 //! descheduled vCPU stalls every thread at the next join), and the percentiles show how much.
 
 use anyhow::Result;
-use axonjam_core::model::Model;
+use axonjam_core::model::{AxonShape, Model, Protocol};
 use axonjam_core::sim::Simulation;
 use clap::Args;
 
@@ -21,6 +21,16 @@ fn systems() -> Vec<System> {
     let dense = Model::paper();
     let mut granular = Model::paper();
     granular.protocol.beads_per_mitochondrion = 1;
+    let mut pearled = Model::paper();
+    pearled.axon.shape = AxonShape::Pearled {
+        amplitude: 0.3,
+        wavelength: 3.8,
+    };
+    pearled.protocol.injection_disc_radius = Protocol::default_injection_disc_radius(
+        &pearled.force,
+        &pearled.axon,
+        pearled.protocol.beads_per_mitochondrion,
+    );
     let mut deformable = Model::paper();
     deformable.axon.deformable = true;
     deformable.run.membrane_interval = deformable.default_membrane_interval();
@@ -34,6 +44,11 @@ fn systems() -> Vec<System> {
             name: "dense-fixed-granular",
             about: "243 beads, N_chain = 1, fixed axon",
             model: granular,
+        },
+        System {
+            name: "pearled-fixed",
+            about: "dense-fixed in a fixed axon of two pearls, a = 0.3 (axon.shape = \"pearled\")",
+            model: pearled,
         },
         System {
             name: "dense-deformable",

@@ -24,10 +24,12 @@ pub mod fit;
 pub mod fundamental;
 pub mod kymograph;
 pub mod membrane;
+pub mod pearling;
 pub mod style;
 
 use axonjam_io::results::axis::{
-    ANTERO_RATE, CHAIN, DENSITY, FISSION, FUSION, MEMBRANE_CONSTANTS, RETRO_RATE, STIFFNESS,
+    ANTERO_RATE, CHAIN, DENSITY, FISSION, FUSION, INJECTION_DISC, MEMBRANE_CONSTANTS,
+    PEARL_AMPLITUDE, RETRO_RATE, STIFFNESS,
 };
 use data::Sweep;
 use std::path::{Path, PathBuf};
@@ -125,6 +127,12 @@ pub const FIGURES: &[FigureDef] = &[
         axes: &[CHAIN, ANTERO_RATE, RETRO_RATE],
         also: &[DENSITY],
         draw: fundamental::fundamental_of,
+    },
+    FigureDef {
+        name: "pearling",
+        axes: &[PEARL_AMPLITUDE],
+        also: &[INJECTION_DISC],
+        draw: pearling::pearling_of,
     },
     FigureDef {
         name: "s2",
