@@ -181,7 +181,7 @@ impl AxonShape {
                 let mut k = 0.0;
                 loop {
                     let x = wavelength * (0.25 + 0.5 * k);
-                    if !(x <= length) || k > 1e6 {
+                    if x > length || x.is_nan() || k > 1e6 {
                         break;
                     }
                     xs.push(x);

@@ -72,7 +72,7 @@ pub mod axis {
     pub const INJECTION_SPACING: &str = "protocol.injection_interval_s_per_bead";
     /// Amplitude a of a pearled axon (`axon.shape = "pearled"`), a fraction of R0.
     pub const PEARL_AMPLITUDE: &str = "axon.pearl_amplitude";
-    /// Radius of the injection disc [nm] (absent: the default).
+    /// Radius of the injection disc (nm) (absent: the default).
     pub const INJECTION_DISC: &str = "protocol.injection_disc_radius_nm";
     /// Steady traffic: the entry rates of mitochondria at each end [1/s].
     pub const ANTERO_RATE: &str = "protocol.anterograde_rate_per_s";

@@ -219,7 +219,7 @@ impl Config {
         }
     }
 
-    /// The radius where chains enter [nm] ([`AxonSpec::entrance_radius`]: the narrowest R(x)
+    /// The radius where chains enter (nm) ([`AxonSpec::entrance_radius`]: the narrowest R(x)
     /// under a new chain at either end; axon.radius_nm on the cylinder).
     pub fn entrance_radius_nm(&self) -> f64 {
         let spec = AxonSpec {
