@@ -300,12 +300,7 @@ pub fn fill_slots(
     let h = d * (2.0f64 / 3.0).sqrt();
     let dy = d * 3f64.sqrt() / 2.0;
     let shift_b = d / (2.0 * 3f64.sqrt());
-    let rho_max = match axon.shape {
-        AxonShape::Cylinder => protocol.injection_disc_radius,
-        _ => protocol
-            .injection_disc_radius
-            .min(axon.min_radius() - force.wca_cutoff()),
-    };
+    let rho_max = fill_radius(protocol, force, axon);
     let n_chain = protocol.beads_per_mitochondrion.max(1);
     let slots_from = |y0: f64, z0: f64| {
         let mut out = Vec::new();
@@ -338,6 +333,18 @@ pub fn fill_slots(
         b
     } else {
         a
+    }
+}
+
+/// How far from the axis the rows of a pre-filled start may lie ([`fill_slots`]): the injection
+/// disc's radius, on a shaped axon (`axon.shape`) at most R_min − 2^(1/6) r_m, R_min the
+/// narrowest radius.
+pub fn fill_radius(protocol: &Protocol, force: &ForceParams, axon: &AxonSpec) -> f64 {
+    match axon.shape {
+        AxonShape::Cylinder => protocol.injection_disc_radius,
+        _ => protocol
+            .injection_disc_radius
+            .min(axon.min_radius() - force.wca_cutoff()),
     }
 }
 

@@ -5,7 +5,7 @@ use axonjam_core::model::{
     AxonShape, AxonSpec, ForceParams, InitialState, Lifecycle, MembraneContact, Model, Protocol,
     RunSpec, SteadySpec, PAPER_COLUMN_SPACING, PAPER_INJECTION_INTERVAL, PAPER_NODE_SPACING,
 };
-use axonjam_core::protocol::fill_slots;
+use axonjam_core::protocol::{fill_radius, fill_slots};
 use axonjam_core::units;
 
 use super::fmt::{fmt_float, fmt_sig};
@@ -730,12 +730,19 @@ impl Config {
                 return err(format!(
                     "protocol.initial = \"filled\": N_mito = {n_mito} chains of {} beads \
                      (mitochondria.density_fraction = {}) do not fit without overlap; this axon \
-                     holds {slots} chains within the injection disc of radius {} nm, so \
+                     holds {slots} chains within {} nm of the axis (the injection disc, within \
+                     the narrowest radius less the WCA cutoff), so \
                      mitochondria.density_fraction <= {} (or \
                      protocol.initial = \"empty\")",
                     m.beads_per_mitochondrion,
                     fmt_float(m.density_fraction),
-                    sig3(units::length_to_um(model.protocol.injection_disc_radius) * 1e3),
+                    sig3(
+                        units::length_to_um(fill_radius(
+                            &model.protocol,
+                            &model.force,
+                            &model.axon
+                        )) * 1e3
+                    ),
                     sig3_down((slots * m.beads_per_mitochondrion) as f64 / per_unit),
                 ));
             }
