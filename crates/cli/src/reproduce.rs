@@ -14,7 +14,7 @@ use std::time::Instant;
 
 /// The presets, embedded: (name, sweep file text). The paper's (configs/paper/), then the
 /// studies a target runs on its own (configs/studies/).
-pub const EMBEDDED: [(&str, &str); 11] = [
+pub const EMBEDDED: [(&str, &str); 14] = [
     ("fig2", include_str!("../../../configs/paper/fig2.toml")),
     ("fig3", include_str!("../../../configs/paper/fig3.toml")),
     ("fig4", include_str!("../../../configs/paper/fig4.toml")),
@@ -47,6 +47,18 @@ pub const EMBEDDED: [(&str, &str); 11] = [
         "pausing",
         include_str!("../../../configs/studies/pausing.toml"),
     ),
+    (
+        "pearling",
+        include_str!("../../../configs/studies/pearling.toml"),
+    ),
+    (
+        "pearling_steady",
+        include_str!("../../../configs/studies/pearling_steady.toml"),
+    ),
+    (
+        "swelling",
+        include_str!("../../../configs/studies/swelling.toml"),
+    ),
 ];
 
 /// The targets on the command line.
@@ -73,8 +85,9 @@ pub struct ReproduceArgs {
     /// several allowed), movies (Movies 1–8 and the snapshot panels of Figs 2B, 3G, 6A), atlas
     /// (every fixed-axon claim under every reading of the protocol, into DIR/atlas/), or
     /// fundamental (the fundamental diagram of steady traffic, configs/studies/fundamental.toml;
-    /// not in all), biology (steady traffic against the stationary fraction and the pause rate,
-    /// configs/studies/stationary.toml and pausing.toml; not in all).
+    /// not in all), biology (the stationary fraction, the pause rate, pearled and swollen axons:
+    /// configs/studies/stationary, pausing, pearling, pearling_steady and swelling.toml; not in
+    /// all).
     #[arg(value_parser = TARGETS)]
     pub targets: Vec<String>,
     /// Replicates per condition instead of the presets' 10 (for quick looks; the atlas: 4).
@@ -120,7 +133,13 @@ pub fn presets_of(target: &str) -> Result<Vec<&'static str>> {
         "fig6" => vec!["fig6"],
         "protocol" => vec!["protocol"],
         "fundamental" => vec!["fundamental"],
-        "biology" => vec!["stationary", "pausing"],
+        "biology" => vec![
+            "stationary",
+            "pausing",
+            "pearling",
+            "pearling_steady",
+            "swelling",
+        ],
         "atlas" => crate::atlas::ATLAS_PRESETS.to_vec(),
         "all" => PRESETS.to_vec(),
         other => bail!(

@@ -27,11 +27,13 @@ pub mod fit;
 pub mod fundamental;
 pub mod kymograph;
 pub mod membrane;
+pub mod pearling;
 pub mod style;
 
 use axonjam_io::results::axis::{
-    ANTERO_RATE, CHAIN, DENSITY, FISSION, FUSION, MEMBRANE_CONSTANTS, PAUSE_RATE_ANTERO,
-    PAUSE_RATE_RETRO, RETRO_RATE, STATIONARY_FRACTION, STIFFNESS,
+    ANTERO_RATE, CHAIN, DENSITY, FISSION, FUSION, INJECTION_DISC, MEMBRANE_CONSTANTS,
+    PAUSE_RATE_ANTERO, PAUSE_RATE_RETRO, PEARL_AMPLITUDE, RETRO_RATE, STATIONARY_FRACTION,
+    STIFFNESS,
 };
 use data::Sweep;
 use std::path::{Path, PathBuf};
@@ -141,6 +143,12 @@ pub const FIGURES: &[FigureDef] = &[
         axes: &[CHAIN, ANTERO_RATE, RETRO_RATE],
         also: &[DENSITY],
         draw: fundamental::fundamental_of,
+    },
+    FigureDef {
+        name: "pearling",
+        axes: &[PEARL_AMPLITUDE],
+        also: &[INJECTION_DISC],
+        draw: pearling::pearling_of,
     },
     FigureDef {
         name: "s2",
