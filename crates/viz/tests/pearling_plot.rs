@@ -135,7 +135,11 @@ fn pearling_figure_of_steady_points_draws_flux_and_jams() {
     assert_eq!(flux.series[0].x, [0.0, 0.2, 0.4]);
     assert_eq!(flux.series[0].y, [2.0, 1.6, 1.2]);
     assert_eq!(flux.series[1].y, [1.0, 0.8, 0.6]);
-    let Panel::Line(jams) = &fig.panels[1] else {
+    let Panel::Line(density) = &fig.panels[1] else {
+        panic!("density panel")
+    };
+    assert_eq!(density.series[0].y, [1.0, 1.0, 1.0]);
+    let Panel::Line(jams) = &fig.panels[2] else {
         panic!("jam panel")
     };
     assert_eq!(jams.series[0].y, [0.0, 0.2, 0.4]);

@@ -6,12 +6,13 @@
 //! relieved is drawn at t_max, the run's end) and their median, the fraction relieved, and the
 //! minimum nematic order while the axon is loaded (mean ± std; an emptied axon's order of 0
 //! left out); one colour per injection disc (the default, and a disc
-//! held fixed across amplitudes). Steady points: the net flux through the middle per direction
-//! and the fraction of time a jam is present (mean ± std).
+//! held fixed across amplitudes). Steady points: the flux through the middle and the central
+//! density per direction and the fraction of time a jam is present (mean ± std;
+//! [`super::biology::steady_response`]).
 
 use super::chart::{Figure, Kind, LinePanel, Panel, Series};
 use super::data::{close, Point, Sweep};
-use super::style::{self, num, ANTEROGRADE, RETROGRADE};
+use super::style::{self, num};
 use super::PlotError;
 use axonjam_io::config::Config;
 use axonjam_io::results::axis::{INJECTION_DISC, PEARL_AMPLITUDE};
@@ -77,49 +78,7 @@ pub fn pearling_figure(sweep: &Sweep) -> Result<Figure, PlotError> {
     let steady = points.iter().all(|p| p.flux_antero.0.is_some());
     let mut panels = Vec::new();
     if steady {
-        let g = by_a(points.clone());
-        let series = |label: &str, color, stat: fn(&Point) -> (Option<f64>, Option<f64>)| {
-            let pts: Vec<(f64, f64, f64)> = g
-                .iter()
-                .filter_map(|p| {
-                    let (m, s) = stat(p);
-                    Some((p.value(PEARL_AMPLITUDE), m?, s.unwrap_or(0.0)))
-                })
-                .collect();
-            Series {
-                label: label.into(),
-                color,
-                x: pts.iter().map(|p| p.0).collect(),
-                y: pts.iter().map(|p| p.1).collect(),
-                std: Some(pts.iter().map(|p| p.2).collect()),
-                kind: Kind::Line,
-            }
-        };
-        panels.push(Panel::Line(LinePanel {
-            title: "flux through the middle".into(),
-            x_label: x_label.into(),
-            y_label: "net flux (beads/s)".into(),
-            series: vec![
-                series("anterograde", ANTEROGRADE, |p| p.flux_antero),
-                series("retrograde", RETROGRADE, |p| p.flux_retro),
-            ],
-            ..Default::default()
-        }));
-        panels.push(Panel::Line(LinePanel {
-            title: "jams".into(),
-            x_label: x_label.into(),
-            y_label: "fraction of time with a jam".into(),
-            series: vec![series("both directions", style::categorical(0), |p| {
-                p.jam_time_fraction
-            })],
-            y_range: Some((0.0, 1.0)),
-            ..Default::default()
-        }));
-        return Ok(Figure {
-            name: "pearling-steady".into(),
-            panels,
-            cols: 2,
-        });
+        return super::biology::steady_response(sweep, "pearling-steady", PEARL_AMPLITUDE, x_label);
     }
     let t_max = t_max_s(sweep);
     // One group per injection disc: the default (no value) first.

@@ -524,20 +524,7 @@ fn paper_rest_state_bending_force_vanishes_on_free_nodes() {
             ..spec.clone()
         });
         let mut ev = MembraneEvaluator::new(&m);
-        let mut f = MembraneForces::default();
-        for _ in 0..1000 {
-            ev.evaluate(&m, &p, &mut f);
-            for i in 0..m.len() {
-                if !m.clamped[i] {
-                    m.nodes[i] += f.total(i) * (1e-3 / p.gamma_a);
-                }
-            }
-        }
-        m.nodes
-            .iter()
-            .zip(&m.rest_nodes)
-            .map(|(a, b)| a.distance(*b))
-            .fold(0.0, f64::max)
+        largest_drift(&mut m, &p, &mut ev, 1000)
     };
     let paper = run(false, 2);
     let rest = run(true, 2);
@@ -548,6 +535,25 @@ fn paper_rest_state_bending_force_vanishes_on_free_nodes() {
     );
     assert!(paper < 1e-9 && rest < 1e-9);
     assert!((unclamped - ends * 1.0).abs() < 0.05 * ends);
+}
+
+/// Moves the free nodes of `m` for `steps` Euler steps of dt = 1e-3 under the membrane forces
+/// alone; returns the largest distance of a node from its rest position.
+fn largest_drift(m: &mut Mesh, p: &ForceParams, ev: &mut MembraneEvaluator, steps: usize) -> f64 {
+    let mut f = MembraneForces::default();
+    for _ in 0..steps {
+        ev.evaluate(m, p, &mut f);
+        for i in 0..m.len() {
+            if !m.clamped[i] {
+                m.nodes[i] += f.total(i) * (1e-3 / p.gamma_a);
+            }
+        }
+    }
+    m.nodes
+        .iter()
+        .zip(&m.rest_nodes)
+        .map(|(a, b)| a.distance(*b))
+        .fold(0.0, f64::max)
 }
 
 /// A pearled axon (`axon.shape = "pearled"`, a = 0.3, two pearls) built stress-free with
@@ -582,20 +588,7 @@ fn undisturbed_pearled_axon_with_rest_dihedral_stays_put() {
         for i in 0..m.len() {
             assert!((cols.total(i) - blocks.total(i)).length() <= 1e-12 * scale.max(1e-6));
         }
-        let mut f = MembraneForces::default();
-        for _ in 0..1000 {
-            ev.evaluate(&m, &p, &mut f);
-            for i in 0..m.len() {
-                if !m.clamped[i] {
-                    m.nodes[i] += f.total(i) * (1e-3 / p.gamma_a);
-                }
-            }
-        }
-        m.nodes
-            .iter()
-            .zip(&m.rest_nodes)
-            .map(|(a, b)| a.distance(*b))
-            .fold(0.0, f64::max)
+        largest_drift(&mut m, &p, &mut ev, 1000)
     };
     let (rest, flat) = (run(true), run(false));
     println!(
