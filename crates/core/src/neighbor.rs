@@ -1,13 +1,13 @@
 //! Neighbour search: a sweep along x for bead pairs, a uniform cell grid and the regular lattice
-//! of a fixed cylinder for bead–node pairs, and Verlet lists built from them.
+//! of a fixed axon for bead–node pairs, and Verlet lists built from them.
 //!
 //! Lists hold every pair within `cutoff + skin` (the step's bead-pair list without the bonded
 //! pairs, [`VerletLists::update_with`]) and are rebuilt when the largest displacement since
 //! the last build could have brought an unlisted pair inside `cutoff`. Lists are kept sorted
 //! (pairs lexicographically, node lists ascending), so the forces summed over them do not depend on
 //! when the last rebuild happened: the contributing pairs, and their order, are the same.
-//! Membrane nodes that never move and lie on the cylinder's column × angle lattice
-//! ([`Lattice`]) are found by arithmetic instead of through the grid, with the same lists, and
+//! Membrane nodes that never move and lie on a column × angle lattice, each column a circle of
+//! its own radius (a fixed cylinder, or a pearled or swollen axon; [`Lattice`]), are found by arithmetic instead of through the grid, with the same lists, and
 //! each bead's listed nodes are also kept as coordinate chunks for the WCA's SIMD lanes
 //! ([`NodeChunk`], lane by node, so that those sums too are independent of the list).
 //! [`brute_force_pairs`] and [`brute_force_cross`] are the reference paths used by tests.
@@ -277,9 +277,10 @@ impl NodeChunk {
     }
 }
 
-/// The regular node lattice of a cylinder that does not move: `per_ring` nodes per column, node
+/// The regular node lattice of a membrane that does not move: `per_ring` nodes per column, node
 /// `c·per_ring + k` at x = `column_x[c]`, angle `theta0[c] + k·dθ` (dθ = 2π/per_ring) and radius
-/// `radius`, each within `tol` of that ideal place (the membrane of a fixed axon, `Mesh::cylinder`).
+/// `radius[c]`, each within `tol` of that ideal place (the membrane of a fixed axon,
+/// `Mesh::cylinder`, whose columns sit on the axon's R(x)).
 /// A bead's candidate nodes follow from its (x, ρ, θ) by arithmetic: the columns within range
 /// along x, and in each the angles within range on the ring, as one or two runs of indices (two
 /// when the run crosses θ = 0), with no grid query and no sort ([`Lattice::query_into`]).
@@ -288,37 +289,46 @@ pub struct Lattice {
     per_ring: usize,
     column_x: Vec<f64>,
     theta0: Vec<f64>,
-    radius: f64,
+    radius: Vec<f64>,
+    /// The smallest and largest column radius.
+    radius_range: (f64, f64),
     tol: f64,
 }
 
 impl Lattice {
     /// The lattice the nodes lie on, if they do: columns of equal x (the count of leading nodes
-    /// sharing node 0's x), at least 3 nodes a ring, x increasing from column to column, and
-    /// every node within 1e-9 (relative to the radius) of its ideal place. Anything else (a
-    /// moved membrane, another mesh) gives `None`, and the cell grid serves.
+    /// sharing node 0's x), at least 3 nodes a ring, x increasing from column to column, each
+    /// column on a circle about the axis (its radius that of its first node), and every node
+    /// within 1e-9 (relative to the largest radius) of its ideal place. Anything else (a moved
+    /// membrane, another mesh) gives `None`, and the cell grid serves.
     pub fn detect(nodes: &[DVec3]) -> Option<Self> {
         let first = *nodes.first()?;
         let per_ring = nodes.iter().take_while(|p| p.x == first.x).count();
         if per_ring < 3 || !nodes.len().is_multiple_of(per_ring) {
             return None;
         }
-        let radius = (first.y * first.y + first.z * first.z).sqrt();
-        if !(radius > 0.0 && radius.is_finite()) {
+        let rings = nodes.len() / per_ring;
+        let radius: Vec<f64> = nodes
+            .chunks_exact(per_ring)
+            .map(|ring| (ring[0].y * ring[0].y + ring[0].z * ring[0].z).sqrt())
+            .collect();
+        if !radius.iter().all(|&r| r > 0.0 && r.is_finite()) {
             return None;
         }
-        let tol = 1e-9 * radius;
+        let lo = radius.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = radius.iter().copied().fold(0.0, f64::max);
+        let tol = 1e-9 * hi;
         let dtheta = std::f64::consts::TAU / per_ring as f64;
-        let mut column_x = Vec::with_capacity(nodes.len() / per_ring);
-        let mut theta0 = Vec::with_capacity(nodes.len() / per_ring);
-        for ring in nodes.chunks_exact(per_ring) {
+        let mut column_x = Vec::with_capacity(rings);
+        let mut theta0 = Vec::with_capacity(rings);
+        for (ring, &r) in nodes.chunks_exact(per_ring).zip(&radius) {
             let (x, t0) = (ring[0].x, ring[0].z.atan2(ring[0].y));
             if column_x.last().is_some_and(|&last| x <= last) || !x.is_finite() {
                 return None;
             }
             for (k, p) in ring.iter().enumerate() {
                 let th = t0 + k as f64 * dtheta;
-                let ideal = DVec3::new(x, radius * th.cos(), radius * th.sin());
+                let ideal = DVec3::new(x, r * th.cos(), r * th.sin());
                 let off = p.distance(ideal);
                 if off.is_nan() || off > tol {
                     return None;
@@ -332,6 +342,7 @@ impl Lattice {
             column_x,
             theta0,
             radius,
+            radius_range: (lo, hi),
             tol,
         })
     }
@@ -345,18 +356,23 @@ impl Lattice {
         // the rounding of the bounds below.
         let reach = range + 2.0 * self.tol;
         let rho = (q.y * q.y + q.z * q.z).sqrt();
-        let radial = rho - self.radius;
-        if radial.is_nan() || radial.abs() > reach || !q.x.is_finite() {
+        let (lo, hi) = self.radius_range;
+        // `!(a <= b)`: a NaN ρ is out too.
+        if !(rho >= lo - reach && rho <= hi + reach) || !q.x.is_finite() {
             return;
         }
         let n = self.per_ring as i64;
         let dtheta = std::f64::consts::TAU / self.per_ring as f64;
         let per_dtheta = self.per_ring as f64 / std::f64::consts::TAU;
         let theta = q.z.atan2(q.y);
-        let per_chord = 1.0 / (2.0 * (rho * self.radius).sqrt());
         let c0 = self.column_x.partition_point(|&x| x < q.x - reach);
         let c1 = self.column_x.partition_point(|&x| x <= q.x + reach);
         for c in c0..c1 {
+            let radial = rho - self.radius[c];
+            if radial.abs() > reach {
+                continue;
+            }
+            let per_chord = 1.0 / (2.0 * (rho * self.radius[c]).sqrt());
             let dx = q.x - self.column_x[c];
             // |q − node|² = dx² + (ρ − R)² + 4ρR sin²(Δθ/2): within reach iff
             // sin(Δθ/2) ≤ w/(2√(ρR)) with w² = reach² − dx² − (ρ − R)².
@@ -1012,32 +1028,57 @@ mod tests {
         assert!(fixed.bead_nodes.pairs() > 1000);
     }
 
-    /// A pearled and a swollen axon (`axon.shape`) are no lattice: a fixed axon of either shape
-    /// gets the grid's lists, which equal the brute-force scan, necks and bulges included.
-    #[test]
-    fn shaped_fixed_axons_have_no_lattice_and_exact_lists() {
+    /// A fixed pearled or swollen axon (`axon.shape`), its columns on the circles of R(x).
+    fn shaped_nodes(pearled: bool) -> Vec<DVec3> {
         use crate::model::{AxonShape, AxonSpec};
-        for shape in [
+        let shape = if pearled {
             AxonShape::Pearled {
                 amplitude: 0.3,
                 wavelength: 3.8,
-            },
+            }
+        } else {
             AxonShape::Swelling {
                 height: 0.5,
                 width: 0.6,
                 position: 3.8,
-            },
-        ] {
-            let spec = AxonSpec {
-                shape,
-                ..AxonSpec::paper()
-            };
-            let nodes = crate::mesh::Mesh::cylinder_nodes(&spec).nodes;
-            assert!(Lattice::detect(&nodes).is_none(), "{shape:?}");
+            }
+        };
+        let spec = AxonSpec {
+            shape,
+            ..AxonSpec::paper()
+        };
+        crate::mesh::Mesh::cylinder_nodes(&spec).nodes
+    }
+
+    proptest! {
+        /// On a pearled and a swollen axon the lattice (one radius per column) finds exactly
+        /// the nodes a scan of every node finds, beads in the pearls, the necks and outside.
+        #[test]
+        fn shaped_lattice_query_equals_brute_force(seed in 0u64..500, range in 0.02f64..1.3) {
+            for pearled in [true, false] {
+                let nodes = shaped_nodes(pearled);
+                let lattice = Lattice::detect(&nodes).expect("a shaped axon is a lattice");
+                let beads = beads_around(seed, 40, 7.6);
+                let mut out = Vec::new();
+                let brute = brute_force_cross(&beads, &nodes, range);
+                for (q, b) in beads.iter().enumerate() {
+                    lattice.query_into(*b, &nodes, range, &mut out);
+                    prop_assert_eq!(&out, &brute.lists[q], "bead {} at {:?}", q, b);
+                }
+            }
+        }
+    }
+
+    /// A fixed pearled and a swollen axon get their lists from the lattice, and they equal the
+    /// brute-force scan, necks and bulges included.
+    #[test]
+    fn shaped_fixed_axons_use_the_lattice_and_have_exact_lists() {
+        for pearled in [true, false] {
+            let nodes = shaped_nodes(pearled);
             let beads = beads_around(12, 400, 7.6);
             let mut fixed = VerletLists::new(0.1, 0.02);
             fixed.update(&beads, &nodes, None, 0.5, 0.28);
-            assert!(fixed.lattice.is_none());
+            assert!(fixed.lattice.is_some(), "pearled {pearled}");
             assert_eq!(fixed.bead_nodes, brute_force_cross(&beads, &nodes, 0.30));
             assert!(fixed.bead_nodes.pairs() > 1000);
         }
