@@ -358,7 +358,7 @@ impl Lattice {
         let rho = (q.y * q.y + q.z * q.z).sqrt();
         let (lo, hi) = self.radius_range;
         // `!(a <= b)`: a NaN ρ is out too.
-        if !(rho >= lo - reach && rho <= hi + reach) || !q.x.is_finite() {
+        if !(rho >= lo - reach && rho <= hi + reach && q.x.is_finite()) {
             return;
         }
         let n = self.per_ring as i64;
