@@ -392,14 +392,19 @@ pub struct Protocol {
 
 impl Protocol {
     pub fn paper(force: &ForceParams, axon: &AxonSpec) -> Self {
+        let beads_per_mitochondrion = 5;
         Self {
             initial: InitialState::Empty,
             density_fraction: 0.9,
-            beads_per_mitochondrion: 5,
+            beads_per_mitochondrion,
             stop_generation: StopGeneration::Generated,
             exit: ExitRule::Any,
             injection_interval_per_bead: PAPER_INJECTION_INTERVAL,
-            injection_disc_radius: Self::default_injection_disc_radius(force, axon, 5),
+            injection_disc_radius: Self::default_injection_disc_radius(
+                force,
+                axon,
+                beads_per_mitochondrion,
+            ),
             cleared_entrance: false,
             mode: ProtocolMode::Burst,
             steady: SteadySpec::paper(),
@@ -645,12 +650,6 @@ impl Motility {
     /// Whether any motor switching rate is positive.
     pub fn switches(&self) -> bool {
         self.switching.iter().flatten().any(|&k| k > 0.0)
-    }
-
-    /// Whether any mitochondrion can ever be other than running (else a run is the paper's
-    /// model, with its step).
-    pub fn active(&self) -> bool {
-        self.anchoring() || self.switches() || self.initial_stationary_fraction > 0.0
     }
 
     /// The total rate of leaving `state`.

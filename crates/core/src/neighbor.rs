@@ -994,40 +994,6 @@ mod tests {
             .collect()
     }
 
-    proptest! {
-        /// The lattice finds exactly the nodes within range that a scan of every node finds,
-        /// for beads anywhere around the cylinder, near its ends and on the seam.
-        #[test]
-        fn lattice_query_equals_brute_force(seed in 0u64..1000, range in 0.02f64..1.3) {
-            let nodes = paper_nodes();
-            let lattice = Lattice::detect(&nodes).expect("the paper cylinder is a lattice");
-            let beads = beads_around(seed, 40, 7.6);
-            let mut out = Vec::new();
-            let brute = brute_force_cross(&beads, &nodes, range);
-            for (q, b) in beads.iter().enumerate() {
-                lattice.query_into(*b, &nodes, range, &mut out);
-                prop_assert_eq!(&out, &brute.lists[q], "bead {} at {:?}", q, b);
-            }
-        }
-    }
-
-    /// The lists of a fixed cylinder come from the lattice and equal the grid's.
-    #[test]
-    fn fixed_cylinder_lists_use_the_lattice_and_match_the_grid() {
-        let nodes = paper_nodes();
-        let beads = beads_around(11, 400, 7.6);
-        let mut fixed = VerletLists::new(0.1, 0.02);
-        fixed.update(&beads, &nodes, None, 0.5, 0.28);
-        assert!(fixed.lattice.is_some());
-        // Nodes that may move: the grid.
-        let mut moving = VerletLists::new(0.1, 0.02);
-        moving.update(&beads, &nodes, Some(0.0), 0.5, 0.28);
-        assert!(moving.lattice.is_none());
-        assert_eq!(fixed.bead_nodes, moving.bead_nodes);
-        assert_eq!(fixed.bead_nodes, brute_force_cross(&beads, &nodes, 0.30));
-        assert!(fixed.bead_nodes.pairs() > 1000);
-    }
-
     /// A fixed pearled or swollen axon (`axon.shape`), its columns on the circles of R(x).
     fn shaped_nodes(pearled: bool) -> Vec<DVec3> {
         use crate::model::{AxonShape, AxonSpec};
@@ -1050,14 +1016,20 @@ mod tests {
         crate::mesh::Mesh::cylinder_nodes(&spec).nodes
     }
 
+    /// The nodes of the paper's cylinder, of a pearled and of a swollen fixed axon.
+    fn lattice_meshes() -> [Vec<DVec3>; 3] {
+        [paper_nodes(), shaped_nodes(true), shaped_nodes(false)]
+    }
+
     proptest! {
-        /// On a pearled and a swollen axon the lattice (one radius per column) finds exactly
-        /// the nodes a scan of every node finds, beads in the pearls, the necks and outside.
+        /// The lattice finds exactly the nodes within range that a scan of every node finds,
+        /// for beads anywhere around the axon, near its ends and on the seam: on the cylinder,
+        /// and with one radius per column on a pearled and a swollen axon (beads in the pearls,
+        /// the necks and outside).
         #[test]
-        fn shaped_lattice_query_equals_brute_force(seed in 0u64..500, range in 0.02f64..1.3) {
-            for pearled in [true, false] {
-                let nodes = shaped_nodes(pearled);
-                let lattice = Lattice::detect(&nodes).expect("a shaped axon is a lattice");
+        fn lattice_query_equals_brute_force(seed in 0u64..1000, range in 0.02f64..1.3) {
+            for nodes in lattice_meshes() {
+                let lattice = Lattice::detect(&nodes).expect("a fixed axon is a lattice");
                 let beads = beads_around(seed, 40, 7.6);
                 let mut out = Vec::new();
                 let brute = brute_force_cross(&beads, &nodes, range);
@@ -1069,16 +1041,20 @@ mod tests {
         }
     }
 
-    /// A fixed pearled and a swollen axon get their lists from the lattice, and they equal the
-    /// brute-force scan, necks and bulges included.
+    /// The lists of a fixed axon (cylinder, pearled, swollen) come from the lattice and equal
+    /// the grid's and the brute-force scan's, necks and bulges included.
     #[test]
-    fn shaped_fixed_axons_use_the_lattice_and_have_exact_lists() {
-        for pearled in [true, false] {
-            let nodes = shaped_nodes(pearled);
-            let beads = beads_around(12, 400, 7.6);
+    fn fixed_axon_lists_use_the_lattice_and_match_the_grid() {
+        for nodes in lattice_meshes() {
+            let beads = beads_around(11, 400, 7.6);
             let mut fixed = VerletLists::new(0.1, 0.02);
             fixed.update(&beads, &nodes, None, 0.5, 0.28);
-            assert!(fixed.lattice.is_some(), "pearled {pearled}");
+            assert!(fixed.lattice.is_some());
+            // Nodes that may move: the grid.
+            let mut moving = VerletLists::new(0.1, 0.02);
+            moving.update(&beads, &nodes, Some(0.0), 0.5, 0.28);
+            assert!(moving.lattice.is_none());
+            assert_eq!(fixed.bead_nodes, moving.bead_nodes);
             assert_eq!(fixed.bead_nodes, brute_force_cross(&beads, &nodes, 0.30));
             assert!(fixed.bead_nodes.pairs() > 1000);
         }

@@ -26,7 +26,7 @@ use crate::neighbor::VerletLists;
 use crate::observe;
 use crate::protocol::{mark_exits, Exits, Injector};
 use crate::rng::{Purpose, Stream};
-use crate::state::Mitochondria;
+use crate::state::{Direction, Mitochondria, Motion};
 use crate::traffic::Traffic;
 use glam::DVec3;
 use rayon::prelude::*;
@@ -244,12 +244,11 @@ fn bead_terms<const ENERGY: bool>(
     };
     // The tethers of docked mitochondria: sized only when some bead is tethered, or for the
     // energies (an evaluation that reports every term).
+    out.tether.clear();
     let tether = if ENERGY || !m.tethered.is_empty() {
-        out.tether.clear();
         out.tether.resize(m.n_beads(), DVec3::ZERO);
         tether::add(p.k_tether, &m.pos, &m.anchor, &m.tethered, &mut out.tether)
     } else {
-        out.tether.clear();
         0.0
     };
     BeadEnergies {
@@ -261,30 +260,13 @@ fn bead_terms<const ENERGY: bool>(
     }
 }
 
-/// The self-propulsion v·n̂ of a bead moving in direction `d`.
-#[inline(always)]
-fn free_velocity(d: crate::state::Direction, v_a: f64, v_r: f64) -> DVec3 {
-    let speed = match d {
-        crate::state::Direction::Anterograde => v_a,
-        crate::state::Direction::Retrograde => v_r,
-    };
-    DVec3::X * (speed * d.sign())
-}
-
 /// The self-propulsion of a bead moving in direction `d` in state `motion`: v·n̂ running, the
 /// pause speed along n̂ paused, none docked ([`crate::motility`]).
 #[inline(always)]
-fn propulsion(
-    d: crate::state::Direction,
-    motion: crate::state::Motion,
-    v_a: f64,
-    v_r: f64,
-    v_pause: f64,
-) -> DVec3 {
-    use crate::state::Motion;
+fn propulsion(d: Direction, motion: Motion, v_a: f64, v_r: f64, v_pause: f64) -> DVec3 {
     let speed = match (motion, d) {
-        (Motion::Running, crate::state::Direction::Anterograde) => v_a,
-        (Motion::Running, crate::state::Direction::Retrograde) => v_r,
+        (Motion::Running, Direction::Anterograde) => v_a,
+        (Motion::Running, Direction::Retrograde) => v_r,
         (Motion::Paused, _) => v_pause,
         (Motion::Docked, _) => 0.0,
     };
@@ -883,38 +865,33 @@ impl Simulation {
         self.next_velocity.resize(n_beads, DVec3::ZERO);
         let mut ran_away = false;
         let mut written = 0;
-        if self.model.motility.active() {
-            // Docked and paused mitochondria: the propulsion of each bead's motion, and the
-            // tethers when some bead is tethered (BeadForces::total, without the indexing).
-            let v_pause = self.model.motility.pause_speed;
-            let m = &self.mito;
-            let drives = m.direction.iter().zip(&m.motion);
-            let beads = self.next_velocity.iter_mut().zip(totals.zip(drives));
-            let mut step = |next: &mut DVec3, force: DVec3, (d, mo): (&_, &_)| {
-                let v = force * inv_gamma + propulsion(*d, *mo, v_a, v_r, v_pause);
-                ran_away |= runs_away((v * h).length_squared(), limit2);
-                *next = v;
+        // BeadForces::total and the propulsion, without the indexing: one loop per case, so
+        // that the paper's (every bead running, no tether) reads no motion and no tether.
+        let m = &self.mito;
+        let v_pause = self.model.motility.pause_speed;
+        // Writes the bead's velocity; whether it runs away.
+        let step = |next: &mut DVec3, force: DVec3, drive: DVec3| {
+            let v = force * inv_gamma + drive;
+            *next = v;
+            runs_away((v * h).length_squared(), limit2)
+        };
+        let beads = self.next_velocity.iter_mut().zip(totals.zip(&m.direction));
+        if m.all_running() {
+            for (next, ((((s, b), st), w), d)) in beads {
+                let drive = propulsion(*d, Motion::Running, v_a, v_r, 0.0);
+                ran_away |= step(next, *s + *b + *st + *w, drive);
                 written += 1;
-            };
-            if f.tether.is_empty() {
-                for (next, ((((s, b), st), w), drive)) in beads {
-                    step(next, *s + *b + *st + *w, drive);
-                }
-            } else {
-                for ((next, ((((s, b), st), w), drive)), t) in beads.zip(&f.tether) {
-                    step(next, (*s + *b + *st + *w) + *t, drive);
-                }
+            }
+        } else if f.tether.is_empty() {
+            for ((next, ((((s, b), st), w), d)), mo) in beads.zip(&m.motion) {
+                let drive = propulsion(*d, *mo, v_a, v_r, v_pause);
+                ran_away |= step(next, *s + *b + *st + *w, drive);
+                written += 1;
             }
         } else {
-            for (next, ((((s, b), st), w), d)) in self
-                .next_velocity
-                .iter_mut()
-                .zip(totals.zip(&self.mito.direction))
-            {
-                // BeadForces::total and free_velocity, without the indexing.
-                let v = (*s + *b + *st + *w) * inv_gamma + free_velocity(*d, v_a, v_r);
-                ran_away |= runs_away((v * h).length_squared(), limit2);
-                *next = v;
+            for (((next, ((((s, b), st), w), d)), mo), t) in beads.zip(&m.motion).zip(&f.tether) {
+                let drive = propulsion(*d, *mo, v_a, v_r, v_pause);
+                ran_away |= step(next, (*s + *b + *st + *w) + *t, drive);
                 written += 1;
             }
         }

@@ -138,6 +138,9 @@ pub struct Mitochondria {
     pub motion: Vec<Motion>,
     /// The beads of docked chains, in index order (the tether's list).
     pub tethered: Vec<u32>,
+    /// Beads whose chain is not running (paused or docked): 0 in the paper's model, where the
+    /// step takes its plain propulsion loop ([`Mitochondria::all_running`]).
+    pub not_running: usize,
     /// The up to two bonded neighbours of each bead ([`NONE`] if absent).
     pub bonded: Vec<[u32; 2]>,
     /// Consecutive pairs (a, b) of every chain.
@@ -286,8 +289,22 @@ impl Mitochondria {
                 self.triples.push([w[0], w[1], w[2]]);
             }
         }
+        self.derive_motion_lists();
+    }
+
+    /// `tethered` and `not_running` from the per-bead motion.
+    fn derive_motion_lists(&mut self) {
+        let motion = &self.motion;
+        self.tethered.clear();
         self.tethered
-            .extend((0..n as u32).filter(|&b| self.motion[b as usize] == Motion::Docked));
+            .extend((0..motion.len() as u32).filter(|&b| motion[b as usize] == Motion::Docked));
+        self.not_running = motion.iter().filter(|&&m| m != Motion::Running).count();
+    }
+
+    /// Whether every mitochondrion runs (none paused or docked).
+    #[inline]
+    pub fn all_running(&self) -> bool {
+        self.not_running == 0
     }
 
     /// Sets chain `ci`'s motion (and its beads' derived motion); a chain that docks is anchored
@@ -298,7 +315,6 @@ impl Mitochondria {
             return;
         }
         let docks = motion == Motion::Docked;
-        let changes_tethers = docks || chain.motion == Motion::Docked;
         chain.motion = motion;
         for &b in &chain.beads {
             let b = b as usize;
@@ -307,12 +323,7 @@ impl Mitochondria {
                 self.anchor[b] = self.pos[b];
             }
         }
-        if changes_tethers {
-            let motion = &self.motion;
-            self.tethered.clear();
-            self.tethered
-                .extend((0..motion.len() as u32).filter(|&b| motion[b as usize] == Motion::Docked));
-        }
+        self.derive_motion_lists();
     }
 
     /// Sets chain `ci`'s run direction (and its beads' derived direction).
@@ -455,6 +466,15 @@ impl Mitochondria {
         let tethered = (0..n as u32).filter(|&b| self.motion[b as usize] == Motion::Docked);
         if !tethered.eq(self.tethered.iter().copied()) {
             return Err("tethered beads stale".into());
+        }
+        if self.not_running
+            != self
+                .motion
+                .iter()
+                .filter(|&&m| m != Motion::Running)
+                .count()
+        {
+            return Err("count of beads not running stale".into());
         }
         let mut bead_ids = std::collections::HashSet::new();
         if !self.bead_id.iter().all(|id| bead_ids.insert(*id)) {

@@ -3,7 +3,7 @@
 //! move at the pause speed, and a run with rates set is reproducible while the paper's model is
 //! untouched.
 
-use axonjam_core::model::{InitialState, Model, MotorState};
+use axonjam_core::model::{InitialState, Model};
 use axonjam_core::sim::Simulation;
 use axonjam_core::state::{Direction, Mitochondria, Motion};
 use axonjam_core::DVec3;
@@ -24,13 +24,6 @@ fn with_chains(model: Model, chains: &[(Vec<DVec3>, Direction, Motion)]) -> Simu
     sim
 }
 
-fn docking_on() -> Model {
-    let mut model = Model::paper();
-    // Docking possible (so the engine takes the motile path) but too slow to happen here.
-    model.motility.docking_rate = 1e-300;
-    model
-}
-
 /// A running chain of n beads on the axis pushes a docked single bead ahead of it. At rest the
 /// pusher's beads do not move, so the steric force on the docked bead balances their summed
 /// propulsion n·γ_m·v_a; the docked bead then sits F/k_t = n·γ_m·v_a/k_t ahead of its anchor
@@ -38,7 +31,7 @@ fn docking_on() -> Model {
 #[test]
 fn an_anchored_bead_settles_at_the_push_over_the_tether_stiffness() {
     for (n, k_t) in [(1usize, 100.0), (3, 100.0), (2, 40.0)] {
-        let mut model = docking_on();
+        let mut model = Model::paper();
         model.force.k_tether = k_t;
         let anchor = DVec3::new(4.0, 0.0, 0.0);
         let pusher: Vec<DVec3> = (0..n)
@@ -80,7 +73,7 @@ fn a_docked_chain_stays_put_and_undocks_in_its_direction() {
         .map(|i| DVec3::new(3.0 + 0.5 * i as f64, 0.1, 0.0))
         .collect();
     let mut sim = with_chains(
-        docking_on(),
+        Model::paper(),
         &[(start.clone(), Direction::Retrograde, Motion::Docked)],
     );
     for _ in 0..500 {
@@ -99,7 +92,6 @@ fn a_docked_chain_stays_put_and_undocks_in_its_direction() {
 #[test]
 fn a_paused_chain_moves_at_the_pause_speed() {
     let mut model = Model::paper();
-    model.motility.switching[MotorState::Pause.index()][MotorState::Anterograde.index()] = 1e-300;
     model.motility.pause_speed = 0.25;
     let start: Vec<DVec3> = (0..2)
         .map(|i| DVec3::new(3.0 + 0.5 * i as f64, 0.0, 0.0))
