@@ -3,21 +3,7 @@
 // and `[base]` there are placeholders and TOML tables, not HTML or intra-doc links.
 #![allow(rustdoc::invalid_html_tags, rustdoc::broken_intra_doc_links)]
 
-mod adaptive;
-mod atlas;
-mod bench;
-mod collect;
-mod forces;
-mod kymograph;
-mod leaks;
-mod movies;
-mod plot;
-mod render;
-mod reproduce;
-mod run;
-mod sweep;
-mod workers;
-
+use axonjam_cli::{bench, collect, emit, forces, kymograph, plot, render, reproduce, run, sweep};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -72,18 +58,6 @@ enum Command {
     Reproduce(reproduce::ReproduceArgs),
     /// Steps per second of the standard systems, one line each.
     Bench(bench::BenchArgs),
-}
-
-/// Prints a line to stdout; a closed pipe (`axonjam bench | head -1`) ends the output quietly
-/// instead of panicking. Returns whether the reader is still there.
-pub fn emit(line: &str) -> anyhow::Result<bool> {
-    use std::io::Write;
-    let mut out = std::io::stdout().lock();
-    match writeln!(out, "{line}").and_then(|_| out.flush()) {
-        Ok(()) => Ok(true),
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(false),
-        Err(e) => Err(e.into()),
-    }
 }
 
 fn main() -> ExitCode {

@@ -217,6 +217,6 @@ fn ensure_run(dir: &Path, overrides: &[&str], t_max_s: Option<f64>) -> Result<()
         .to_model()
         .map_err(|e| anyhow::anyhow!("{}", e.message()))?;
     let text = resolved_toml(&config, &model);
-    execute_run(model, &text, dir, true, false)?;
+    execute_run(model, &text, dir, true, crate::run::Progress::Hidden)?;
     Ok(())
 }

@@ -15,7 +15,7 @@ use axonjam_io::state_json::StateJson;
 use clap::{ArgAction, Args};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 
@@ -78,9 +78,39 @@ fn flag() -> &'static Arc<AtomicBool> {
     FLAG.get_or_init(|| Arc::new(AtomicBool::new(false)))
 }
 
-/// Whether SIGINT or SIGTERM arrived (after [`catch_signals`]).
+/// Whether SIGINT or SIGTERM arrived (after [`catch_signals`]), or [`request_stop`] was called:
+/// running loops then checkpoint and stop.
 pub fn interrupted() -> bool {
     flag().load(Ordering::Relaxed)
+}
+
+/// Asks every run and sweep of this process to checkpoint and stop, as SIGINT does (the Python
+/// package calls it on `KeyboardInterrupt`).
+pub fn request_stop() {
+    flag().store(true, Ordering::Relaxed);
+}
+
+/// Clears [`request_stop`], so that later runs of this process go on.
+pub fn clear_stop() {
+    flag().store(false, Ordering::Relaxed);
+}
+
+/// How a run shows its progress.
+#[derive(Clone, Copy)]
+pub enum Progress<'a> {
+    /// Nothing.
+    Hidden,
+    /// A progress bar of the steps on stderr (hidden anyway when stderr is not a terminal).
+    Bar,
+    /// The step reached and the total, stored for another thread to show.
+    Steps(&'a StepCounter),
+}
+
+/// The step a run has reached and its last step, for [`Progress::Steps`].
+#[derive(Default)]
+pub struct StepCounter {
+    pub step: AtomicU64,
+    pub total: AtomicU64,
 }
 
 /// SIGINT and SIGTERM set the flag that running loops poll; a second signal exits at once
@@ -186,7 +216,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         .num_threads(threads)
         .build()
         .context("cannot start the thread pool")?;
-    let o = pool.install(|| execute(start, &out, args.trajectory, true))?;
+    let o = pool.install(|| execute(start, &out, args.trajectory, Progress::Bar))?;
     let summary = &o.summary;
     let relief = match (summary.relief_time_s, summary.jammed) {
         (Some(t), _) => format!("{t:.2} s"),
@@ -220,15 +250,14 @@ pub fn run(args: RunArgs) -> Result<()> {
 
 /// Runs one simulation into the run directory `out` (`resolved`: the text of its
 /// `config.toml`) and returns its summary; a partial run of the same configuration there is
-/// continued from its checkpoint (sweeps, movies). `progress`: show a progress bar of the steps
-/// (hidden anyway when stderr is not a terminal). A run whose forces blow up dumps its state as
+/// continued from its checkpoint (sweeps, movies). A run whose forces blow up dumps its state as
 /// `runaway_state.json` in `out` and fails with the step, the term and the bead.
 pub fn execute_run(
     model: Model,
     resolved: &str,
     out: &Path,
     trajectory: bool,
-    progress: bool,
+    progress: Progress,
 ) -> Result<Summary> {
     let start = Start::New {
         model: Box::new(model),
@@ -270,7 +299,7 @@ fn read_checkpoint(out: &Path) -> Result<checkpoint::Checkpoint> {
 }
 
 /// Starts, resumes or extends the run in `out` and runs it to its end.
-pub fn execute(start: Start, out: &Path, trajectory: bool, progress: bool) -> Result<Outcome> {
+pub fn execute(start: Start, out: &Path, trajectory: bool, progress: Progress) -> Result<Outcome> {
     let lock = DirLock::acquire(out, "axonjam run").map_err(|e| anyhow!("{e}"))?;
     let state = dir_state(out);
     let d = out.display();
@@ -429,7 +458,7 @@ fn drive(
     mut writer: RunWriter,
     out: &Path,
     hash: &str,
-    progress: bool,
+    progress: Progress,
 ) -> Result<Outcome> {
     let run = sim.model.run.clone();
     let dt = run.dt;
@@ -444,11 +473,18 @@ fn drive(
     let start = Instant::now();
     let mut last_checkpoint = start;
     let first_step = sim.step;
-    let bar = if progress {
-        ProgressBar::new(total_steps)
-    } else {
-        ProgressBar::hidden()
+    let bar = match progress {
+        Progress::Bar => ProgressBar::new(total_steps),
+        _ => ProgressBar::hidden(),
     };
+    let counter = match progress {
+        Progress::Steps(c) => Some(c),
+        _ => None,
+    };
+    if let Some(c) = counter {
+        c.total.store(total_steps, Ordering::Relaxed);
+        c.step.store(first_step, Ordering::Relaxed);
+    }
     bar.set_style(
         ProgressStyle::with_template(
             "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} steps ({per_sec}, eta {eta}) {msg}",
@@ -485,6 +521,9 @@ fn drive(
         if sim.step.is_multiple_of(200) {
             bar.set_position(sim.step);
             bar.set_message(format!("{} beads", sim.mito.n_beads()));
+            if let Some(c) = counter {
+                c.step.store(sim.step, Ordering::Relaxed);
+            }
         }
         let stop = interrupted();
         let since = last_checkpoint.elapsed();
@@ -510,6 +549,9 @@ fn drive(
         }
     }
     bar.finish_and_clear();
+    if let Some(c) = counter {
+        c.step.store(sim.step, Ordering::Relaxed);
+    }
     let wall = start.elapsed().as_secs_f64();
     let mut summary = summarize(writer.samples(), &sim, wall, writer.frames());
     let tracks = writer.flush_tracks()?;

@@ -350,7 +350,7 @@ fn run_one(run: &PlannedRun, dir: &Path, trajectory: bool) -> Result<()> {
         .num_threads(1)
         .build()
         .context("cannot start the run's thread")?;
-    inner.install(|| execute_run(model, &text, dir, trajectory, false))?;
+    inner.install(|| execute_run(model, &text, dir, trajectory, crate::run::Progress::Hidden))?;
     Ok(())
 }
 

@@ -121,6 +121,14 @@ fn optional_note(spec: &KeySpec, config: &Config) -> Option<String> {
     Some(format!("# {} = {value}   # {note}\n", spec.name))
 }
 
+impl Config {
+    /// Every key in schema order (an absent optional key as a comment), one comment per key
+    /// above it with `comments`; the text parses back to this configuration.
+    pub fn to_toml(&self, comments: bool) -> String {
+        render(self, comments)
+    }
+}
+
 /// Writes every key of `config` in schema order, with the documentation when `docs` is set.
 fn render(config: &Config, docs: bool) -> String {
     let table = config.to_table();

@@ -213,6 +213,10 @@ pub struct MembraneMesh {
     pub triangles: Vec<[u32; 3]>,
     /// Line cells (the actin bonds).
     pub lines: Vec<[u32; 2]>,
+    /// Point data `dilation` (ρ/R(x) − 1 per node); empty if the file has none.
+    pub dilation: Vec<f64>,
+    /// Point data `displacement` (µm, node − rest node); empty if the file has none.
+    pub displacement: Vec<[f64; 3]>,
 }
 
 /// The text inside each `<DataArray ...>...</DataArray>` with its `Name`, in file order.
@@ -296,11 +300,36 @@ pub fn read_vtu(path: &Path) -> io::Result<MembraneMesh> {
         }
         start = end;
     }
+    let dilation = match get("dilation") {
+        Ok(b) => numbers::<f64>(b, "dilation", path)?,
+        Err(_) => Vec::new(),
+    };
+    let displacement: Vec<[f64; 3]> = match get("displacement") {
+        Ok(b) => numbers::<f64>(b, "displacement", path)?
+            .chunks_exact(3)
+            .map(|p| [p[0], p[1], p[2]])
+            .collect(),
+        Err(_) => Vec::new(),
+    };
+    for (name, len) in [
+        ("dilation", dilation.len()),
+        ("displacement", displacement.len()),
+    ] {
+        if len != 0 && len != points.len() {
+            return Err(bad(format!(
+                "{}: {name} has {len} values for {} points",
+                path.display(),
+                points.len()
+            )));
+        }
+    }
     Ok(MembraneMesh {
         time_s,
         points,
         triangles,
         lines,
+        dilation,
+        displacement,
     })
 }
 

@@ -1,0 +1,276 @@
+//! Runs, sweeps and the reproduction from Python: the command line's own functions
+//! (`axonjam_cli`), on a worker thread, while the calling thread waits without the GIL.
+
+use crate::config::{config_error, from_py, PyConfig};
+use crate::RunError;
+use axonjam_cli::run::{
+    clear_stop, default_run_dir, execute, request_stop, Existing, Interrupted, Progress, Start,
+    StepCounter,
+};
+use axonjam_io::config::resolved_toml;
+use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
+use std::sync::mpsc;
+use std::time::Duration;
+
+/// How often the waiting thread wakes to check Ctrl-C and report progress.
+const POLL: Duration = Duration::from_millis(100);
+
+/// An error of the pipeline as a Python exception (`RunError`; `KeyboardInterrupt` for a run
+/// stopped with its checkpoint written).
+fn run_error(e: anyhow::Error) -> PyErr {
+    if let Some(i) = e.downcast_ref::<Interrupted>() {
+        return PyKeyboardInterrupt::new_err(python_resume_hint(&i.0));
+    }
+    RunError::new_err(format!("{e:#}"))
+}
+
+/// The command line's "resume with: axonjam run --resume DIR", in Python's terms too.
+fn python_resume_hint(message: &str) -> String {
+    match message.split_once("axonjam run --resume ") {
+        Some((_, dir)) => format!("{message} (from Python: axonjam.resume({dir:?}))"),
+        None => message.to_string(),
+    }
+}
+
+/// Runs `work` on a thread of its own with `threads` rayon threads (0: all cores) while this
+/// thread waits without the GIL. Every [`POLL`] it checks for Ctrl-C (then asks the work to
+/// checkpoint and stop, waits for it and raises `KeyboardInterrupt`) and calls
+/// `progress(step, total)` when the step counter moved.
+fn supervise<T: Send>(
+    py: Python<'_>,
+    threads: usize,
+    progress: Option<&Bound<'_, PyAny>>,
+    counter: &StepCounter,
+    work: impl FnOnce() -> anyhow::Result<T> + Send,
+) -> PyResult<T> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| RunError::new_err(format!("cannot start the thread pool: {e}")))?;
+    std::thread::scope(|s| {
+        let (tx, rx) = mpsc::channel::<()>();
+        let rx = std::sync::Mutex::new(rx);
+        let handle = s.spawn(move || {
+            let result = pool.install(work);
+            let _ = tx.send(());
+            result
+        });
+        let mut shown = u64::MAX;
+        let mut stop: Option<PyErr> = None;
+        loop {
+            let done = py.detach(|| {
+                rx.lock()
+                    .map(|r| r.recv_timeout(POLL).is_ok())
+                    .unwrap_or(true)
+            });
+            if done || handle.is_finished() {
+                break;
+            }
+            if stop.is_some() {
+                continue;
+            }
+            if let Err(e) = py.check_signals() {
+                request_stop();
+                stop = Some(e);
+                continue;
+            }
+            if let Some(cb) = progress {
+                let step = counter.step.load(Ordering::Relaxed);
+                if step != shown {
+                    shown = step;
+                    let total = counter.total.load(Ordering::Relaxed);
+                    if let Err(e) = cb.call1((step, total)) {
+                        request_stop();
+                        stop = Some(e);
+                    }
+                }
+            }
+        }
+        let result = py.detach(|| handle.join());
+        if stop.is_some() {
+            clear_stop();
+        }
+        let result = match result {
+            Ok(r) => r,
+            Err(panic) => {
+                let what = panic
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| panic.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "unknown panic".into());
+                return Err(RunError::new_err(format!("the run panicked: {what}")));
+            }
+        };
+        if let Some(cb) = progress {
+            let step = counter.step.load(Ordering::Relaxed);
+            let total = counter.total.load(Ordering::Relaxed);
+            if step != shown && result.is_ok() {
+                cb.call1((step, total))?;
+            }
+        }
+        match (result, stop) {
+            (Err(e), Some(signal)) => {
+                if e.is::<Interrupted>() {
+                    // KeyboardInterrupt with the checkpoint's message
+                    Err(run_error(e))
+                } else {
+                    Err(signal)
+                }
+            }
+            (r, Some(signal)) => r.map_err(run_error).and(Err(signal)),
+            (r, None) => r.map_err(run_error),
+        }
+    })
+}
+
+/// Runs `config` (with `seed` applied as `--seed`) into `out` (default: the command line's
+/// `runs/<name>-<hash>-seed<seed>`). Returns the run directory.
+#[pyfunction]
+#[pyo3(signature = (config, out = None, seed = None, trajectory = true, force = false, jobs = None, progress = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn run(
+    py: Python<'_>,
+    config: &PyConfig,
+    out: Option<PathBuf>,
+    seed: Option<u64>,
+    trajectory: bool,
+    force: bool,
+    jobs: Option<usize>,
+    progress: Option<Bound<'_, PyAny>>,
+) -> PyResult<String> {
+    let cfg = config.with_seed(seed)?;
+    let model = cfg.to_model().map_err(config_error)?;
+    let resolved = resolved_toml(&cfg, &model);
+    let out = out
+        .unwrap_or_else(|| default_run_dir(config.pseudo_path().as_ref(), &resolved, model.seed));
+    let start = Start::New {
+        model: Box::new(model),
+        resolved,
+        existing: if force {
+            Existing::Replace
+        } else {
+            Existing::Refuse
+        },
+    };
+    let counter = StepCounter::default();
+    supervise(py, jobs.unwrap_or(0), progress.as_ref(), &counter, || {
+        execute(start, &out, trajectory, Progress::Steps(&counter))
+    })?;
+    Ok(out.to_string_lossy().into_owned())
+}
+
+/// Continues the stopped or killed run in `dir` from its checkpoint.
+#[pyfunction]
+#[pyo3(signature = (dir, jobs = None, progress = None))]
+pub fn resume(
+    py: Python<'_>,
+    dir: PathBuf,
+    jobs: Option<usize>,
+    progress: Option<Bound<'_, PyAny>>,
+) -> PyResult<String> {
+    let counter = StepCounter::default();
+    supervise(py, jobs.unwrap_or(0), progress.as_ref(), &counter, || {
+        execute(Start::Resume, &dir, true, Progress::Steps(&counter))
+    })?;
+    Ok(dir.to_string_lossy().into_owned())
+}
+
+/// Continues the complete run in `dir` to the later end `t_max_s`.
+#[pyfunction]
+#[pyo3(signature = (dir, t_max_s, jobs = None, progress = None))]
+pub fn extend(
+    py: Python<'_>,
+    dir: PathBuf,
+    t_max_s: f64,
+    jobs: Option<usize>,
+    progress: Option<Bound<'_, PyAny>>,
+) -> PyResult<String> {
+    let counter = StepCounter::default();
+    let set = vec![format!("run.t_max_s={t_max_s:?}")];
+    supervise(py, jobs.unwrap_or(0), progress.as_ref(), &counter, || {
+        execute(Start::Extend { set }, &dir, true, Progress::Steps(&counter))
+    })?;
+    Ok(dir.to_string_lossy().into_owned())
+}
+
+/// A sweep given as a file, as TOML text or as a dict: the file to run and the default directory.
+fn sweep_file(spec: &Bound<'_, PyAny>, out: Option<&Path>) -> PyResult<(PathBuf, PathBuf)> {
+    let text = if let Ok(d) = spec.cast::<PyDict>() {
+        let table = match from_py("sweep", d.as_any())? {
+            toml::Value::Table(t) => t,
+            _ => unreachable!("a dict converts to a table"),
+        };
+        Some(toml::to_string(&table).map_err(|e| PyValueError::new_err(format!("sweep: {e}")))?)
+    } else if let Ok(s) = spec.cast::<PyString>() {
+        let s: String = s.extract()?;
+        (s.contains('\n') || s.contains('=')).then_some(s)
+    } else {
+        None
+    };
+    let Some(text) = text else {
+        let file: PathBuf = spec.extract()?;
+        let out = out
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| axonjam_io::sweep::default_sweep_dir(&file));
+        return Ok((file, out));
+    };
+    let parsed = axonjam_io::sweep::SweepSpec::parse(&text).map_err(config_error)?;
+    let out = match out {
+        Some(o) => o.to_path_buf(),
+        None => PathBuf::from("sweeps").join(parsed.name.as_deref().unwrap_or("sweep")),
+    };
+    std::fs::create_dir_all(&out)
+        .map_err(|e| RunError::new_err(format!("cannot create {}: {e}", out.display())))?;
+    let file = out.join("sweep.toml");
+    if std::fs::read_to_string(&file).ok().as_deref() != Some(text.as_str()) {
+        axonjam_io::run_dir::write_atomic(&file, text.as_bytes())
+            .map_err(|e| RunError::new_err(format!("cannot write {}: {e}", file.display())))?;
+    }
+    Ok((file, out))
+}
+
+/// Runs a sweep (a file, TOML text or a dict) into `out`; returns the sweep directory.
+#[pyfunction]
+#[pyo3(signature = (spec, out = None, jobs = None, trajectory = true, aggregate_only = false))]
+pub fn sweep(
+    py: Python<'_>,
+    spec: &Bound<'_, PyAny>,
+    out: Option<PathBuf>,
+    jobs: Option<usize>,
+    trajectory: bool,
+    aggregate_only: bool,
+) -> PyResult<String> {
+    let (file, out) = sweep_file(spec, out.as_deref())?;
+    let args = axonjam_cli::sweep::SweepArgs {
+        file,
+        out: Some(out.clone()),
+        jobs,
+        aggregate_only,
+        trajectory,
+    };
+    let counter = StepCounter::default();
+    supervise(py, 1, None, &counter, || axonjam_cli::sweep::sweep(args))?;
+    Ok(out.to_string_lossy().into_owned())
+}
+
+/// `axonjam reproduce` with these arguments (`args`: the command line's, after `reproduce`).
+#[pyfunction]
+pub fn reproduce(py: Python<'_>, args: Vec<String>) -> PyResult<()> {
+    use clap::Parser;
+    #[derive(Parser)]
+    #[command(name = "axonjam reproduce")]
+    struct Reproduce {
+        #[command(flatten)]
+        args: axonjam_cli::reproduce::ReproduceArgs,
+    }
+    let parsed = Reproduce::try_parse_from(std::iter::once("reproduce".to_string()).chain(args))
+        .map_err(|e| PyValueError::new_err(e.render().to_string().trim().to_string()))?;
+    let counter = StepCounter::default();
+    supervise(py, 1, None, &counter, || {
+        axonjam_cli::reproduce::reproduce(parsed.args)
+    })
+}
