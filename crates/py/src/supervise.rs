@@ -113,14 +113,14 @@ fn supervise<T: Send>(
             }
         }
         match (result, stop) {
-            (Err(e), Some(signal)) => {
-                if e.is::<Interrupted>() {
-                    // KeyboardInterrupt with the checkpoint's message
-                    Err(run_error(e))
-                } else {
-                    Err(signal)
-                }
+            // Ctrl-C: KeyboardInterrupt with the checkpoint's message; a failed progress
+            // callback: its own error (the checkpoint is written all the same)
+            (Err(e), Some(signal))
+                if e.is::<Interrupted>() && signal.is_instance_of::<PyKeyboardInterrupt>(py) =>
+            {
+                Err(run_error(e))
             }
+            (Err(_), Some(signal)) => Err(signal),
             (r, Some(signal)) => r.map_err(run_error).and(Err(signal)),
             (r, None) => r.map_err(run_error),
         }

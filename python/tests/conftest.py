@@ -1,0 +1,38 @@
+"""Shared fixtures: the `axonjam` binary for the comparisons with the command line, and a
+short configuration."""
+
+import os
+import shutil
+from pathlib import Path
+
+import pytest
+
+import axonjam
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def cli_binary() -> str:
+    """The command-line binary: $AXONJAM_BIN, else the workspace's build, else the PATH's."""
+    env = os.environ.get("AXONJAM_BIN")
+    if env:
+        return env
+    for profile in ("release", "debug"):
+        p = REPO / "target" / profile / "axonjam"
+        if p.is_file():
+            return str(p)
+    found = shutil.which("axonjam")
+    if found is None:
+        pytest.fail("no axonjam binary: set AXONJAM_BIN or run `cargo build --release`")
+    return found
+
+
+@pytest.fixture
+def cli() -> str:
+    return cli_binary()
+
+
+@pytest.fixture
+def short() -> axonjam.Config:
+    """The dense default for 2 s (2,000 steps, 211 beads at the end)."""
+    return axonjam.Config().set("run.t_max_s", 2)

@@ -1,0 +1,53 @@
+"""sweep → the conditions.csv DataFrame; the same sweep from a dict, TOML text and a file."""
+
+import pandas as pd
+import pytest
+
+import axonjam
+
+SPEC = {
+    "name": "tiny",
+    "replicates": 2,
+    "base": {"run.t_max_s": 1},
+    "axes": {"mitochondria.density_fraction": [0.3, 0.9]},
+}
+
+TEXT = """name = "tiny"
+replicates = 2
+[base]
+"run.t_max_s" = 1
+[axes]
+"mitochondria.density_fraction" = [0.3, 0.9]
+"""
+
+
+def test_sweep_from_a_dict_gives_one_row_per_run(tmp_path):
+    df = axonjam.sweep(SPEC, out=tmp_path / "s", jobs=2, trajectory=False)
+    assert isinstance(df, pd.DataFrame) and len(df) == 4
+    assert "mitochondria.density_fraction" in df.columns
+    assert sorted(df["mitochondria.density_fraction"]) == [0.3, 0.3, 0.9, 0.9]
+    assert df.attrs["dir"] == str(tmp_path / "s")
+    # a rerun skips the complete runs and gives the same table
+    again = axonjam.sweep(SPEC, out=tmp_path / "s", jobs=2, trajectory=False)
+    pd.testing.assert_frame_equal(df, again)
+
+
+def test_text_and_file_give_the_dicts_runs(tmp_path):
+    a = axonjam.sweep(SPEC, out=tmp_path / "a", trajectory=False)
+    b = axonjam.sweep(TEXT, out=tmp_path / "b", trajectory=False)
+    f = tmp_path / "tiny.toml"
+    f.write_text(TEXT)
+    c = axonjam.sweep(f, out=tmp_path / "c", trajectory=False)
+    cols = [k for k in a.columns if k not in ("wall_s", "dir")]
+    pd.testing.assert_frame_equal(a[cols], b[cols])
+    pd.testing.assert_frame_equal(a[cols], c[cols])
+
+
+def test_a_bad_sweep_names_the_key(tmp_path):
+    with pytest.raises(axonjam.ConfigError, match="run.t_maxx"):
+        axonjam.sweep({"replicates": 1, "base": {"run.t_maxx": 1}}, out=tmp_path / "x")
+
+
+def test_reproduce_rejects_an_unknown_target(tmp_path):
+    with pytest.raises(ValueError, match="fig9"):
+        axonjam.reproduce("fig9", out=tmp_path / "r")
