@@ -24,7 +24,7 @@ use std::path::Path;
 pub const MAGIC: &[u8] = b"AXONJAM-CHECKPOINT\n";
 /// Version of the encoding; a checkpoint of another version is refused (the encoding is not
 /// self-describing, so any change to a serialized type bumps it).
-pub const FORMAT_VERSION: u32 = 6;
+pub const FORMAT_VERSION: u32 = 7;
 
 /// A checkpoint read back.
 #[derive(Debug)]

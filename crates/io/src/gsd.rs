@@ -1,4 +1,6 @@
-//! GSD trajectory writer (file layer 2.0, `hoomd` schema 1.4), written from the published spec.
+//! GSD writer (file layer 2.0, `hoomd` schema 1.4), written from the published spec: the bead
+//! trajectory ([`GsdWriter::write_frame`], `trajectory.gsd`) and the membrane frames of a
+//! deformable axon ([`GsdWriter::write_membrane_frame`], `membrane.gsd`).
 //!
 //! Readers: the Python `gsd` package (`gsd.hoomd.open`, and the pure-Python `gsd.pygsd`), OVITO,
 //! freud. The on-disk layout (all integers little-endian):
@@ -44,8 +46,23 @@
 //! * an empty type-name list is not written (a list with no rows cannot be read by `pygsd`); the
 //!   reader then shows frame 0's list (or the schema default), which no particle can reference,
 //!   since every type id is checked to be below the number of type names.
+//!
+//! # The membrane file
+//!
+//! `membrane.gsd` holds one frame per membrane frame: the nodes as particles of one type
+//! ([`MEMBRANE_NODE_TYPE`]), the actin ring segments as bonds ([`MEMBRANE_BOND_TYPE`]), the
+//! triangles in the chunk [`TRIANGLES_CHUNK`] (u32, one row of three node indices per triangle),
+//! and per node `log/particles/dilation` (f32), `log/particles/displacement` (f32 × 3, µm) and
+//! `log/particles/clamped` (u8), with the frame's time in `log/time_s` (f64, s). The topology (box,
+//! types, diameters, clamped flags, bonds, triangles) is written in frame 0 and, by the rule
+//! above, again only in a frame where it differs from frame 0's (the writer keeps a hash of frame
+//! 0's); the step, `particles/N`, positions, time, dilation and displacement are written in every
+//! frame. The membrane never changes its topology in a run, so a frame after the first costs
+//! 28 bytes per node plus about 250 bytes. The Python `gsd` package (`gsd.hoomd`, `gsd.pygsd`) and
+//! OVITO 3.17 read the file and ignore the triangles chunk, which `gsd.fl` reads as any chunk.
 
 use serde::{Deserialize, Serialize};
+use sha2::Digest;
 use std::fs::{File, OpenOptions};
 use std::io::{self, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
@@ -67,7 +84,8 @@ pub const INDEX_ENTRY_SIZE: usize = 32;
 const NAME_UNIT: usize = 64;
 /// Index entries allocated when the file is created (doubled whenever full).
 const INITIAL_INDEX_ENTRIES: usize = 256;
-/// Name-list bytes allocated when the file is created (the 17 names used here take ~330 bytes).
+/// Name-list bytes allocated when the file is created (each kind of file uses 17 names, about
+/// 330 bytes).
 const INITIAL_NAMELIST_BYTES: usize = 1024;
 
 /// `0xaaaabbbb` version number as used in GSD headers.
@@ -141,6 +159,47 @@ pub struct TrajectoryFrame<'a> {
     pub chain_id: &'a [u32],
     /// `log/particles/direction` (i8 per particle).
     pub direction: &'a [i8],
+}
+
+/// Particle type name of the membrane nodes in `membrane.gsd`.
+pub const MEMBRANE_NODE_TYPE: &str = "node";
+/// Bond type name of the actin ring segments in `membrane.gsd`.
+pub const MEMBRANE_BOND_TYPE: &str = "actin";
+/// Chunk of `membrane.gsd` holding the membrane triangles (u32, N × 3 node indices), outside the
+/// `hoomd` schema: `gsd.hoomd` and OVITO skip it, `gsd.fl` reads it.
+pub const TRIANGLES_CHUNK: &str = "axonjam/triangles";
+
+/// One frame of the membrane file, borrowed from the caller. `N = positions.len()` (at least
+/// 1); `diameter`, `clamped`, `dilation` and `displacement` have N elements; `bonds` and
+/// `triangles` hold node indices below N.
+///
+/// What is the same as in frame 0 (the *topology*: box, N's types, diameters, clamped flags,
+/// bonds, triangles) is written in frame 0 only, and again in a frame only where it differs from
+/// frame 0's (a missing chunk means frame 0's, in the `hoomd` schema); the step, `particles/N`,
+/// positions, `log/time_s` and the per-node `log/particles/dilation|displacement` are written in
+/// every frame.
+#[derive(Clone, Copy, Debug)]
+pub struct MembraneFrame<'a> {
+    /// Simulation step (`configuration/step`).
+    pub step: u64,
+    /// Simulated time in seconds (`log/time_s`, f64).
+    pub time_s: f64,
+    /// HOOMD box `[Lx, Ly, Lz, xy, xz, yz]` (`configuration/box`).
+    pub box_: [f32; 6],
+    /// `particles/position` of the nodes.
+    pub positions: &'a [[f32; 3]],
+    /// `particles/diameter` (drawing size of the nodes).
+    pub diameter: &'a [f32],
+    /// `log/particles/clamped` (u8: 1 for a clamped node).
+    pub clamped: &'a [u8],
+    /// `bonds/group` (type [`MEMBRANE_BOND_TYPE`]).
+    pub bonds: &'a [[u32; 2]],
+    /// [`TRIANGLES_CHUNK`].
+    pub triangles: &'a [[u32; 3]],
+    /// `log/particles/dilation` (f32).
+    pub dilation: &'a [f32],
+    /// `log/particles/displacement` (f32 × 3).
+    pub displacement: &'a [[f32; 3]],
 }
 
 /// One index entry (in memory form).
@@ -284,6 +343,9 @@ pub struct GsdState {
     /// End of file (next data location).
     file_size: u64,
     frames: u64,
+    /// SHA-256 of frame 0's topology chunks ([`GsdWriter::write_membrane_frame`]; `None` for
+    /// a trajectory or before frame 0).
+    topology: Option<[u8; 32]>,
 }
 
 /// Chunks of one frame being assembled: entries (location relative to the frame's data start)
@@ -331,6 +393,7 @@ impl GsdWriter {
                 namelist_used: 0,
                 file_size,
                 frames: 0,
+                topology: None,
             },
         })
     }
@@ -539,6 +602,134 @@ impl GsdWriter {
         self.commit(fb)
     }
 
+    /// Append one membrane frame (see [`MembraneFrame`] for what each frame holds). On a
+    /// validation error (`InvalidInput`) nothing is written and the writer stays usable; on an
+    /// I/O error the `.part` file holds the frames before this one.
+    pub fn write_membrane_frame(&mut self, f: &MembraneFrame) -> io::Result<()> {
+        let n = validate_membrane(f)?;
+        let nb = f.bonds.len();
+        let le32 = |v: &[f32]| -> Vec<u8> { v.iter().flat_map(|x| x.to_le_bytes()).collect() };
+        let le_u32 = |v: &[u32]| -> Vec<u8> { v.iter().flat_map(|x| x.to_le_bytes()).collect() };
+
+        // The topology chunks: (name, type, N, M, bytes), in the order they are named.
+        let mut topo: Vec<(&str, GsdType, usize, u32, Vec<u8>)> = vec![
+            ("configuration/dimensions", GsdType::U8, 1, 1, vec![3u8]),
+            ("configuration/box", GsdType::F32, 6, 1, le32(&f.box_)),
+        ];
+        if let Some((rows, m, bytes)) = type_name_table(&[MEMBRANE_NODE_TYPE]) {
+            topo.push(("particles/types", GsdType::I8, rows, m, bytes));
+        }
+        topo.push(("particles/typeid", GsdType::U32, n, 1, vec![0u8; 4 * n]));
+        topo.push(("particles/diameter", GsdType::F32, n, 1, le32(f.diameter)));
+        topo.push((
+            "bonds/N",
+            GsdType::U32,
+            1,
+            1,
+            (nb as u32).to_le_bytes().to_vec(),
+        ));
+        if nb > 0 {
+            if let Some((rows, m, bytes)) = type_name_table(&[MEMBRANE_BOND_TYPE]) {
+                topo.push(("bonds/types", GsdType::I8, rows, m, bytes));
+            }
+            topo.push(("bonds/typeid", GsdType::U32, nb, 1, vec![0u8; 4 * nb]));
+            let grp: Vec<u32> = f.bonds.iter().flatten().copied().collect();
+            topo.push(("bonds/group", GsdType::U32, nb, 2, le_u32(&grp)));
+        }
+        let tri: Vec<u32> = f.triangles.iter().flatten().copied().collect();
+        let nt = f.triangles.len();
+        topo.push((TRIANGLES_CHUNK, GsdType::U32, nt, 3, le_u32(&tri)));
+        topo.push((
+            "log/particles/clamped",
+            GsdType::U8,
+            n,
+            1,
+            f.clamped.to_vec(),
+        ));
+        let mut hash = sha2::Sha256::new();
+        for (name, ty, rows, m, bytes) in &topo {
+            hash.update(name.as_bytes());
+            hash.update([0, *ty as u8]);
+            hash.update((*rows as u64).to_le_bytes());
+            hash.update(m.to_le_bytes());
+            hash.update(bytes);
+        }
+        let digest: [u8; 32] = hash.finalize().into();
+        let frame = self.state.frames;
+        let write_topology = frame == 0 || self.state.topology != Some(digest);
+
+        let mut fb = FrameBuf {
+            entries: Vec::new(),
+            data: Vec::new(),
+        };
+        self.chunk(
+            &mut fb,
+            frame,
+            "configuration/step",
+            GsdType::U64,
+            1,
+            1,
+            &f.step.to_le_bytes(),
+        )?;
+        self.chunk(
+            &mut fb,
+            frame,
+            "particles/N",
+            GsdType::U32,
+            1,
+            1,
+            &(n as u32).to_le_bytes(),
+        )?;
+        let pos: Vec<f32> = f.positions.iter().flatten().copied().collect();
+        self.chunk(
+            &mut fb,
+            frame,
+            "particles/position",
+            GsdType::F32,
+            n,
+            3,
+            &le32(&pos),
+        )?;
+        if write_topology {
+            for (name, ty, rows, m, bytes) in &topo {
+                self.chunk(&mut fb, frame, name, *ty, *rows, *m, bytes)?;
+            }
+        }
+        self.chunk(
+            &mut fb,
+            frame,
+            "log/time_s",
+            GsdType::F64,
+            1,
+            1,
+            &f.time_s.to_le_bytes(),
+        )?;
+        self.chunk(
+            &mut fb,
+            frame,
+            "log/particles/dilation",
+            GsdType::F32,
+            n,
+            1,
+            &le32(f.dilation),
+        )?;
+        let disp: Vec<f32> = f.displacement.iter().flatten().copied().collect();
+        self.chunk(
+            &mut fb,
+            frame,
+            "log/particles/displacement",
+            GsdType::F32,
+            n,
+            3,
+            &le32(&disp),
+        )?;
+        self.commit(fb)?;
+        if frame == 0 {
+            self.state.topology = Some(digest);
+        }
+        Ok(())
+    }
+
     /// Register `name` (new names are only committed to the file in [`commit`](Self::commit)).
     fn name_id(&mut self, name: &str) -> io::Result<u16> {
         if let Some(i) = self.state.names.iter().position(|s| s == name) {
@@ -731,6 +922,49 @@ fn validate(f: &TrajectoryFrame) -> io::Result<usize> {
         if s.as_bytes().contains(&0) {
             return Err(invalid(format!("GSD frame: type name {s:?} contains NUL")));
         }
+    }
+    Ok(n)
+}
+
+/// Check lengths and references of a membrane frame; returns N.
+fn validate_membrane(f: &MembraneFrame) -> io::Result<usize> {
+    let n = f.positions.len();
+    if n == 0 || f.triangles.is_empty() {
+        return Err(invalid(format!(
+            "GSD membrane frame: {n} nodes and {} triangles (at least one of each needed)",
+            f.triangles.len()
+        )));
+    }
+    if n > u32::MAX as usize
+        || f.bonds.len() > u32::MAX as usize
+        || f.triangles.len() > u32::MAX as usize
+    {
+        return Err(invalid(
+            "GSD membrane frame: more than u32::MAX nodes, bonds or triangles".into(),
+        ));
+    }
+    for (what, len) in [
+        ("diameter", f.diameter.len()),
+        ("clamped", f.clamped.len()),
+        ("dilation", f.dilation.len()),
+        ("displacement", f.displacement.len()),
+    ] {
+        if len != n {
+            return Err(invalid(format!(
+                "GSD membrane frame: {what} has {len} entries for {n} nodes"
+            )));
+        }
+    }
+    let past = |i: &u32| *i as usize >= n;
+    if let Some(b) = f.bonds.iter().find(|b| b.iter().any(past)) {
+        return Err(invalid(format!(
+            "GSD membrane frame: bond {b:?} refers past {n} nodes"
+        )));
+    }
+    if let Some(t) = f.triangles.iter().find(|t| t.iter().any(past)) {
+        return Err(invalid(format!(
+            "GSD membrane frame: triangle {t:?} refers past {n} nodes"
+        )));
     }
     Ok(n)
 }
@@ -1216,6 +1450,214 @@ mod tests {
         assert_eq!(w.frames(), 0);
         f.bonds = &[[0, 1]];
         w.write_frame(&f).unwrap();
+        assert_eq!(w.frames(), 1);
+    }
+
+    /// A membrane of `n` nodes in a ring, with time- and `k`-dependent positions and data.
+    struct Membrane {
+        positions: Vec<[f32; 3]>,
+        diameter: Vec<f32>,
+        clamped: Vec<u8>,
+        bonds: Vec<[u32; 2]>,
+        triangles: Vec<[u32; 3]>,
+        dilation: Vec<f32>,
+        displacement: Vec<[f32; 3]>,
+    }
+
+    impl Membrane {
+        fn new(n: u32, k: u32) -> Self {
+            let f = k as f32;
+            Membrane {
+                positions: (0..n).map(|i| [i as f32, f * 0.5, -f]).collect(),
+                diameter: vec![0.03; n as usize],
+                clamped: (0..n).map(|i| u8::from(i < 2)).collect(),
+                bonds: (0..n).map(|i| [i, (i + 1) % n]).collect(),
+                triangles: (0..n).map(|i| [i, (i + 1) % n, (i + 2) % n]).collect(),
+                dilation: (0..n).map(|i| 0.01 * (i + k) as f32).collect(),
+                displacement: (0..n).map(|i| [f, i as f32, -f]).collect(),
+            }
+        }
+
+        fn view(&self, k: u64) -> MembraneFrame<'_> {
+            MembraneFrame {
+                step: 10 * k,
+                time_s: 0.5 * k as f64,
+                box_: [4.0, 2.0, 2.0, 0.0, 0.0, 0.0],
+                positions: &self.positions,
+                diameter: &self.diameter,
+                clamped: &self.clamped,
+                bonds: &self.bonds,
+                triangles: &self.triangles,
+                dilation: &self.dilation,
+                displacement: &self.displacement,
+            }
+        }
+    }
+
+    const TOPOLOGY: [&str; 11] = [
+        "configuration/dimensions",
+        "configuration/box",
+        "particles/types",
+        "particles/typeid",
+        "particles/diameter",
+        "bonds/N",
+        "bonds/types",
+        "bonds/typeid",
+        "bonds/group",
+        TRIANGLES_CHUNK,
+        "log/particles/clamped",
+    ];
+    const EVERY_FRAME: [&str; 6] = [
+        "configuration/step",
+        "particles/N",
+        "particles/position",
+        "log/time_s",
+        "log/particles/dilation",
+        "log/particles/displacement",
+    ];
+
+    fn f32s(path: &Path, c: &ChunkInfo) -> Vec<f32> {
+        read_chunk_bytes(path, c)
+            .unwrap()
+            .chunks_exact(4)
+            .map(|b| f32::from_le_bytes(b.try_into().unwrap()))
+            .collect()
+    }
+
+    /// The topology is written in frame 0 and in the frames where it differs from frame 0's
+    /// (frame 3: one more bond), not in the others; the rest in every frame, with its values.
+    #[test]
+    fn membrane_topology_is_written_where_it_differs_from_frame_0() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("membrane.gsd");
+        let mut w = GsdWriter::create(&path).unwrap();
+        let mut changed = Membrane::new(5, 3);
+        changed.bonds.push([0, 2]);
+        for k in 0..5u32 {
+            let m = if k == 3 {
+                &changed
+            } else {
+                &Membrane::new(5, k)
+            };
+            w.write_membrane_frame(&m.view(k as u64)).unwrap();
+        }
+        w.finish().unwrap();
+        let idx = read_gsd_index(&path).unwrap();
+        assert_eq!(idx.frames(), 5);
+        for k in 0..5u64 {
+            for name in TOPOLOGY {
+                assert_eq!(
+                    idx.find(k, name).is_some(),
+                    k == 0 || k == 3,
+                    "{name} in frame {k}"
+                );
+            }
+            for name in EVERY_FRAME {
+                assert!(idx.find(k, name).is_some(), "{name} in frame {k}");
+            }
+            let m = Membrane::new(5, k as u32);
+            let dil = idx.find(k, "log/particles/dilation").unwrap();
+            assert_eq!((dil.n, dil.m, dil.type_code), (5, 1, 9));
+            assert_eq!(f32s(&path, dil), m.dilation);
+            let disp = idx.find(k, "log/particles/displacement").unwrap();
+            assert_eq!((disp.n, disp.m), (5, 3));
+            assert_eq!(f32s(&path, disp)[3..6], m.displacement[1]);
+            let t = idx.find(k, "log/time_s").unwrap();
+            let bytes = read_chunk_bytes(&path, t).unwrap();
+            assert_eq!(
+                f64::from_le_bytes(bytes[..].try_into().unwrap()),
+                0.5 * k as f64
+            );
+        }
+        let tri = idx.find(0, TRIANGLES_CHUNK).unwrap();
+        assert_eq!((tri.n, tri.m, tri.type_code), (5, 3, 3));
+        let raw = read_chunk_bytes(&path, tri).unwrap();
+        assert_eq!(raw[12..24], [1u32, 2, 3].map(u32::to_le_bytes).concat()[..]);
+        assert_eq!(idx.find(3, "bonds/group").unwrap().n, 6);
+        assert_eq!(
+            read_chunk_bytes(&path, idx.find(0, "particles/types").unwrap()).unwrap(),
+            b"node\0"
+        );
+        assert_eq!(
+            read_chunk_bytes(&path, idx.find(0, "bonds/types").unwrap()).unwrap(),
+            b"actin\0"
+        );
+    }
+
+    /// A membrane writer resumed from a state taken after `c` frames ends with the bytes of one
+    /// that never stopped, also when frames after the checkpoint change the topology and across
+    /// the growth of the index (at frame 33).
+    #[test]
+    fn resumed_membrane_writer_gives_the_same_bytes() {
+        let dir = tempfile::tempdir().unwrap();
+        let frame = |k: u32| {
+            let mut m = Membrane::new(6, k);
+            if k % 7 == 5 {
+                m.triangles.pop();
+            }
+            m
+        };
+        let frames = 40;
+        let reference = dir.path().join("ref.gsd");
+        let mut w = GsdWriter::create(&reference).unwrap();
+        for k in 0..frames {
+            w.write_membrane_frame(&frame(k).view(k as u64)).unwrap();
+        }
+        w.finish().unwrap();
+        let expected = std::fs::read(&reference).unwrap();
+        for (c, lost) in [(0, 3), (1, 1), (4, 12), (13, 39), (36, 38)] {
+            let path = dir.path().join(format!("r{c}.gsd"));
+            let mut w = GsdWriter::create(&path).unwrap();
+            for k in 0..c {
+                w.write_membrane_frame(&frame(k).view(k as u64)).unwrap();
+            }
+            let state = w.state();
+            for k in c..lost {
+                w.write_membrane_frame(&frame(k).view(k as u64)).unwrap();
+            }
+            drop(w);
+            let mut w = GsdWriter::resume(&path, state).unwrap();
+            for k in c..frames {
+                w.write_membrane_frame(&frame(k).view(k as u64)).unwrap();
+            }
+            w.finish().unwrap();
+            assert!(std::fs::read(&path).unwrap() == expected, "checkpoint {c}");
+        }
+        let idx = read_gsd_index(&reference).unwrap();
+        assert_eq!(idx.find(5, TRIANGLES_CHUNK).unwrap().n, 5);
+        assert!(idx.find(6, TRIANGLES_CHUNK).is_none());
+    }
+
+    #[test]
+    fn rejects_inconsistent_membrane_frames() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.gsd");
+        let mut w = GsdWriter::create(&path).unwrap();
+        let mut m = Membrane::new(4, 0);
+        m.triangles[1][2] = 4;
+        let e = w.write_membrane_frame(&m.view(0)).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("triangle [1, 2, 4] refers past 4 nodes"),
+            "{e}"
+        );
+        let mut m = Membrane::new(4, 0);
+        m.bonds.push([4, 0]);
+        assert!(w.write_membrane_frame(&m.view(0)).is_err());
+        let mut m = Membrane::new(4, 0);
+        m.dilation.pop();
+        let e = w.write_membrane_frame(&m.view(0)).unwrap_err();
+        assert_eq!(e.kind(), io::ErrorKind::InvalidInput);
+        assert!(
+            e.to_string().contains("dilation has 3 entries for 4 nodes"),
+            "{e}"
+        );
+        let mut m = Membrane::new(4, 0);
+        m.triangles.clear();
+        assert!(w.write_membrane_frame(&m.view(0)).is_err());
+        assert_eq!(w.frames(), 0);
+        w.write_membrane_frame(&Membrane::new(4, 0).view(0))
+            .unwrap();
         assert_eq!(w.frames(), 1);
     }
 }

@@ -8,6 +8,12 @@
 //!                     and dilation (ρ over each node's rest radius R(x), − 1)
 //! trajectory.gsd      beads per frame (HOOMD schema; OVITO, freud, gsd)
 //! membrane.pvd, membrane/membrane_NNNNN.{vtu,vtk}   deformable axon: membrane frames
+//!                     (ParaView reads the .pvd; OVITO the .vtk, geometry only)
+//! membrane.gsd        deformable axon: the same membrane frames for OVITO and the `gsd`
+//!                     package, in trajectory.gsd's coordinates and box (the two overlay):
+//!                     nodes as particles (type `node`) with per-node `dilation`,
+//!                     `displacement` (µm) and `clamped`, actin segments as bonds (type
+//!                     `actin`), triangles in the chunk `axonjam/triangles` (crate::gsd)
 //! checkpoint.bin      the state to continue the run from (crate::checkpoint)
 //! summary.json        written last: its presence marks a complete run
 //! axonjam.lock        the lock of the process writing the run (a second one is refused; see
@@ -22,7 +28,7 @@
 //! continued run writes the same bytes as one that never stopped. Every write error names the
 //! file.
 
-use crate::gsd::{GsdState, GsdWriter, TrajectoryFrame};
+use crate::gsd::{GsdState, GsdWriter, MembraneFrame, TrajectoryFrame};
 use crate::results::{
     LineageRow, Summary, TimeseriesRow, TrackRow, CONFIG_FILE, DENSITY_PROFILE_FILE, JAMS_FILE,
     LINEAGE_FILE, SUMMARY_FILE, TIMESERIES_FILE, TRACKS_FILE,
@@ -45,9 +51,11 @@ pub const RUNAWAY_FILE: &str = "runaway_state.json";
 const CHAINS_FILE: &str = "chain_lengths.csv";
 const PROFILE_FILE: &str = "radius_profile.csv";
 const TRAJECTORY_FILE: &str = "trajectory.gsd";
+/// The membrane frames of a deformable axon as GSD (crate::gsd, "The membrane file").
+pub const MEMBRANE_GSD_FILE: &str = "membrane.gsd";
 
 /// Every file a run writes, without `.part` (each may also exist with it), lock file aside.
-const RUN_FILES: [&str; 14] = [
+const RUN_FILES: [&str; 15] = [
     CONFIG_FILE,
     DENSITY_PROFILE_FILE,
     JAMS_FILE,
@@ -58,6 +66,7 @@ const RUN_FILES: [&str; 14] = [
     LINEAGE_FILE,
     PROFILE_FILE,
     TRAJECTORY_FILE,
+    MEMBRANE_GSD_FILE,
     CHECKPOINT_FILE,
     RUNAWAY_FILE,
     FAILED_FILE,
@@ -225,6 +234,7 @@ pub struct WriterState {
     streams: Vec<(String, u64)>,
     gsd: Option<GsdState>,
     membrane: Option<MembraneFramesState>,
+    membrane_gsd: Option<GsdState>,
 }
 
 impl WriterState {
@@ -244,6 +254,7 @@ pub struct RunWriter {
     lineage: CsvStream,
     gsd: Option<GsdWriter>,
     membrane: Option<MembraneFrames>,
+    membrane_gsd: Option<GsdWriter>,
     samples: Vec<Sample>,
     frames: u64,
 }
@@ -334,6 +345,14 @@ impl RunWriter {
         } else {
             None
         };
+        let membrane_gsd = if deformable {
+            Some(
+                GsdWriter::create(&dir.join(MEMBRANE_GSD_FILE))
+                    .map_err(|e| write_error(&part(dir, MEMBRANE_GSD_FILE), e))?,
+            )
+        } else {
+            None
+        };
         Ok(Self {
             dir: dir.to_path_buf(),
             timeseries,
@@ -343,6 +362,7 @@ impl RunWriter {
             lineage,
             gsd,
             membrane,
+            membrane_gsd,
             samples: Vec::new(),
             frames: 0,
         })
@@ -391,6 +411,13 @@ impl RunWriter {
             })?),
             None => None,
         };
+        let membrane_gsd = match state.membrane_gsd {
+            Some(g) => Some(
+                GsdWriter::resume(&dir.join(MEMBRANE_GSD_FILE), g)
+                    .map_err(|e| write_error(&part(dir, MEMBRANE_GSD_FILE), e))?,
+            ),
+            None => None,
+        };
         Ok(Self {
             dir: dir.to_path_buf(),
             timeseries,
@@ -400,6 +427,7 @@ impl RunWriter {
             lineage,
             gsd,
             membrane,
+            membrane_gsd,
             samples: state.samples,
             frames: state.frames,
         })
@@ -419,6 +447,7 @@ impl RunWriter {
             TRACKS_FILE,
             LINEAGE_FILE,
             TRAJECTORY_FILE,
+            MEMBRANE_GSD_FILE,
         ] {
             let p = dir.join(name);
             if p.exists() {
@@ -458,6 +487,7 @@ impl RunWriter {
             streams,
             gsd: self.gsd.as_ref().map(GsdWriter::state),
             membrane: self.membrane.as_ref().map(MembraneFrames::state),
+            membrane_gsd: self.membrane_gsd.as_ref().map(GsdWriter::state),
         })
     }
 
@@ -533,10 +563,17 @@ impl RunWriter {
         Ok(())
     }
 
-    /// Writes a membrane frame (deformable axon; no-op otherwise).
+    /// Writes a membrane frame (deformable axon; no-op otherwise): the VTK files and a frame
+    /// of `membrane.gsd`.
     pub fn membrane_frame(&mut self, sim: &Simulation) -> io::Result<()> {
+        let t = units::time_to_s(sim.time);
         if let Some(m) = &mut self.membrane {
-            m.write(&sim.mesh, units::time_to_s(sim.time))?;
+            m.write(&sim.mesh, t)?;
+        }
+        if let Some(gsd) = &mut self.membrane_gsd {
+            let frame = MembraneBuffers::of(sim);
+            gsd.write_membrane_frame(&frame.view(sim.step, t))
+                .map_err(|e| write_error(gsd.part_path(), e))?;
         }
         Ok(())
     }
@@ -559,7 +596,10 @@ impl RunWriter {
             s.flush(true)?;
             names.push(s.name);
         }
-        if let Some(g) = self.gsd.take() {
+        for g in [self.gsd.take(), self.membrane_gsd.take()]
+            .into_iter()
+            .flatten()
+        {
             let p = g.part_path().to_path_buf();
             g.finish().map_err(|e| write_error(&p, e))?;
         }
@@ -590,6 +630,81 @@ pub struct TrajectoryBuffers {
     pub box_: [f32; 6],
 }
 
+/// The HOOMD box of `trajectory.gsd` and `membrane.gsd`: Lx = L, Ly = Lz = 4 R0 (µm).
+fn trajectory_box(sim: &Simulation) -> [f32; 6] {
+    let um = |x: f64| units::length_to_um(x) as f32;
+    let r = um(4.0 * sim.model.axon.radius);
+    [um(sim.model.axon.length), r, r, 0.0, 0.0, 0.0]
+}
+
+/// Per-frame arrays of `membrane.gsd` in the trajectory's coordinates (µm, axon centred on the
+/// origin along x, the same box), so that the two files overlay: node positions, displacement
+/// from the rest node (µm), dilation ([`observe::dilation`]), clamped flags, actin segments
+/// (`mesh.actin` order, as in the VTK frames) and triangles. Each node is drawn with a diameter
+/// of half the mean rest length of the spectrin bonds (0.1 R0 without spectrin).
+pub struct MembraneBuffers {
+    pub positions: Vec<[f32; 3]>,
+    pub diameter: Vec<f32>,
+    pub clamped: Vec<u8>,
+    pub bonds: Vec<[u32; 2]>,
+    pub triangles: Vec<[u32; 3]>,
+    pub dilation: Vec<f32>,
+    pub displacement: Vec<[f32; 3]>,
+    pub box_: [f32; 6],
+}
+
+impl MembraneBuffers {
+    pub fn of(sim: &Simulation) -> Self {
+        let um = |x: f64| units::length_to_um(x) as f32;
+        let half = 0.5 * sim.model.axon.length;
+        let mesh = &sim.mesh;
+        let n = mesh.nodes.len();
+        let spectrin = &mesh.spectrin;
+        let size = if spectrin.is_empty() {
+            0.1 * mesh.radius0
+        } else {
+            0.5 * spectrin.iter().map(|b| b.rest).sum::<f64>() / spectrin.len() as f64
+        };
+        Self {
+            positions: mesh
+                .nodes
+                .iter()
+                .map(|p| [um(p.x - half), um(p.y), um(p.z)])
+                .collect(),
+            diameter: vec![um(size); n],
+            clamped: mesh.clamped.iter().map(|&c| u8::from(c)).collect(),
+            bonds: mesh.actin.iter().map(|b| [b.i, b.j]).collect(),
+            triangles: mesh.triangles.clone(),
+            dilation: (0..n).map(|i| observe::dilation(mesh, i) as f32).collect(),
+            displacement: mesh
+                .nodes
+                .iter()
+                .zip(&mesh.rest_nodes)
+                .map(|(p, r)| {
+                    let d = *p - *r;
+                    [um(d.x), um(d.y), um(d.z)]
+                })
+                .collect(),
+            box_: trajectory_box(sim),
+        }
+    }
+
+    pub fn view(&self, step: u64, time_s: f64) -> MembraneFrame<'_> {
+        MembraneFrame {
+            step,
+            time_s,
+            box_: self.box_,
+            positions: &self.positions,
+            diameter: &self.diameter,
+            clamped: &self.clamped,
+            bonds: &self.bonds,
+            triangles: &self.triangles,
+            dilation: &self.dilation,
+            displacement: &self.displacement,
+        }
+    }
+}
+
 pub const TYPE_NAMES: [&str; 2] = ["anterograde", "retrograde"];
 pub const BOND_TYPE_NAMES: [&str; 1] = ["mitochondrion"];
 
@@ -614,14 +729,7 @@ impl TrajectoryBuffers {
             bond_typeid: vec![0; m.bonds.len()],
             chain_id,
             direction: m.direction.iter().map(|d| d.as_i8()).collect(),
-            box_: [
-                um(sim.model.axon.length),
-                um(4.0 * sim.model.axon.radius),
-                um(4.0 * sim.model.axon.radius),
-                0.0,
-                0.0,
-                0.0,
-            ],
+            box_: trajectory_box(sim),
         }
     }
 
