@@ -1,7 +1,8 @@
 //! Checkpoints, resume and extend, interrupts, directory policy and write failures of
 //! `axonjam run` (and of sweeps): a run killed (SIGKILL) at any point, or stopped by SIGINT,
 //! and continued with `--resume` ends with every file of the uninterrupted run
-//! (`summary.json` but its `wall_s`); so does `--extend` against a direct run to the later
+//! (`summary.json` but its `wall_s`; `trajectory.gsd` and a deformable run's membrane frames,
+//! `membrane.gsd` included, byte for byte); so does `--extend` against a direct run to the later
 //! t_max.
 
 mod common;
@@ -166,6 +167,7 @@ fn run_with_kills(first: &[&str], dir: &Path, rows: &[usize]) -> usize {
             "timeseries.csv",
             "trajectory.gsd",
             "membrane.pvd",
+            "membrane.gsd",
             "membrane",
         ] {
             assert!(!dir.join(name).exists(), "{name} in a partial run");
@@ -286,6 +288,9 @@ fn killed_deformable_run_resumes_with_its_membrane_frames() {
     let tmp = tempfile::tempdir().unwrap();
     let reference = killed_run_resumes(tmp.path(), &DEFORMABLE, &[2, 6, 12, 20], 2);
     assert!(reference.join("membrane/membrane_00006.vtu").is_file());
+    // membrane.gsd (compared byte for byte above) holds the 11 frames
+    let gsd = axonjam_io::gsd::read_gsd_index(&reference.join("membrane.gsd")).unwrap();
+    assert_eq!(gsd.frames(), 11);
 }
 
 /// The same with the membrane clock at k = 7: checkpoints every 20 steps fall inside blocks, so
@@ -318,6 +323,7 @@ fn torn_checkpoint_write_and_stream_tails_are_survived() {
         "timeseries.csv.part",
         "chain_lengths.csv.part",
         "trajectory.gsd.part",
+        "membrane.gsd.part",
     ] {
         let mut bytes = read(&dir.join(name));
         bytes.extend_from_slice(b"half-written row\n");
@@ -422,6 +428,8 @@ fn extend_matches_a_direct_run_to_the_later_end() {
             tmp.path(),
         );
         assert_same_run(&direct, &short);
+        // the extension cut the short run's last membrane frame from membrane.gsd too
+        assert_eq!(short.join("membrane.gsd").is_file(), name == "deformable");
     }
     // only a later t_max, only of a complete run
     let d = tmp.path().join("fixed-direct");
@@ -602,6 +610,7 @@ fn a_failing_write_stops_the_run_naming_the_file() {
         "timeseries.csv",
         "trajectory.gsd",
         "membrane.pvd",
+        "membrane.gsd",
         "membrane",
     ] {
         assert!(!dir.join(name).exists(), "{name} after a failed write");
