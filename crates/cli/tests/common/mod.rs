@@ -59,8 +59,8 @@ pub fn conditions_without_wall(sweep: &Path) -> Vec<Vec<String>> {
 
 /// True when `AXONJAM_REQUIRE_<WHAT>=1`: a check that cannot run what it needs must then fail
 /// instead of passing with a note. `.ci/run` sets `AXONJAM_REQUIRE_SLURM` and
-/// `AXONJAM_REQUIRE_FFMPEG` after installing SLURM and ffmpeg; `scripts/test` sets
-/// `AXONJAM_REQUIRE_PYTHON`.
+/// `AXONJAM_REQUIRE_FFMPEG` after installing SLURM and ffmpeg, and `AXONJAM_REQUIRE_OVITO`
+/// (`scripts/test` installs OVITO with pip); `scripts/test` sets `AXONJAM_REQUIRE_PYTHON`.
 pub fn required(what: &str) -> bool {
     std::env::var(format!("AXONJAM_REQUIRE_{what}")).is_ok_and(|v| v == "1")
 }
