@@ -246,7 +246,10 @@ fn python_has(module: &str, what: &str) -> bool {
                 what,
                 &format!(
                     "python3 cannot import {module}: {}",
-                    String::from_utf8_lossy(&o.stderr).trim()
+                    String::from_utf8_lossy(&o.stderr)
+                        .lines()
+                        .last()
+                        .unwrap_or("")
                 ),
             );
             false

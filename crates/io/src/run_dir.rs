@@ -792,6 +792,7 @@ mod tests {
         fs::write(d.join("notes.txt"), "mine").unwrap();
         assert_eq!(dir_state(d), DirState::NoRun);
         fs::write(d.join("timeseries.csv.part"), "").unwrap();
+        fs::write(d.join("membrane.gsd.part"), "").unwrap();
         fs::create_dir(d.join("membrane.part")).unwrap();
         fs::write(d.join("membrane.part/membrane_00000.vtu"), "").unwrap();
         assert_eq!(dir_state(d), DirState::Partial);
