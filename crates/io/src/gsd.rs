@@ -173,11 +173,10 @@ pub const TRIANGLES_CHUNK: &str = "axonjam/triangles";
 /// 1); `diameter`, `clamped`, `dilation` and `displacement` have N elements; `bonds` and
 /// `triangles` hold node indices below N.
 ///
-/// What is the same as in frame 0 (the *topology*: box, N's types, diameters, clamped flags,
-/// bonds, triangles) is written in frame 0 only, and again in a frame only where it differs from
-/// frame 0's (a missing chunk means frame 0's, in the `hoomd` schema); the step, `particles/N`,
-/// positions, `log/time_s` and the per-node `log/particles/dilation|displacement` are written in
-/// every frame.
+/// The *topology* (box, node and bond types, diameters, clamped flags, bonds, triangles) is
+/// written in frame 0, and again only in a frame where it differs from frame 0's (a missing chunk
+/// means frame 0's, in the `hoomd` schema); the step, `particles/N`, positions, `log/time_s` and
+/// the per-node `log/particles/dilation|displacement` are written in every frame.
 #[derive(Clone, Copy, Debug)]
 pub struct MembraneFrame<'a> {
     /// Simulation step (`configuration/step`).
