@@ -1,6 +1,6 @@
 //! The extension module `axonjam._axonjam` behind the Python package `axonjam` (python/): the
 //! configuration, runs, sweeps and the reproduction through the same functions as the `axonjam`
-//! command (so the files are the same bytes), in-process stepping of a [`Simulation`], and the
+//! command (so the files are the same bytes), in-process stepping of a `Simulation`, and the
 //! readers of a run's trajectory and membrane frames. The pure-Python layer (python/axonjam/)
 //! adds `Run` (pandas tables), progress bars and the docstrings users read.
 //!
