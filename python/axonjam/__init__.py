@@ -337,6 +337,7 @@ def sweep(
     out: Optional[PathLike] = None,
     jobs: Optional[int] = None,
     trajectory: bool = True,
+    progress: Progress = True,
 ) -> pd.DataFrame:
     """Runs a sweep (replicates × a parameter grid; docs/sweeps.md) and returns its
     ``conditions.csv``: one row per complete run, the swept keys and the run's observables.
@@ -345,15 +346,22 @@ def sweep(
     ``{"replicates": 3, "base": {"run.t_max_s": 5},
     "axes": {"mitochondria.density_fraction": [0.3, 0.9]}}``. ``out``: the sweep directory
     (default ``sweeps/<name>``); a rerun skips complete runs and continues partial ones.
-    ``jobs``: runs in parallel (default all cores). The DataFrame's ``attrs["dir"]`` is the
-    sweep directory."""
+    ``jobs``: runs in parallel (default all cores). ``progress``: a bar of the runs (tqdm),
+    False, or a callable ``f(runs done, runs in all)``. The DataFrame's ``attrs["dir"]`` is
+    the sweep directory."""
     if isinstance(spec, Mapping):
         arg: Any = dict(spec)
     elif isinstance(spec, str) and ("\n" in spec or "=" in spec):
         arg = spec
     else:
         arg = os.fspath(spec)
-    d = _axonjam.sweep(arg, None if out is None else os.fspath(out), jobs, trajectory, False)
+    bar = _Bar(progress, "run", "axonjam sweep")
+    try:
+        d = _axonjam.sweep(
+            arg, None if out is None else os.fspath(out), jobs, trajectory, False, bar.callback
+        )
+    finally:
+        bar.close()
     df = pd.read_csv(Path(d) / "conditions.csv")
     df.attrs["dir"] = d
     return df

@@ -13,14 +13,15 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 def cli_binary() -> str:
-    """The command-line binary: $AXONJAM_BIN, else the workspace's build, else the PATH's."""
+    """The command-line binary: $AXONJAM_BIN, else the workspace's newest build (release or
+    debug), else the PATH's."""
     env = os.environ.get("AXONJAM_BIN")
     if env:
         return env
-    for profile in ("release", "debug"):
-        p = REPO / "target" / profile / "axonjam"
-        if p.is_file():
-            return str(p)
+    built = [REPO / "target" / p / "axonjam" for p in ("release", "debug")]
+    built = [p for p in built if p.is_file()]
+    if built:
+        return str(max(built, key=lambda p: p.stat().st_mtime))
     found = shutil.which("axonjam")
     if found is None:
         pytest.fail("no axonjam binary: set AXONJAM_BIN or run `cargo build --release`")

@@ -22,8 +22,11 @@ replicates = 2
 
 
 def test_sweep_from_a_dict_gives_one_row_per_run(tmp_path):
-    df = axonjam.sweep(SPEC, out=tmp_path / "s", jobs=2, trajectory=False)
+    seen = []
+    df = axonjam.sweep(SPEC, out=tmp_path / "s", jobs=2, trajectory=False,
+                       progress=lambda done, total: seen.append((done, total)))
     assert isinstance(df, pd.DataFrame) and len(df) == 4
+    assert seen[-1] == (4, 4) and all(t == 4 for _, t in seen)
     assert "mitochondria.density_fraction" in df.columns
     assert sorted(df["mitochondria.density_fraction"]) == [0.3, 0.3, 0.9, 0.9]
     assert df.attrs["dir"] == str(tmp_path / "s")

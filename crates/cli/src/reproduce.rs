@@ -253,7 +253,14 @@ pub(crate) fn run_pool(sweeps: &[&Prepared], jobs: Option<usize>, command: &str)
     pending.sort_by(|a, b| b.0.total_cmp(&a.0));
     let pending: Vec<(&Path, &PlannedRun)> = pending.into_iter().map(|(_, r)| r).collect();
     let total: usize = sweeps.iter().map(|p| p.plan.runs.len()).sum();
-    run_all(&pending, total, total - pending.len(), jobs, false)?;
+    run_all(
+        &pending,
+        total,
+        total - pending.len(),
+        jobs,
+        false,
+        crate::run::Progress::Bar,
+    )?;
     if crate::run::interrupted() {
         return Err(crate::run::Interrupted(format!(
             "interrupted: the unfinished runs are checkpointed; `{command}` with the same \

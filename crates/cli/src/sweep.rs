@@ -1,7 +1,7 @@
 //! `axonjam sweep`: replicates × a parameter grid, resumable. See docs/sweeps.md. Also the
 //! SLURM side: `--emit slurm DIR` (a job array) and `--task I DIR` (one array task).
 
-use crate::run::execute_run;
+use crate::run::{execute_run, Progress};
 use anyhow::{anyhow, bail, Context, Result};
 use axonjam_analysis::sweep::aggregate;
 use axonjam_core::sim::Simulation;
@@ -72,6 +72,11 @@ pub fn main(cmd: SweepCommand) -> Result<()> {
 }
 
 pub fn sweep(args: SweepArgs) -> Result<()> {
+    sweep_with(args, Progress::Bar)
+}
+
+/// [`sweep`] showing its progress (runs done of all) as `progress` says.
+pub fn sweep_with(args: SweepArgs, progress: Progress) -> Result<()> {
     let prepared = prepare(&args)?;
     if !args.aggregate_only {
         let pending: Vec<(&Path, &PlannedRun)> = prepared.pending().collect();
@@ -81,6 +86,7 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
             prepared.skipped,
             args.jobs,
             args.trajectory,
+            progress,
         )?;
         if crate::run::interrupted() {
             return Err(interrupted(&prepared.out));
@@ -287,7 +293,8 @@ fn check_existing_plan(out: &Path, plan: Plan, file: &Path) -> Result<Plan> {
 }
 
 /// Runs `pending` (each with its sweep directory) in parallel over runs (`--jobs` threads), each
-/// run single-threaded inside, in the given order, with one progress bar for all of them. A
+/// run single-threaded inside, in the given order, with one progress of the runs for all of
+/// them (`progress`: a bar, nothing, or a counter of the runs done out of `total`). A
 /// failed run writes `FAILED` and the others go on; an interrupt stops taking new runs (the
 /// caller reports it). Returns the number of failed runs.
 pub fn run_all(
@@ -296,8 +303,24 @@ pub fn run_all(
     done_before: usize,
     jobs: Option<usize>,
     trajectory: bool,
+    progress: Progress,
 ) -> Result<usize> {
-    let bar = ProgressBar::new(total as u64);
+    let bar = match progress {
+        Progress::Bar => ProgressBar::new(total as u64),
+        _ => ProgressBar::hidden(),
+    };
+    let counter = match progress {
+        Progress::Steps(c) => Some(c),
+        _ => None,
+    };
+    let done = AtomicUsize::new(done_before);
+    let count = |n: usize| {
+        if let Some(c) = counter {
+            c.total.store(total as u64, Ordering::Relaxed);
+            c.step.store(n as u64, Ordering::Relaxed);
+        }
+    };
+    count(done_before);
     bar.set_style(
         ProgressStyle::with_template(
             "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} runs (eta {eta}) {msg}",
@@ -336,6 +359,7 @@ pub fn run_all(
             }
         }
         bar.inc(1);
+        count(done.fetch_add(1, Ordering::Relaxed) + 1);
     });
     bar.finish_and_clear();
     Ok(failures.into_inner())
@@ -350,7 +374,7 @@ fn run_one(run: &PlannedRun, dir: &Path, trajectory: bool) -> Result<()> {
         .num_threads(1)
         .build()
         .context("cannot start the run's thread")?;
-    inner.install(|| execute_run(model, &text, dir, trajectory, crate::run::Progress::Hidden))?;
+    inner.install(|| execute_run(model, &text, dir, trajectory, Progress::Hidden))?;
     Ok(())
 }
 
@@ -649,7 +673,14 @@ pub fn run_task(dir: &Path, task: usize) -> Result<()> {
     let ran = pending.len();
     let pending: Vec<(&Path, &PlannedRun)> =
         pending.iter().map(|&i| (dir, &plan.runs[i])).collect();
-    let failed = run_all(&pending, runs.len(), complete, Some(1), tasks.trajectory)?;
+    let failed = run_all(
+        &pending,
+        runs.len(),
+        complete,
+        Some(1),
+        tasks.trajectory,
+        Progress::Bar,
+    )?;
     if crate::run::interrupted() {
         return Err(interrupted(dir));
     }

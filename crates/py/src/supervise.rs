@@ -234,8 +234,9 @@ fn sweep_file(spec: &Bound<'_, PyAny>, out: Option<&Path>) -> PyResult<(PathBuf,
 }
 
 /// Runs a sweep (a file, TOML text or a dict) into `out`; returns the sweep directory.
+/// `progress(runs done, runs in all)` is called as runs finish.
 #[pyfunction]
-#[pyo3(signature = (spec, out = None, jobs = None, trajectory = true, aggregate_only = false))]
+#[pyo3(signature = (spec, out = None, jobs = None, trajectory = true, aggregate_only = false, progress = None))]
 pub fn sweep(
     py: Python<'_>,
     spec: &Bound<'_, PyAny>,
@@ -243,6 +244,7 @@ pub fn sweep(
     jobs: Option<usize>,
     trajectory: bool,
     aggregate_only: bool,
+    progress: Option<Bound<'_, PyAny>>,
 ) -> PyResult<String> {
     let (file, out) = sweep_file(spec, out.as_deref())?;
     let args = axonjam_cli::sweep::SweepArgs {
@@ -253,7 +255,9 @@ pub fn sweep(
         trajectory,
     };
     let counter = StepCounter::default();
-    supervise(py, 1, None, &counter, || axonjam_cli::sweep::sweep(args))?;
+    supervise(py, 1, progress.as_ref(), &counter, || {
+        axonjam_cli::sweep::sweep_with(args, Progress::Steps(&counter))
+    })?;
     Ok(out.to_string_lossy().into_owned())
 }
 
