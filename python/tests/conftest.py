@@ -28,6 +28,14 @@ def cli_binary() -> str:
     return found
 
 
+def require(module: str):
+    """Imports a test tool; a missing one skips the test, or fails it under
+    AXONJAM_REQUIRE_PYTHON=1 (as scripts/test sets), so CI cannot pass by skipping."""
+    if os.environ.get("AXONJAM_REQUIRE_PYTHON") == "1":
+        return __import__(module)
+    return pytest.importorskip(module)
+
+
 @pytest.fixture
 def cli() -> str:
     return cli_binary()

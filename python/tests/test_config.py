@@ -33,7 +33,7 @@ def test_set_chains_and_item_access():
 
 
 def test_numpy_scalars_are_accepted():
-    np = pytest.importorskip("numpy")
+    import numpy as np
     c = axonjam.Config().set("run.t_max_s", np.float64(2.5)).set("seed", np.int64(3))
     assert c["run.t_max_s"] == 2.5 and c["seed"] == 3
 

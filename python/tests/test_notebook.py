@@ -2,15 +2,14 @@
 
 from pathlib import Path
 
-import pytest
-
-nbformat = pytest.importorskip("nbformat")
-nbclient = pytest.importorskip("nbclient")
+from conftest import require
 
 NOTEBOOK = Path(__file__).resolve().parents[2] / "examples" / "axonjam.ipynb"
 
 
 def test_example_notebook_executes(tmp_path, monkeypatch):
+    nbformat = require("nbformat")
+    nbclient = require("nbclient")
     # the kernel draws with matplotlib's inline backend (PNG outputs), not a backend from the
     # environment
     monkeypatch.delenv("MPLBACKEND", raising=False)

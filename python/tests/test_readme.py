@@ -3,13 +3,13 @@
 import re
 from pathlib import Path
 
-import pytest
+from conftest import require
 
 README = Path(__file__).resolve().parents[2] / "README.md"
 
 
 def test_readme_python_example_runs(tmp_path, monkeypatch):
-    pytest.importorskip("matplotlib")
+    require("matplotlib")
     monkeypatch.setenv("MPLBACKEND", "Agg")
     monkeypatch.chdir(tmp_path)
     blocks = re.findall(r"^```python\n(.*?)^```", README.read_text(), re.S | re.M)
