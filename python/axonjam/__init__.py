@@ -7,11 +7,14 @@ configuration and seed.
 >>> import axonjam
 >>> cfg = axonjam.Config().set("run.t_max_s", 5)
 >>> run = axonjam.run(cfg, out="runs/quick")
->>> run.timeseries[["t_s", "mean_abs_vx"]].tail(1)
+>>> run.timeseries[["t_s", "mean_abs_vx"]].tail(1)   # mean |v_x| in units of v0
 >>> run.summary["relief_time_s"]
 
-Units: physical throughout (µm, s, µm/s, N, J); positions have x measured from the entrance
-(0 … L along the axon), as in ``tracks.csv`` and the membrane files.
+Units: physical (µm, s, µm/s, N, J), with one exception kept from the files: the speed
+observables of ``timeseries.csv``, ``summary.json``, ``conditions.csv`` and
+``Simulation.observe()`` (``mean_abs_vx``, ``mean_speed``, …) are in units of the free speed
+v0 = 0.5 µm/s. Positions have x measured from the entrance (0 … L along the axon), as in
+``tracks.csv`` and the membrane files.
 
 Arrays are fresh copies (writable, owned by you): changing one changes nothing in a simulation
 or a file.
@@ -27,13 +30,13 @@ import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterator, Mapping, Optional, Sequence, Union
+from typing import Any, Callable, Iterator, List, Mapping, Optional, Sequence, Union, overload
 
 import numpy as np
 import pandas as pd
 
 from . import _axonjam
-from ._axonjam import Config, ConfigError, RunError, Simulation, __version__
+from ._axonjam import Config, ConfigError, RunError, __version__
 
 __all__ = [
     "Config",
@@ -54,6 +57,10 @@ __all__ = [
 
 PathLike = Union[str, "os.PathLike[str]"]
 Progress = Union[bool, Callable[[int, int], Any], None]
+
+
+def __dir__() -> List[str]:
+    return sorted(__all__)
 
 
 def _config_from_state(text: str, name: str) -> Config:
@@ -78,10 +85,43 @@ def _as_config(config: Union[Config, PathLike, Mapping[str, Any], None]) -> Conf
     return Config.from_file(os.fspath(config))
 
 
+class Simulation(_axonjam.Simulation):
+    """The engine stepped in-process, without files.
+
+    ``Simulation(config=None, seed=None)``: ``config`` as for ``run`` (a Config, a TOML file, a
+    ``{dotted key: value}`` mapping, or None for the default); ``seed`` overrides the config's.
+    It starts at t = 0 with its first injection done; ``step(n)`` advances it with the GIL
+    released (Ctrl-C checked every 1,000 steps on the main thread).
+
+    Arrays (``positions``, ``velocities``, ``chain_ids``, ``bead_ids``, ``directions``,
+    ``bonds``, ``membrane_nodes``, ``membrane_triangles``) are fresh copies, in µm and µm/s with
+    x from the entrance; ``forces()`` gives every term in N and J, ``observe()`` a row of
+    ``timeseries.csv`` (speeds in units of v0), ``state_json()`` the force-check JSON."""
+
+    def __new__(cls, config=None, seed: Optional[int] = None):
+        return super().__new__(cls, None if config is None else _as_config(config),
+                               _check_seed(seed))
+
+
+def _check_seed(seed: Optional[int]) -> Optional[int]:
+    """The seed as given, or a ValueError naming it."""
+    if seed is None:
+        return None
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed = {seed!r}: expected an integer >= 0")
+    return int(seed)
+
+
 class _Bar:
     """A tqdm bar fed by ``(step, total)`` callbacks; nothing when ``progress`` is False."""
 
-    def __init__(self, progress: Progress, unit: str, desc: Optional[str] = None):
+    def __init__(
+        self,
+        progress: Progress,
+        unit: str,
+        desc: Optional[str] = None,
+        total: Optional[int] = None,
+    ):
         self.bar = None
         self.user: Optional[Callable[[int, int], Any]] = None
         if callable(progress):
@@ -92,7 +132,7 @@ class _Bar:
             except ImportError:  # tqdm is a dependency; a stripped environment shows nothing
                 tqdm = None
             if tqdm is not None:
-                self.bar = tqdm(total=None, unit=unit, desc=desc, leave=False)
+                self.bar = tqdm(total=total, unit=unit, desc=desc)
         self.callback = self._update if (self.bar is not None or self.user) else None
 
     def _update(self, step: int, total: int) -> None:
@@ -136,7 +176,13 @@ class Trajectory(Sequence[Frame]):
     def __len__(self) -> int:
         return len(self._t)
 
-    def __getitem__(self, i):  # type: ignore[override]
+    @overload
+    def __getitem__(self, i: int) -> Frame: ...
+
+    @overload
+    def __getitem__(self, i: slice) -> List[Frame]: ...
+
+    def __getitem__(self, i):
         if isinstance(i, slice):
             return [self[k] for k in range(*i.indices(len(self)))]
         return Frame(**self._t.frame(int(i)))
@@ -262,6 +308,8 @@ class Run:
             raise FileNotFoundError(
                 f"{self.dir}: no membrane frames (membrane.pvd; only a deformable axon has them)"
             )
+        if not -len(files) <= frame < len(files):
+            raise IndexError(f"membrane frame {frame}: the run has {len(files)} membrane frames")
         _, path = files[frame]
         return Membrane(**_axonjam.read_membrane(os.fspath(path)))
 
@@ -292,7 +340,10 @@ def run(
     Raises ConfigError for a refused configuration, RunError for a failed run,
     KeyboardInterrupt (after writing the checkpoint) on Ctrl-C."""
     cfg = _as_config(config)
-    bar = _Bar(progress, "step", "axonjam run")
+    seed = _check_seed(seed)
+    cfg.validate()
+    total = round(cfg["run.t_max_s"] / cfg["run.dt_s"])
+    bar = _Bar(progress, "step", "axonjam run", total)
     try:
         d = _axonjam.run(
             cfg,
@@ -324,9 +375,10 @@ def extend(
 ) -> Run:
     """Continues the complete run in ``dir`` to the later end ``t_max_s`` (the result is the run
     a direct run to ``t_max_s`` writes)."""
+    t_max_s = float(t_max_s)
     bar = _Bar(progress, "step", "axonjam extend")
     try:
-        d = _axonjam.extend(os.fspath(dir), float(t_max_s), jobs, bar.callback)
+        d = _axonjam.extend(os.fspath(dir), t_max_s, jobs, bar.callback)
     finally:
         bar.close()
     return Run(d)
@@ -351,10 +403,10 @@ def sweep(
     the sweep directory."""
     if isinstance(spec, Mapping):
         arg: Any = dict(spec)
-    elif isinstance(spec, str) and ("\n" in spec or "=" in spec):
+    elif isinstance(spec, str) and not os.path.isfile(spec) and ("\n" in spec or "=" in spec):
         arg = spec
     else:
-        arg = os.fspath(spec)
+        arg = Path(spec)
     bar = _Bar(progress, "run", "axonjam sweep")
     try:
         d = _axonjam.sweep(
@@ -377,6 +429,10 @@ def reproduce(
     """Reruns the paper (``axonjam reproduce``): the presets as resumable sweeps under ``out``,
     the figures, and ``out/REPRODUCTION.md``. ``targets``: fig2, fig3, fig4, fig5, fig6, s2,
     s3, protocol, all, movies, atlas, fundamental, biology (one or several). Returns ``out``."""
+    if replicates is not None and (isinstance(replicates, bool) or int(replicates) < 1):
+        raise ValueError(f"replicates = {replicates!r}: expected an integer >= 1")
+    if jobs is not None and (isinstance(jobs, bool) or int(jobs) < 1):
+        raise ValueError(f"jobs = {jobs!r}: expected an integer >= 1")
     args = [targets] if isinstance(targets, str) else list(targets)
     args += ["--out", os.fspath(out)]
     if replicates is not None:

@@ -1,5 +1,6 @@
 """Type stubs of the extension module (crates/py). Users import these names from ``axonjam``."""
 
+import os
 from pathlib import Path
 from typing import Any, Callable, Dict, Iterator, List, Optional, Tuple, Union
 
@@ -20,7 +21,8 @@ Value = Union[bool, int, float, str, None]
 class Config:
     """A configuration: the keys set (by a file or ``set``) over the embedded default (the
     paper's dense fixed axon). Dict-like: ``cfg["run.t_max_s"]``, ``cfg["run.t_max_s"] = 5``,
-    ``"seed" in cfg``, iteration over the dotted keys, ``items()``, ``to_dict()``.
+    ``del cfg[key]``, ``"seed" in cfg``, iteration over the dotted keys, ``items()``,
+    ``to_dict()``.
 
     Keys and types are checked when set; ranges and the rules between keys when the
     configuration is used (``validate()``, ``run``, ``Simulation``), as the command line
@@ -33,15 +35,17 @@ class Config:
     def __init__(self, toml: Optional[str] = None) -> None:
         """The default, or the configuration in the TOML text ``toml``."""
     @staticmethod
-    def from_file(path: str) -> "Config":
+    def from_file(path: Union[str, "os.PathLike[str]"]) -> "Config":
         """The configuration in a TOML file (errors name the file)."""
     def set(self, key: str, value: Value) -> "Config":
         """Sets a dotted key to a number, bool or str (None: back to its default); returns
         the config, so calls chain. Raises ConfigError for an unknown key or a wrong type."""
-    def __getitem__(self, key: str) -> Value:
+    def __getitem__(self, key: str) -> Any:
         """The value of a key, defaults filled in (None for an absent optional key); KeyError
         for an unknown key."""
     def __setitem__(self, key: str, value: Value) -> None: ...
+    def __delitem__(self, key: str) -> None:
+        """Puts a key back to its default (as ``set(key, None)``)."""
     def get(self, key: str, default: Any = None) -> Any: ...
     def __contains__(self, key: str) -> bool: ...
     def __iter__(self) -> Iterator[str]: ...
@@ -122,7 +126,7 @@ class Simulation:
         ``{"beads": {spring, bend, steric, wca, tether: (N, 3)}, "membrane": {bending, area,
         spectrin, actin, wca: (M, 3)}, "energy": {term: float}}``."""
     def observe(self) -> Dict[str, Union[int, float]]:
-        """The observables now, as a row of timeseries.csv."""
+        """The observables now, as a row of timeseries.csv (speeds in units of v0 = 0.5 µm/s)."""
     def state_json(self) -> str:
         """The state as the force-check JSON of ``axonjam forces`` (reduced units)."""
 

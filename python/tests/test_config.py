@@ -118,3 +118,16 @@ def test_describe_gives_the_keys_documentation():
     assert "s" in axonjam.Config.describe("run.dt_s")
     with pytest.raises(axonjam.ConfigError):
         axonjam.Config.describe("run.nope")
+
+
+def test_del_puts_a_key_back_and_a_file_name_gets_a_hint():
+    c = axonjam.Config().set("run.t_max_s", 4)
+    del c["run.t_max_s"]
+    assert c["run.t_max_s"] == 30.0 and c.overrides() == {}
+    with pytest.raises(axonjam.ConfigError, match=r'for a file: Config.from_file\("my.toml"\)'):
+        axonjam.Config("my.toml")
+
+
+def test_repr_shows_name_and_keys_set():
+    c = axonjam.Config().set("run.t_max_s", 3)
+    assert repr(c) == "Config(name=\"default\", set={'run.t_max_s': 3})"

@@ -108,8 +108,10 @@ def test_trajectory_frames_are_numpy_arrays(tmp_path, short):
 
 def test_an_existing_run_is_refused_unless_forced(tmp_path, short):
     axonjam.run(short, out=tmp_path / "r", progress=False)
-    with pytest.raises(axonjam.RunError, match="holds a complete run"):
+    with pytest.raises(axonjam.RunError, match="holds a complete run") as e:
         axonjam.run(short, out=tmp_path / "r", progress=False)
+    assert "from Python: axonjam.extend(dir, t_max_s) continues it; force=True replaces it" \
+        in str(e.value)
     r = axonjam.run(short.copy().set("run.t_max_s", 1), out=tmp_path / "r", force=True,
                     progress=False)
     assert r.summary["steps"] == 1000
@@ -159,7 +161,7 @@ def test_runs_in_threads_proceed_together(tmp_path):
             with lock:
                 events.append(name)
 
-        axonjam.run({"run.t_max_s": 20}, out=tmp_path / name, progress=cb, jobs=1)
+        axonjam.run({"run.t_max_s": 60}, out=tmp_path / name, progress=cb, jobs=1)
 
     threads = [threading.Thread(target=go, args=(n,)) for n in ("a", "b")]
     for t in threads:
@@ -225,3 +227,57 @@ def test_membrane_frames_of_a_deformable_run(tmp_path):
     assert m.time_s == pytest.approx(0.3)
     with pytest.raises(FileNotFoundError, match="deformable"):
         axonjam.run({"run.t_max_s": 0.1}, out=tmp_path / "f", progress=False).membrane()
+
+
+THREADS_INTERRUPTED = r"""
+import sys, threading, time, axonjam
+out = sys.argv[1]
+caught, started = {}, set()
+def go(name):
+    try:
+        axonjam.run({"run.t_max_s": 600}, out=f"{out}/{name}", jobs=1,
+                    progress=lambda s, t: started.add(name))
+        caught[name] = "finished"
+    except KeyboardInterrupt as e:
+        caught[name] = "KeyboardInterrupt: " + str(e)
+ts = [threading.Thread(target=go, args=(n,)) for n in ("a", "b")]
+for t in ts:
+    t.start()
+try:
+    while any(t.is_alive() for t in ts):
+        if len(started) == 2:
+            print("started", flush=True)
+            started.clear()
+        time.sleep(0.02)
+except KeyboardInterrupt:
+    pass
+for t in ts:
+    t.join()
+for n in ("a", "b"):
+    print(n, caught[n], flush=True)
+"""
+
+
+def test_ctrl_c_stops_runs_on_every_thread_with_their_checkpoints(tmp_path):
+    p = subprocess.Popen([sys.executable, "-c", THREADS_INTERRUPTED, str(tmp_path)],
+                         stdout=subprocess.PIPE, text=True)
+    assert p.stdout.readline().strip() == "started"
+    p.send_signal(signal.SIGINT)
+    rest, _ = p.communicate(timeout=120)
+    assert p.returncode == 0, rest
+    lines = dict(line.split(" ", 1) for line in rest.strip().splitlines() if line[:2] in ("a ", "b "))
+    for n in ("a", "b"):
+        assert lines[n].startswith("KeyboardInterrupt: interrupted at t = "), rest
+        assert "checkpoint written" in lines[n]
+        r = axonjam.Run(tmp_path / n)
+        assert not r.complete and (r.dir / "checkpoint.bin").is_file()
+    # the stop is over: a new run in the same process goes to its end
+    assert axonjam.run({"run.t_max_s": 0.5}, out=tmp_path / "after", progress=False).complete
+
+
+def test_bad_arguments_name_themselves(tmp_path, short):
+    with pytest.raises(ValueError, match=r"seed = -3: expected an integer >= 0"):
+        axonjam.run(short, out=tmp_path / "r", seed=-3, progress=False)
+    with pytest.raises(ValueError, match=r"replicates = 0: expected an integer >= 1"):
+        axonjam.reproduce("fig2", out=tmp_path / "p", replicates=0)
+    assert not (tmp_path / "r").exists() and not (tmp_path / "p").exists()

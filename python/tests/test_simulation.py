@@ -91,3 +91,14 @@ def test_a_bad_config_is_refused_on_construction():
 def test_repr_names_time_and_beads(short):
     s = axonjam.Simulation(short)
     assert "t = 0.000 s" in repr(s) and "beads" in repr(s)
+
+
+def test_config_may_be_a_mapping_or_a_file(tmp_path, short):
+    p = tmp_path / "short.toml"
+    p.write_text(short.to_toml())
+    for given in ({"run.t_max_s": 2}, p, str(p), short):
+        s = axonjam.Simulation(given)
+        assert s.config["run.t_max_s"] == 2.0 and isinstance(s, axonjam.Simulation)
+    with pytest.raises(ValueError, match="seed = -1"):
+        axonjam.Simulation(short, seed=-1)
+    assert "in-process" in axonjam.Simulation.__doc__ and axonjam.Config.__doc__

@@ -41,6 +41,12 @@ def test_text_and_file_give_the_dicts_runs(tmp_path):
     f = tmp_path / "tiny.toml"
     f.write_text(TEXT)
     c = axonjam.sweep(f, out=tmp_path / "c", trajectory=False)
+    odd = tmp_path / "with=sign"
+    odd.mkdir()
+    (odd / "tiny.toml").write_text(TEXT)
+    for given in (odd / "tiny.toml", str(odd / "tiny.toml")):
+        d = axonjam.sweep(given, out=tmp_path / "d", trajectory=False, progress=False)
+        assert len(d) == 4
     cols = [k for k in a.columns if k not in ("wall_s", "dir")]
     pd.testing.assert_frame_equal(a[cols], b[cols])
     pd.testing.assert_frame_equal(a[cols], c[cols])
@@ -52,5 +58,7 @@ def test_a_bad_sweep_names_the_key(tmp_path):
 
 
 def test_reproduce_rejects_an_unknown_target(tmp_path):
-    with pytest.raises(ValueError, match="fig9"):
+    with pytest.raises(ValueError, match="fig9") as e:
         axonjam.reproduce("fig9", out=tmp_path / "r")
+    assert "possible values: fig2" in str(e.value) and "\n" not in str(e.value)
+    assert "--help" not in str(e.value)

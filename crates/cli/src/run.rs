@@ -84,6 +84,16 @@ pub fn interrupted() -> bool {
     flag().load(Ordering::Relaxed)
 }
 
+/// SIGINT sets the flag that running loops poll, and the signal's earlier handler (an
+/// embedding interpreter's, such as Python's) still runs; for hosts that handle signals
+/// themselves, so that runs on any of their threads stop at Ctrl-C. The flag stays set until
+/// [`clear_stop`].
+pub fn flag_on_sigint() -> Result<()> {
+    signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(flag()))
+        .context("cannot install the SIGINT handler")?;
+    Ok(())
+}
+
 /// Asks every run and sweep of this process to checkpoint and stop, as SIGINT does (the Python
 /// package calls it on `KeyboardInterrupt`).
 pub fn request_stop() {

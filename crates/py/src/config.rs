@@ -15,6 +15,14 @@ pub fn config_error(e: axonjam_io::config::ConfigError) -> PyErr {
     ConfigError::new_err(e.message().to_string())
 }
 
+/// A configuration: the keys set (by a TOML file or text, or `set`) over the embedded default,
+/// the paper's dense fixed axon.
+///
+/// Config() is the default; Config(text) reads TOML text; Config.from_file(path) a file. Dict-like:
+/// cfg["run.t_max_s"], cfg["run.t_max_s"] = 5, del cfg[key] (back to the default), "seed" in cfg,
+/// iteration over the dotted keys, keys(), items(), to_dict(). Keys and types are checked when
+/// set (ConfigError, a ValueError, with the command line's message); ranges and the rules
+/// between keys when the configuration is used (validate(), run, Simulation).
 #[pyclass(name = "Config", module = "axonjam")]
 #[derive(Clone)]
 pub struct PyConfig {
@@ -133,7 +141,17 @@ impl PyConfig {
     #[pyo3(signature = (toml = None))]
     fn new(toml: Option<&str>) -> PyResult<Self> {
         let table = match toml {
-            Some(text) => parse_toml(text).map_err(config_error)?,
+            Some(text) => parse_toml(text).map_err(|e| {
+                let t = text.trim();
+                if t.ends_with(".toml") && !t.contains('\n') {
+                    ConfigError::new_err(format!(
+                        "{} (Config(text) reads TOML text; for a file: Config.from_file({t:?}))",
+                        e.message()
+                    ))
+                } else {
+                    config_error(e)
+                }
+            })?,
             None => Table::new(),
         };
         let c = Self {
@@ -194,6 +212,10 @@ impl PyConfig {
         Self::set(cell.borrow_mut(), key, value)?;
         *self = cell.borrow().clone();
         Ok(())
+    }
+
+    fn __delitem__(&mut self, key: &str) -> PyResult<()> {
+        Python::attach(|py| self.__setitem__(key, &py.None().into_bound(py)))
     }
 
     fn __getitem__<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
@@ -318,22 +340,8 @@ impl PyConfig {
         Ok((rebuild.unbind(), (self.to_toml(false)?, self.name.clone())))
     }
 
-    fn __repr__(&self) -> String {
-        let mut set: Vec<String> = Vec::new();
-        for (k, v) in &self.table {
-            match v {
-                Value::Table(t) => {
-                    for (name, x) in t {
-                        set.push(format!("{k}.{name}={x}"));
-                    }
-                }
-                other => set.push(format!("{k}={other}")),
-            }
-        }
-        if set.is_empty() {
-            format!("Config(name={:?}: the default)", self.name)
-        } else {
-            format!("Config(name={:?}: {})", self.name, set.join(", "))
-        }
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let set = self.overrides(py)?.repr()?;
+        Ok(format!("Config(name={:?}, set={set})", self.name))
     }
 }

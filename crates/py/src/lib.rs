@@ -33,6 +33,9 @@ create_exception!(
 #[pymodule]
 fn _axonjam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
+    // Ctrl-C stops runs on every thread (Python's own handler still runs); without it only
+    // runs waited for on the main thread stop.
+    let _ = axonjam_cli::run::flag_on_sigint();
     m.add("ConfigError", py.get_type::<ConfigError>())?;
     m.add("RunError", py.get_type::<RunError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -24,7 +24,7 @@ fn run_config(dir: &Path) -> PyResult<Config> {
     Config::from_toml_str(&text).map_err(|e| io_error(&path, e.message()))
 }
 
-/// A run's trajectory, frame by frame.
+/// A run's trajectory.gsd, frame by frame (axonjam.Trajectory wraps it as a sequence of Frame).
 #[pyclass(name = "Trajectory", module = "axonjam")]
 pub struct PyTrajectory {
     trajectory: Trajectory,

@@ -32,7 +32,11 @@ fn triples<'py>(py: Python<'py>, v: &[[u32; 3]]) -> PyResult<Bound<'py, PyArray2
     PyArray1::from_vec(py, flat).reshape([v.len(), 3])
 }
 
-#[pyclass(name = "Simulation", module = "axonjam")]
+/// The engine stepped in-process, without files: Simulation(config=None, seed=None) is at
+/// t = 0 with its first injection done; step(n) advances it (the GIL released). Arrays are
+/// fresh copies in µm and µm/s with x from the entrance; forces() in N and J; observe() is a
+/// row of timeseries.csv (its speeds in units of v0 = 0.5 µm/s).
+#[pyclass(name = "Simulation", module = "axonjam", subclass)]
 pub struct PySimulation {
     sim: Simulation,
     config: PyConfig,
@@ -244,7 +248,7 @@ impl PySimulation {
     }
 
     /// The observables now, as a row of `timeseries.csv` (`{column: value}`, the file's
-    /// rounding; a mean over no beads is NaN).
+    /// rounding and units: speeds in units of v0 = 0.5 µm/s; a mean over no beads is NaN).
     fn observe<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let row = TimeseriesRow::of(&self.sim.sample());
         let mut w = csv::Writer::from_writer(Vec::new());

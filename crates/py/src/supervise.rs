@@ -12,12 +12,37 @@ use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc;
 use std::time::Duration;
 
 /// How often the waiting thread wakes to check Ctrl-C and report progress.
 const POLL: Duration = Duration::from_millis(100);
+
+/// Supervised calls going on in this process. The stop flag (set by SIGINT through
+/// `flag_on_sigint`, or by a waiting thread) is cleared when the first one starts and when
+/// the last one ends, so a Ctrl-C stops every run then going on, and only those.
+static ACTIVE: AtomicUsize = AtomicUsize::new(0);
+
+/// Counts a supervised call while it lives.
+struct Active;
+
+impl Active {
+    fn enter() -> Self {
+        if ACTIVE.fetch_add(1, Ordering::SeqCst) == 0 {
+            clear_stop();
+        }
+        Active
+    }
+}
+
+impl Drop for Active {
+    fn drop(&mut self) {
+        if ACTIVE.fetch_sub(1, Ordering::SeqCst) == 1 {
+            clear_stop();
+        }
+    }
+}
 
 /// An error of the pipeline as a Python exception (`RunError`; `KeyboardInterrupt` for a run
 /// stopped with its checkpoint written).
@@ -25,21 +50,43 @@ fn run_error(e: anyhow::Error) -> PyErr {
     if let Some(i) = e.downcast_ref::<Interrupted>() {
         return PyKeyboardInterrupt::new_err(python_resume_hint(&i.0));
     }
-    RunError::new_err(format!("{e:#}"))
+    RunError::new_err(python_resume_hint(&format!("{e:#}")))
 }
 
-/// The command line's "resume with: axonjam run --resume DIR", in Python's terms too.
+/// The command line's advice in a message ("axonjam run --resume DIR", "--force", "--out"),
+/// followed by the same in Python's terms.
 fn python_resume_hint(message: &str) -> String {
-    match message.split_once("axonjam run --resume ") {
-        Some((_, dir)) => format!("{message} (from Python: axonjam.resume({dir:?}))"),
-        None => message.to_string(),
+    let mut hints = Vec::new();
+    if let Some((_, dir)) = message.split_once("axonjam run --resume ") {
+        let dir = dir
+            .split_whitespace()
+            .next()
+            .unwrap_or("")
+            .trim_end_matches([',', ')']);
+        hints.push(format!("axonjam.resume({dir:?}) continues it"));
+    }
+    if message.contains("axonjam run --extend") {
+        hints.push("axonjam.extend(dir, t_max_s) continues it".to_string());
+    }
+    if message.contains("--force") {
+        hints.push("force=True replaces it".to_string());
+    }
+    if message.contains("--out") {
+        hints.push("or give another out=".to_string());
+    }
+    if hints.is_empty() {
+        message.to_string()
+    } else {
+        format!("{message} (from Python: {})", hints.join("; "))
     }
 }
 
 /// Runs `work` on a thread of its own with `threads` rayon threads (0: all cores) while this
 /// thread waits without the GIL. Every [`POLL`] it checks for Ctrl-C (then asks the work to
 /// checkpoint and stop, waits for it and raises `KeyboardInterrupt`) and calls
-/// `progress(step, total)` when the step counter moved.
+/// `progress(step, total)` when the step counter moved. On a thread other than Python's main
+/// one, Ctrl-C reaches the work through the SIGINT flag (`flag_on_sigint`, set up when the
+/// module loads), and the work's `Interrupted` becomes `KeyboardInterrupt` here too.
 fn supervise<T: Send>(
     py: Python<'_>,
     threads: usize,
@@ -47,6 +94,7 @@ fn supervise<T: Send>(
     counter: &StepCounter,
     work: impl FnOnce() -> anyhow::Result<T> + Send,
 ) -> PyResult<T> {
+    let _active = Active::enter();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -91,8 +139,10 @@ fn supervise<T: Send>(
             }
         }
         let result = py.detach(|| handle.join());
-        if stop.is_some() {
-            clear_stop();
+        // a Ctrl-C that stopped the work through the flag before this thread saw it: taken
+        // here, so that Python does not raise it a second time after this call
+        if stop.is_none() {
+            stop = py.check_signals().err();
         }
         let result = match result {
             Ok(r) => r,
@@ -207,7 +257,8 @@ fn sweep_file(spec: &Bound<'_, PyAny>, out: Option<&Path>) -> PyResult<(PathBuf,
         Some(toml::to_string(&table).map_err(|e| PyValueError::new_err(format!("sweep: {e}")))?)
     } else if let Ok(s) = spec.cast::<PyString>() {
         let s: String = s.extract()?;
-        (s.contains('\n') || s.contains('=')).then_some(s)
+        let text = !Path::new(&s).is_file() && (s.contains('\n') || s.contains('='));
+        text.then_some(s)
     } else {
         None
     };
@@ -272,7 +323,23 @@ pub fn reproduce(py: Python<'_>, args: Vec<String>) -> PyResult<()> {
         args: axonjam_cli::reproduce::ReproduceArgs,
     }
     let parsed = Reproduce::try_parse_from(std::iter::once("reproduce".to_string()).chain(args))
-        .map_err(|e| PyValueError::new_err(e.render().to_string().trim().to_string()))?;
+        .map_err(|e| {
+            // clap's message on one line, without its pointer to --help
+            let text = e.render().to_string();
+            let lines: Vec<&str> = text
+                .lines()
+                .map(str::trim)
+                .take_while(|l| !l.starts_with("For more information"))
+                .filter(|l| !l.is_empty())
+                .collect();
+            let joined = lines.join(" ");
+            PyValueError::new_err(
+                joined
+                    .strip_prefix("error: ")
+                    .unwrap_or(&joined)
+                    .to_string(),
+            )
+        })?;
     let counter = StepCounter::default();
     supervise(py, 1, None, &counter, || {
         axonjam_cli::reproduce::reproduce(parsed.args)
