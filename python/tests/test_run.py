@@ -281,3 +281,13 @@ def test_bad_arguments_name_themselves(tmp_path, short):
     with pytest.raises(ValueError, match=r"replicates = 0: expected an integer >= 1"):
         axonjam.reproduce("fig2", out=tmp_path / "p", replicates=0)
     assert not (tmp_path / "r").exists() and not (tmp_path / "p").exists()
+
+
+def test_a_leak_under_leak_policy_warn_is_a_python_warning(tmp_path):
+    """The dense default on a deformable axon loses its first bead through the membrane at
+    3.25 s (docs/deformable-axon.md); with leak_policy = "warn" the run goes on."""
+    c = axonjam.Config().set("axon.deformable", True).set("run.t_max_s", 4)
+    c.set("run.leak_policy", "warn")
+    with pytest.warns(RuntimeWarning, match=r"t = 3.250 s: bead \d+ .* outside the membrane"):
+        r = axonjam.run(c, out=tmp_path / "d", progress=False, trajectory=False)
+    assert r.complete and r.summary["max_leaked_beads"] > 0

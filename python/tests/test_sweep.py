@@ -35,6 +35,13 @@ def test_sweep_from_a_dict_gives_one_row_per_run(tmp_path):
     pd.testing.assert_frame_equal(df, again)
 
 
+def test_the_summary_line_is_printed_through_python_only_with_progress(tmp_path, capsys):
+    axonjam.sweep(SPEC, out=tmp_path / "q", trajectory=False, progress=False)
+    assert capsys.readouterr().out == ""
+    axonjam.sweep(SPEC, out=tmp_path / "q", trajectory=False, progress=lambda d, t: None)
+    assert "4 runs (2 points × 2 replicates): 4 complete" in capsys.readouterr().out
+
+
 def test_text_and_file_give_the_dicts_runs(tmp_path):
     a = axonjam.sweep(SPEC, out=tmp_path / "a", trajectory=False)
     b = axonjam.sweep(TEXT, out=tmp_path / "b", trajectory=False)

@@ -65,11 +65,11 @@ pub fn check(samples: &[Sample], sim: &Simulation, out: &Path, bar: &ProgressBar
     match sim.model.run.leak_policy {
         LeakPolicy::Warn => {
             bar.suspend(|| {
-                eprintln!(
+                crate::report::warn(&format!(
                     "warning: {}: {what} (run.leak_policy = \"warn\": the run goes on; the count \
                      is in timeseries.csv and summary.json)",
                     out.display()
-                )
+                ))
             });
             Ok(())
         }

@@ -16,6 +16,7 @@ pub mod leaks;
 pub mod movies;
 pub mod plot;
 pub mod render;
+pub mod report;
 pub mod reproduce;
 pub mod run;
 pub mod sweep;

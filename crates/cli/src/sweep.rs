@@ -223,7 +223,7 @@ impl Prepared {
         if let Some(wall) = wall {
             line.push_str(&format!(" in {wall:.1} s"));
         }
-        println!("{line}");
+        crate::report::info(&line);
         if let Some((_, dir, msg)) = report.failed.first() {
             bail!(
                 "{} of {} runs failed (messages in runs/*/FAILED); first: {}: {msg}",
@@ -353,9 +353,11 @@ pub fn run_all(
             let message = format!("{e:#}");
             let n = failures.fetch_add(1, Ordering::Relaxed) + 1;
             bar.set_message(format!("{n} failed"));
-            bar.suspend(|| eprintln!("{}: failed: {message}", dir.display()));
+            bar.suspend(|| crate::report::warn(&format!("{}: failed: {message}", dir.display())));
             if let Err(w) = record_failure(&dir, &message) {
-                bar.suspend(|| eprintln!("{}: cannot write FAILED: {w}", dir.display()));
+                bar.suspend(|| {
+                    crate::report::warn(&format!("{}: cannot write FAILED: {w}", dir.display()))
+                });
             }
         }
         bar.inc(1);

@@ -36,6 +36,9 @@ fn _axonjam(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // Ctrl-C stops runs on every thread (Python's own handler still runs); without it only
     // runs waited for on the main thread stop.
     let _ = axonjam_cli::run::flag_on_sigint();
+    // Warnings and result lines reach Python (warnings.warn, print) instead of the process's
+    // stderr and stdout.
+    supervise::collect_messages();
     m.add("ConfigError", py.get_type::<ConfigError>())?;
     m.add("RunError", py.get_type::<RunError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

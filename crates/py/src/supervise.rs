@@ -3,6 +3,7 @@
 
 use crate::config::{config_error, from_py, PyConfig};
 use crate::RunError;
+use axonjam_cli::report::Level;
 use axonjam_cli::run::{
     clear_stop, default_run_dir, execute, request_stop, Existing, Interrupted, Progress, Start,
     StepCounter,
@@ -18,6 +19,48 @@ use std::time::Duration;
 
 /// How often the waiting thread wakes to check Ctrl-C and report progress.
 const POLL: Duration = Duration::from_millis(100);
+
+/// The pipeline's messages (`axonjam_cli::report`) since a waiting thread last passed them to
+/// Python.
+static MESSAGES: std::sync::Mutex<Vec<(Level, String)>> = std::sync::Mutex::new(Vec::new());
+
+/// Takes the pipeline's messages from here on (called when the module loads).
+pub fn collect_messages() {
+    axonjam_cli::report::set_sink(|level, message| {
+        if let Ok(mut m) = MESSAGES.lock() {
+            m.push((level, message.to_string()));
+        }
+    });
+}
+
+/// Passes the messages so far to Python: warnings to `warnings.warn` (RuntimeWarning), result
+/// lines to `print` when `show` (the call shows its progress).
+fn pass_messages(py: Python<'_>, show: bool) -> PyResult<()> {
+    let taken = match MESSAGES.lock() {
+        Ok(mut m) => std::mem::take(&mut *m),
+        Err(_) => return Ok(()),
+    };
+    for (level, message) in taken {
+        match level {
+            Level::Warning => {
+                let text = message.strip_prefix("warning: ").unwrap_or(&message);
+                let text = std::ffi::CString::new(text.replace('\0', " "))
+                    .unwrap_or_else(|_| c"axonjam warning".into());
+                PyErr::warn(
+                    py,
+                    &py.get_type::<pyo3::exceptions::PyRuntimeWarning>(),
+                    &text,
+                    1,
+                )?;
+            }
+            Level::Info if show => {
+                py.import("builtins")?.getattr("print")?.call1((message,))?;
+            }
+            Level::Info => {}
+        }
+    }
+    Ok(())
+}
 
 /// Supervised calls going on in this process. The stop flag (set by SIGINT through
 /// `flag_on_sigint`, or by a waiting thread) is cleared when the first one starts and when
@@ -90,6 +133,7 @@ fn python_resume_hint(message: &str) -> String {
 fn supervise<T: Send>(
     py: Python<'_>,
     threads: usize,
+    show: bool,
     progress: Option<&Bound<'_, PyAny>>,
     counter: &StepCounter,
     work: impl FnOnce() -> anyhow::Result<T> + Send,
@@ -121,6 +165,11 @@ fn supervise<T: Send>(
             if stop.is_some() {
                 continue;
             }
+            if let Err(e) = pass_messages(py, show) {
+                request_stop();
+                stop = Some(e);
+                continue;
+            }
             if let Err(e) = py.check_signals() {
                 request_stop();
                 stop = Some(e);
@@ -139,6 +188,7 @@ fn supervise<T: Send>(
             }
         }
         let result = py.detach(|| handle.join());
+        let passed = pass_messages(py, show);
         // a Ctrl-C that stopped the work through the flag before this thread saw it: taken
         // here, so that Python does not raise it a second time after this call
         if stop.is_none() {
@@ -162,6 +212,7 @@ fn supervise<T: Send>(
                 cb.call1((step, total))?;
             }
         }
+        passed?;
         match (result, stop) {
             // Ctrl-C: KeyboardInterrupt with the checkpoint's message; a failed progress
             // callback: its own error (the checkpoint is written all the same)
@@ -207,9 +258,14 @@ pub fn run(
         },
     };
     let counter = StepCounter::default();
-    supervise(py, jobs.unwrap_or(0), progress.as_ref(), &counter, || {
-        execute(start, &out, trajectory, Progress::Steps(&counter))
-    })?;
+    supervise(
+        py,
+        jobs.unwrap_or(0),
+        progress.is_some(),
+        progress.as_ref(),
+        &counter,
+        || execute(start, &out, trajectory, Progress::Steps(&counter)),
+    )?;
     Ok(out.to_string_lossy().into_owned())
 }
 
@@ -223,9 +279,14 @@ pub fn resume(
     progress: Option<Bound<'_, PyAny>>,
 ) -> PyResult<String> {
     let counter = StepCounter::default();
-    supervise(py, jobs.unwrap_or(0), progress.as_ref(), &counter, || {
-        execute(Start::Resume, &dir, true, Progress::Steps(&counter))
-    })?;
+    supervise(
+        py,
+        jobs.unwrap_or(0),
+        progress.is_some(),
+        progress.as_ref(),
+        &counter,
+        || execute(Start::Resume, &dir, true, Progress::Steps(&counter)),
+    )?;
     Ok(dir.to_string_lossy().into_owned())
 }
 
@@ -241,9 +302,14 @@ pub fn extend(
 ) -> PyResult<String> {
     let counter = StepCounter::default();
     let set = vec![format!("run.t_max_s={t_max_s:?}")];
-    supervise(py, jobs.unwrap_or(0), progress.as_ref(), &counter, || {
-        execute(Start::Extend { set }, &dir, true, Progress::Steps(&counter))
-    })?;
+    supervise(
+        py,
+        jobs.unwrap_or(0),
+        progress.is_some(),
+        progress.as_ref(),
+        &counter,
+        || execute(Start::Extend { set }, &dir, true, Progress::Steps(&counter)),
+    )?;
     Ok(dir.to_string_lossy().into_owned())
 }
 
@@ -306,9 +372,14 @@ pub fn sweep(
         trajectory,
     };
     let counter = StepCounter::default();
-    supervise(py, 1, progress.as_ref(), &counter, || {
-        axonjam_cli::sweep::sweep_with(args, Progress::Steps(&counter))
-    })?;
+    supervise(
+        py,
+        1,
+        progress.is_some(),
+        progress.as_ref(),
+        &counter,
+        || axonjam_cli::sweep::sweep_with(args, Progress::Steps(&counter)),
+    )?;
     Ok(out.to_string_lossy().into_owned())
 }
 
@@ -341,7 +412,7 @@ pub fn reproduce(py: Python<'_>, args: Vec<String>) -> PyResult<()> {
             )
         })?;
     let counter = StepCounter::default();
-    supervise(py, 1, None, &counter, || {
+    supervise(py, 1, true, None, &counter, || {
         axonjam_cli::reproduce::reproduce(parsed.args)
     })
 }
