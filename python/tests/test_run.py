@@ -291,3 +291,20 @@ def test_a_leak_under_leak_policy_warn_is_a_python_warning(tmp_path):
     with pytest.warns(RuntimeWarning, match=r"t = 3.250 s: bead \d+ .* outside the membrane"):
         r = axonjam.run(c, out=tmp_path / "d", progress=False, trajectory=False)
     assert r.complete and r.summary["max_leaked_beads"] > 0
+
+
+def test_membrane_frames_of_a_stopped_run(tmp_path):
+    def stop(step, total):
+        if step > 300:
+            raise RuntimeError("stop here")
+
+    c = {"axon.deformable": True, "run.t_max_s": 2, "run.membrane_frame_interval_s": 0.1}
+    with pytest.raises(RuntimeError, match="stop here"):
+        axonjam.run(c, out=tmp_path / "p", progress=stop)
+    r = axonjam.Run(tmp_path / "p")
+    assert not r.complete
+    times = r.membrane_times
+    assert len(times) >= 4 and times[0] == 0.0 and times[3] == pytest.approx(0.3)
+    assert r.membrane(-1).nodes.shape[1] == 3
+    with pytest.raises(IndexError, match="membrane frame 99: the run has"):
+        r.membrane(99)

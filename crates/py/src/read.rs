@@ -107,14 +107,27 @@ impl PyTrajectory {
 }
 
 /// The membrane frames of a run: `[(time_s, path)]` from `membrane.pvd`, sorted by time
-/// (empty for a fixed axon).
+/// (empty for a fixed axon). A run stopped or still going has them under the staged names
+/// (`membrane.pvd.part` listing the frames of `membrane.part/`).
 #[pyfunction]
 pub fn membrane_frame_times(dir: PathBuf) -> PyResult<Vec<(f64, PathBuf)>> {
-    let pvd = dir.join("membrane.pvd");
-    if !pvd.is_file() {
-        return Ok(Vec::new());
-    }
+    use axonjam_io::vtk::MembraneFrames;
+    let (pvd, staged) = match [MembraneFrames::PVD_NAME, MembraneFrames::STAGED_PVD_NAME]
+        .map(|name| dir.join(name))
+    {
+        [done, _] if done.is_file() => (done, false),
+        [_, part] if part.is_file() => (part, true),
+        _ => return Ok(Vec::new()),
+    };
     let mut files = read_pvd(&pvd).map_err(|e| io_error(&pvd, e))?;
+    if staged {
+        for (_, f) in &mut files {
+            if let Some(name) = f.file_name() {
+                *f = dir.join(MembraneFrames::STAGED_SUBDIR).join(name);
+            }
+        }
+        files.retain(|(_, f)| f.is_file());
+    }
     files.sort_by(|a, b| a.0.total_cmp(&b.0));
     Ok(files)
 }
