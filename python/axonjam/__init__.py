@@ -113,16 +113,14 @@ def _check_seed(seed: Optional[int]) -> Optional[int]:
 
 
 class _Bar:
-    """A tqdm bar fed by ``(step, total)`` callbacks; nothing when ``progress`` is False."""
+    """A tqdm bar fed by ``(done, total)`` callbacks, drawn at the first one (so it knows its
+    total, and a call refused before it starts draws nothing); nothing when ``progress`` is
+    False; a callable ``progress`` is called instead."""
 
-    def __init__(
-        self,
-        progress: Progress,
-        unit: str,
-        desc: Optional[str] = None,
-        total: Optional[int] = None,
-    ):
+    def __init__(self, progress: Progress, unit: str, desc: Optional[str] = None):
         self.bar = None
+        self.tqdm = None
+        self.unit, self.desc = unit, desc
         self.user: Optional[Callable[[int, int], Any]] = None
         if callable(progress):
             self.user = progress
@@ -131,18 +129,19 @@ class _Bar:
                 from tqdm.auto import tqdm
             except ImportError:  # tqdm is a dependency; a stripped environment shows nothing
                 tqdm = None
-            if tqdm is not None:
-                self.bar = tqdm(total=total, unit=unit, desc=desc)
-        self.callback = self._update if (self.bar is not None or self.user) else None
+            self.tqdm = tqdm
+        self.callback = self._update if (self.tqdm is not None or self.user) else None
 
-    def _update(self, step: int, total: int) -> None:
+    def _update(self, done: int, total: int) -> None:
         if self.user is not None:
-            self.user(step, total)
-        if self.bar is not None:
-            if self.bar.total != total:
-                self.bar.total = total
-            self.bar.n = step
-            self.bar.refresh()
+            self.user(done, total)
+            return
+        if self.bar is None:
+            self.bar = self.tqdm(total=total, unit=self.unit, desc=self.desc)
+        if self.bar.total != total:
+            self.bar.total = total
+        self.bar.n = done
+        self.bar.refresh()
 
     def close(self) -> None:
         if self.bar is not None:
@@ -341,9 +340,7 @@ def run(
     KeyboardInterrupt (after writing the checkpoint) on Ctrl-C."""
     cfg = _as_config(config)
     seed = _check_seed(seed)
-    cfg.validate()
-    total = round(cfg["run.t_max_s"] / cfg["run.dt_s"])
-    bar = _Bar(progress, "step", "axonjam run", total)
+    bar = _Bar(progress, "step", "axonjam run")
     try:
         d = _axonjam.run(
             cfg,

@@ -105,21 +105,21 @@ pub fn clear_stop() {
     flag().store(false, Ordering::Relaxed);
 }
 
-/// How a run shows its progress.
+/// How a run (or a sweep) shows its progress.
 #[derive(Clone, Copy)]
 pub enum Progress<'a> {
     /// Nothing.
     Hidden,
-    /// A progress bar of the steps on stderr (hidden anyway when stderr is not a terminal).
+    /// A progress bar on stderr (hidden anyway when stderr is not a terminal).
     Bar,
-    /// The step reached and the total, stored for another thread to show.
-    Steps(&'a StepCounter),
+    /// The work done and its total, stored for another thread to show.
+    Count(&'a Counter),
 }
 
-/// The step a run has reached and its last step, for [`Progress::Steps`].
+/// Work done out of a total, for [`Progress::Count`]: a run's steps, or a sweep's runs.
 #[derive(Default)]
-pub struct StepCounter {
-    pub step: AtomicU64,
+pub struct Counter {
+    pub done: AtomicU64,
     pub total: AtomicU64,
 }
 
@@ -488,12 +488,12 @@ fn drive(
         _ => ProgressBar::hidden(),
     };
     let counter = match progress {
-        Progress::Steps(c) => Some(c),
+        Progress::Count(c) => Some(c),
         _ => None,
     };
     if let Some(c) = counter {
         c.total.store(total_steps, Ordering::Relaxed);
-        c.step.store(first_step, Ordering::Relaxed);
+        c.done.store(first_step, Ordering::Relaxed);
     }
     bar.set_style(
         ProgressStyle::with_template(
@@ -532,7 +532,7 @@ fn drive(
             bar.set_position(sim.step);
             bar.set_message(format!("{} beads", sim.mito.n_beads()));
             if let Some(c) = counter {
-                c.step.store(sim.step, Ordering::Relaxed);
+                c.done.store(sim.step, Ordering::Relaxed);
             }
         }
         let stop = interrupted();
@@ -560,7 +560,7 @@ fn drive(
     }
     bar.finish_and_clear();
     if let Some(c) = counter {
-        c.step.store(sim.step, Ordering::Relaxed);
+        c.done.store(sim.step, Ordering::Relaxed);
     }
     let wall = start.elapsed().as_secs_f64();
     let mut summary = summarize(writer.samples(), &sim, wall, writer.frames());

@@ -310,14 +310,14 @@ pub fn run_all(
         _ => ProgressBar::hidden(),
     };
     let counter = match progress {
-        Progress::Steps(c) => Some(c),
+        Progress::Count(c) => Some(c),
         _ => None,
     };
     let done = AtomicUsize::new(done_before);
     let count = |n: usize| {
         if let Some(c) = counter {
             c.total.store(total as u64, Ordering::Relaxed);
-            c.step.store(n as u64, Ordering::Relaxed);
+            c.done.store(n as u64, Ordering::Relaxed);
         }
     };
     count(done_before);

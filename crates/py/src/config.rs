@@ -49,6 +49,29 @@ impl PyConfig {
         Config::from_table(&table).map_err(config_error)
     }
 
+    /// Sets `key` to `value` (`None`: removes it, back to its default) if the keys and types
+    /// still check; otherwise changes nothing and raises `ConfigError`.
+    fn assign(&mut self, key: &str, value: Option<Value>) -> PyResult<()> {
+        let spec = check_key(key).map_err(config_error)?;
+        let mut table = self.table.clone();
+        match value {
+            Some(v) => set_value(&mut table, key, v).map_err(config_error)?,
+            None => {
+                let section = if spec.section.is_empty() {
+                    Some(&mut table)
+                } else {
+                    table.get_mut(spec.section).and_then(|s| s.as_table_mut())
+                };
+                if let Some(s) = section {
+                    s.remove(spec.name);
+                }
+            }
+        }
+        Config::from_table(&table).map_err(config_error)?;
+        self.table = table;
+        Ok(())
+    }
+
     /// The path the command line would have been given (for the run directory's name).
     pub fn pseudo_path(&self) -> Option<PathBuf> {
         (self.name != "default").then(|| PathBuf::from(format!("{}.toml", self.name)))
@@ -56,7 +79,7 @@ impl PyConfig {
 }
 
 /// A Python value as the TOML value of a key (`None`: the key's default).
-fn to_toml(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Option<Value>> {
+fn toml_value(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Option<Value>> {
     if v.is_none() {
         return Ok(None);
     }
@@ -122,7 +145,7 @@ pub fn from_py(what: &str, v: &Bound<'_, PyAny>) -> PyResult<Value> {
             return Ok(Value::Array(a?));
         }
     }
-    to_toml(what, v)?.ok_or_else(|| PyTypeError::new_err(format!("{what}: None is not a value")))
+    toml_value(what, v)?.ok_or_else(|| PyTypeError::new_err(format!("{what}: None is not a value")))
 }
 
 /// The value of a dotted key in a full table (`None` for an absent optional key).
@@ -186,36 +209,16 @@ impl PyConfig {
         key: &str,
         value: &Bound<'py, PyAny>,
     ) -> PyResult<PyRefMut<'py, Self>> {
-        let spec = check_key(key).map_err(config_error)?;
-        let mut table = slf.table.clone();
-        match to_toml(key, value)? {
-            Some(v) => set_value(&mut table, key, v).map_err(config_error)?,
-            None => {
-                let section = if spec.section.is_empty() {
-                    Some(&mut table)
-                } else {
-                    table.get_mut(spec.section).and_then(|s| s.as_table_mut())
-                };
-                if let Some(s) = section {
-                    s.remove(spec.name);
-                }
-            }
-        }
-        Config::from_table(&table).map_err(config_error)?;
-        slf.table = table;
+        slf.assign(key, toml_value(key, value)?)?;
         Ok(slf)
     }
 
     fn __setitem__(&mut self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
-        let py = value.py();
-        let cell = Bound::new(py, self.clone())?;
-        Self::set(cell.borrow_mut(), key, value)?;
-        *self = cell.borrow().clone();
-        Ok(())
+        self.assign(key, toml_value(key, value)?)
     }
 
     fn __delitem__(&mut self, key: &str) -> PyResult<()> {
-        Python::attach(|py| self.__setitem__(key, &py.None().into_bound(py)))
+        self.assign(key, None)
     }
 
     fn __getitem__<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {

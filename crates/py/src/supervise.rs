@@ -5,8 +5,8 @@ use crate::config::{config_error, from_py, PyConfig};
 use crate::RunError;
 use axonjam_cli::report::Level;
 use axonjam_cli::run::{
-    clear_stop, default_run_dir, execute, request_stop, Existing, Interrupted, Progress, Start,
-    StepCounter,
+    clear_stop, default_run_dir, execute, request_stop, Counter, Existing, Interrupted, Progress,
+    Start,
 };
 use axonjam_io::config::resolved_toml;
 use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
@@ -91,14 +91,14 @@ impl Drop for Active {
 /// stopped with its checkpoint written).
 fn run_error(e: anyhow::Error) -> PyErr {
     if let Some(i) = e.downcast_ref::<Interrupted>() {
-        return PyKeyboardInterrupt::new_err(python_resume_hint(&i.0));
+        return PyKeyboardInterrupt::new_err(python_hints(&i.0));
     }
-    RunError::new_err(python_resume_hint(&format!("{e:#}")))
+    RunError::new_err(python_hints(&format!("{e:#}")))
 }
 
 /// The command line's advice in a message ("axonjam run --resume DIR", "--force", "--out"),
 /// followed by the same in Python's terms.
-fn python_resume_hint(message: &str) -> String {
+fn python_hints(message: &str) -> String {
     let mut hints = Vec::new();
     if let Some((_, dir)) = message.split_once("axonjam run --resume ") {
         let dir = dir
@@ -135,7 +135,7 @@ fn supervise<T: Send>(
     threads: usize,
     show: bool,
     progress: Option<&Bound<'_, PyAny>>,
-    counter: &StepCounter,
+    counter: &Counter,
     work: impl FnOnce() -> anyhow::Result<T> + Send,
 ) -> PyResult<T> {
     let _active = Active::enter();
@@ -176,7 +176,7 @@ fn supervise<T: Send>(
                 continue;
             }
             if let Some(cb) = progress {
-                let step = counter.step.load(Ordering::Relaxed);
+                let step = counter.done.load(Ordering::Relaxed);
                 if step != shown {
                     shown = step;
                     let total = counter.total.load(Ordering::Relaxed);
@@ -206,7 +206,7 @@ fn supervise<T: Send>(
             }
         };
         if let Some(cb) = progress {
-            let step = counter.step.load(Ordering::Relaxed);
+            let step = counter.done.load(Ordering::Relaxed);
             let total = counter.total.load(Ordering::Relaxed);
             if step != shown && result.is_ok() {
                 cb.call1((step, total))?;
@@ -226,6 +226,27 @@ fn supervise<T: Send>(
             (r, None) => r.map_err(run_error),
         }
     })
+}
+
+/// Starts, resumes or extends the run in `out` under [`supervise`]; returns `out`.
+fn run_in(
+    py: Python<'_>,
+    start: Start,
+    out: PathBuf,
+    trajectory: bool,
+    jobs: Option<usize>,
+    progress: Option<Bound<'_, PyAny>>,
+) -> PyResult<String> {
+    let counter = Counter::default();
+    supervise(
+        py,
+        jobs.unwrap_or(0),
+        progress.is_some(),
+        progress.as_ref(),
+        &counter,
+        || execute(start, &out, trajectory, Progress::Count(&counter)),
+    )?;
+    Ok(out.to_string_lossy().into_owned())
 }
 
 /// Runs `config` (with `seed` applied as `--seed`) into `out` (default: the command line's
@@ -257,16 +278,7 @@ pub fn run(
             Existing::Refuse
         },
     };
-    let counter = StepCounter::default();
-    supervise(
-        py,
-        jobs.unwrap_or(0),
-        progress.is_some(),
-        progress.as_ref(),
-        &counter,
-        || execute(start, &out, trajectory, Progress::Steps(&counter)),
-    )?;
-    Ok(out.to_string_lossy().into_owned())
+    run_in(py, start, out, trajectory, jobs, progress)
 }
 
 /// Continues the stopped or killed run in `dir` from its checkpoint.
@@ -278,16 +290,7 @@ pub fn resume(
     jobs: Option<usize>,
     progress: Option<Bound<'_, PyAny>>,
 ) -> PyResult<String> {
-    let counter = StepCounter::default();
-    supervise(
-        py,
-        jobs.unwrap_or(0),
-        progress.is_some(),
-        progress.as_ref(),
-        &counter,
-        || execute(Start::Resume, &dir, true, Progress::Steps(&counter)),
-    )?;
-    Ok(dir.to_string_lossy().into_owned())
+    run_in(py, Start::Resume, dir, true, jobs, progress)
 }
 
 /// Continues the complete run in `dir` to the later end `t_max_s`.
@@ -300,20 +303,12 @@ pub fn extend(
     jobs: Option<usize>,
     progress: Option<Bound<'_, PyAny>>,
 ) -> PyResult<String> {
-    let counter = StepCounter::default();
     let set = vec![format!("run.t_max_s={t_max_s:?}")];
-    supervise(
-        py,
-        jobs.unwrap_or(0),
-        progress.is_some(),
-        progress.as_ref(),
-        &counter,
-        || execute(Start::Extend { set }, &dir, true, Progress::Steps(&counter)),
-    )?;
-    Ok(dir.to_string_lossy().into_owned())
+    run_in(py, Start::Extend { set }, dir, true, jobs, progress)
 }
 
-/// A sweep given as a file, as TOML text or as a dict: the file to run and the default directory.
+/// A sweep given as a dict, as TOML text (a `str`) or as a file (a path-like object: the
+/// Python layer tells a path from text): the file to run and the sweep directory.
 fn sweep_file(spec: &Bound<'_, PyAny>, out: Option<&Path>) -> PyResult<(PathBuf, PathBuf)> {
     let text = if let Ok(d) = spec.cast::<PyDict>() {
         let table = match from_py("sweep", d.as_any())? {
@@ -322,9 +317,7 @@ fn sweep_file(spec: &Bound<'_, PyAny>, out: Option<&Path>) -> PyResult<(PathBuf,
         };
         Some(toml::to_string(&table).map_err(|e| PyValueError::new_err(format!("sweep: {e}")))?)
     } else if let Ok(s) = spec.cast::<PyString>() {
-        let s: String = s.extract()?;
-        let text = !Path::new(&s).is_file() && (s.contains('\n') || s.contains('='));
-        text.then_some(s)
+        Some(s.extract::<String>()?)
     } else {
         None
     };
@@ -350,7 +343,8 @@ fn sweep_file(spec: &Bound<'_, PyAny>, out: Option<&Path>) -> PyResult<(PathBuf,
     Ok((file, out))
 }
 
-/// Runs a sweep (a file, TOML text or a dict) into `out`; returns the sweep directory.
+/// Runs a sweep (a dict, TOML text, or a path-like file) into `out`; returns the sweep
+/// directory.
 /// `progress(runs done, runs in all)` is called as runs finish.
 #[pyfunction]
 #[pyo3(signature = (spec, out = None, jobs = None, trajectory = true, aggregate_only = false, progress = None))]
@@ -371,14 +365,14 @@ pub fn sweep(
         aggregate_only,
         trajectory,
     };
-    let counter = StepCounter::default();
+    let counter = Counter::default();
     supervise(
         py,
         1,
         progress.is_some(),
         progress.as_ref(),
         &counter,
-        || axonjam_cli::sweep::sweep_with(args, Progress::Steps(&counter)),
+        || axonjam_cli::sweep::sweep_with(args, Progress::Count(&counter)),
     )?;
     Ok(out.to_string_lossy().into_owned())
 }
@@ -411,7 +405,7 @@ pub fn reproduce(py: Python<'_>, args: Vec<String>) -> PyResult<()> {
                     .to_string(),
             )
         })?;
-    let counter = StepCounter::default();
+    let counter = Counter::default();
     supervise(py, 1, true, None, &counter, || {
         axonjam_cli::reproduce::reproduce(parsed.args)
     })

@@ -553,3 +553,57 @@ impl RunData {
         Ok(Some(m))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use axonjam_core::mesh::Mesh;
+    use axonjam_core::model::Model;
+
+    /// A membrane frame written by `axonjam_io::vtk::write_vtu` reads back with its points,
+    /// triangles, actin lines and point data; a frame whose dilation does not cover every point
+    /// is refused with the counts.
+    #[test]
+    fn vtu_frames_read_back_with_their_point_data() {
+        let mut mesh = Mesh::cylinder(&Model::paper().axon);
+        // every node 10 % out: dilation 0.1, displacement 0.1 ρ radially
+        for p in &mut mesh.nodes {
+            p.y *= 1.1;
+            p.z *= 1.1;
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.vtu");
+        axonjam_io::vtk::write_vtu(&path, &mesh, 0.25).unwrap();
+        let m = read_vtu(&path).unwrap();
+        assert_eq!(m.time_s, Some(0.25));
+        assert_eq!(m.points.len(), mesh.nodes.len());
+        assert_eq!(m.triangles, mesh.triangles);
+        assert_eq!(m.lines.len(), mesh.actin.len());
+        assert_eq!(m.dilation.len(), mesh.nodes.len());
+        assert!(
+            m.dilation.iter().all(|d| (d - 0.1).abs() < 1e-9),
+            "{:?}",
+            &m.dilation[..3]
+        );
+        assert_eq!(m.displacement.len(), mesh.nodes.len());
+        for (d, p) in m.displacement.iter().zip(&m.points) {
+            let rho = (p[1] * p[1] + p[2] * p[2]).sqrt();
+            let radial = (d[1] * d[1] + d[2] * d[2]).sqrt();
+            assert!(d[0].abs() < 1e-12 && (radial - rho * 0.1 / 1.1).abs() < 1e-9);
+        }
+        // drop the last dilation value
+        let text = std::fs::read_to_string(&path).unwrap();
+        let at = text.find("Name=\"dilation\"").unwrap();
+        let end = at + text[at..].find("</DataArray>").unwrap();
+        let body = text[..end].trim_end();
+        let cut = body.rfind(char::is_whitespace).unwrap();
+        let broken = format!("{}{}", &text[..cut], &text[end..]);
+        std::fs::write(&path, broken).unwrap();
+        let e = read_vtu(&path).unwrap_err().to_string();
+        let n = mesh.nodes.len();
+        assert!(
+            e.contains(&format!("dilation has {} values for {n} points", n - 1)),
+            "{e}"
+        );
+    }
+}
